@@ -1,0 +1,79 @@
+cmake_minimum_required(VERSION 3.25)
+project(lasercam VERSION 0.1.0 DESCRIPTION "Tilting-laser and camera 3D colour mapping"
+        LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(LASERCAM_BUILD_TESTS "Build the tests" ON)
+option(LASERCAM_BUILD_BENCH "Build the benchmarks" ON)
+option(LASERCAM_BUILD_WORKSTATION "Build the workstation tool (needs OpenCV and PCL)" ON)
+option(LASERCAM_SANITIZE "Build with ASan and UBSan" OFF)
+
+# ccache when present: PCL and OpenCV translation units dominate rebuilds.
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_C_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+include(GNUInstallDirs)
+
+# Warnings for the project's own targets only (link lasercam::warnings), never for
+# third-party headers, which are included as SYSTEM.
+add_library(lasercam_warnings INTERFACE)
+add_library(lasercam::warnings ALIAS lasercam_warnings)
+target_compile_options(lasercam_warnings INTERFACE -Wall -Wextra -Wpedantic -Werror)
+
+if(LASERCAM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Dependencies, found once.
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
+pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+find_package(tl-expected REQUIRED)
+find_program(LCM_GEN lcm-gen REQUIRED)
+if(LASERCAM_BUILD_WORKSTATION)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d)
+  find_package(PCL REQUIRED COMPONENTS common io kdtree search filters features registration
+               segmentation sample_consensus)
+  find_package(CLI11 REQUIRED)
+endif()
+if(LASERCAM_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+endif()
+
+# Folders: each holds one library target with a namespaced alias. The later ones are added
+# as they land.
+add_subdirectory(lcmtypes)
+add_subdirectory(common)
+foreach(dir daemon sim workstation)
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt")
+    if(dir STREQUAL "workstation" AND NOT LASERCAM_BUILD_WORKSTATION)
+      continue()
+    endif()
+    add_subdirectory(${dir})
+  endif()
+endforeach()
+if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/systemd/CMakeLists.txt")
+  add_subdirectory(systemd)
+endif()
+if(LASERCAM_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(LASERCAM_BUILD_BENCH AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt")
+  add_subdirectory(bench)
+endif()
