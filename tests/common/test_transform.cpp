@@ -38,3 +38,63 @@ TEST(Transform, ErrorsBetweenTransforms) {
 
 }  // namespace
 }  // namespace lasercam
+
+#include "lasercam/rig.hpp"
+
+namespace lasercam {
+namespace {
+
+TEST(ScanGeometry, VariantsAndInterlacedTiming) {
+  auto g = scan_geometry(180, 50);
+  ASSERT_TRUE(g);
+  EXPECT_EQ(g->nbeams, 361);
+  EXPECT_EQ(g->interlace, 2);
+  EXPECT_NEAR(rad_to_deg(g->angle_rad(0)), -90.0, 1e-12);
+  EXPECT_NEAR(rad_to_deg(g->angle_rad(360)), 90.0, 1e-9);
+  // Beam 1 is swept one revolution after beam 0, beam 2 one degree of mirror later.
+  EXPECT_NEAR(g->beam_time_s(1), kSickRevolutionS, 1e-12);
+  EXPECT_NEAR(g->beam_time_s(2), kSickRevolutionS / 360.0, 1e-12);
+  EXPECT_NEAR(g->duration_s(), kSickRevolutionS + 179 * kSickRevolutionS / 360.0, 1e-12);
+  EXPECT_NEAR(g->scan_period_s(), 2.0 / 75.0, 1e-12);
+
+  auto fine = scan_geometry(100, 25);
+  ASSERT_TRUE(fine);
+  EXPECT_EQ(fine->nbeams, 401);
+  EXPECT_EQ(fine->interlace, 4);
+  auto coarse = scan_geometry(180, 100);
+  ASSERT_TRUE(coarse);
+  EXPECT_EQ(coarse->nbeams, 181);
+  EXPECT_NEAR(coarse->duration_s(), 180 * kSickRevolutionS / 360.0, 1e-12);
+
+  EXPECT_FALSE(scan_geometry(180, 25));
+  EXPECT_FALSE(scan_geometry(90, 50));
+}
+
+TEST(Rig, ParsesAndChecks) {
+  auto rig = config::load_string<Rig>(
+      "[rig]\nT_arm_laser = { translation = [0, 0, 0.12] }\ntilt_axis = [0, 2, 0]\n"
+      "tilt_min_deg = -30\ntilt_max_deg = 20\n",
+      "rig.toml", [](config::Table& root) {
+        auto t = root.table("rig");
+        return parse_rig(t);
+      });
+  ASSERT_TRUE(rig) << rig.error().to_string();
+  EXPECT_NEAR(rig->tilt_axis.y(), 1.0, 1e-12);
+  EXPECT_NEAR(rad_to_deg(rig->tilt_min_rad), -30.0, 1e-9);
+  auto g = scan_geometry(rig->fov_deg, rig->resolution_cdeg).value();
+  const Eigen::Vector3d p = rig->arm_point(g, 180, 2.0);  // centre beam: straight ahead
+  EXPECT_NEAR(p.x(), 2.0, 1e-9);
+  EXPECT_NEAR(p.z(), 0.12, 1e-12);
+
+  auto bad = config::load_string<Rig>("[rig]\nfov_deg = 180\nresolution_cdeg = 25\n", "rig.toml",
+                                       [](config::Table& root) {
+                                         auto t = root.table("rig");
+                                         return parse_rig(t);
+                                       });
+  ASSERT_FALSE(bad);
+  EXPECT_EQ(bad.error().key, "rig.resolution_cdeg");
+  EXPECT_EQ(bad.error().line, 3);
+}
+
+}  // namespace
+}  // namespace lasercam
