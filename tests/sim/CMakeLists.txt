@@ -1,0 +1,3 @@
+lasercam_add_gtest(test_camera_socket
+  SOURCES test_camera_socket.cpp
+  LIBS lasercam::common)
