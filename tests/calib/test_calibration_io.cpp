@@ -1,0 +1,173 @@
+// calib.yaml round trips, and every malformed or missing field is named with the file.
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "lasercam/ws/calibration.hpp"
+
+namespace lasercam::ws {
+namespace {
+
+std::string temp_path(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / "lasercam_test_calibration_io";
+  std::filesystem::create_directories(dir);
+  return (dir / name).string();
+}
+
+Calibration sample() {
+  Calibration c;
+  c.camera.K << 800.5, 0, 320.25, 0, 801.0, 240.75, 0, 0, 1;
+  c.camera.distortion = {-0.25, 0.08, 0.001, -0.0005, 0.01};
+  c.camera.width = 640;
+  c.camera.height = 480;
+  c.T_camera_arm = make_transform_rpy(0.1, -0.2, 0.3, Eigen::Vector3d(0.01, -0.1, 0.02));
+  c.method = "pnp";
+  c.rms_px = 0.31;
+  c.heldout_rms_px = 0.42;
+  c.n_correspondences = 24;
+  return c;
+}
+
+void write_text(const std::string& path, const std::string& text) {
+  std::ofstream(path) << text;
+}
+
+TEST(CalibrationIo, RoundTripsPnp) {
+  const std::string path = temp_path("pnp.yaml");
+  const Calibration c = sample();
+  ASSERT_TRUE(write_calibration(c, path));
+  auto r = read_calibration(path);
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_TRUE(r->camera.K.isApprox(c.camera.K, 1e-12));
+  ASSERT_EQ(r->camera.distortion.size(), 5u);
+  EXPECT_DOUBLE_EQ(r->camera.distortion[0], -0.25);
+  EXPECT_EQ(r->camera.width, 640);
+  EXPECT_EQ(r->camera.height, 480);
+  EXPECT_TRUE(r->T_camera_arm.matrix().isApprox(c.T_camera_arm.matrix(), 1e-12));
+  EXPECT_EQ(r->method, "pnp");
+  EXPECT_DOUBLE_EQ(r->rms_px, 0.31);
+  EXPECT_DOUBLE_EQ(r->heldout_rms_px, 0.42);
+  EXPECT_EQ(r->n_correspondences, 24);
+  EXPECT_FALSE(r->homography);
+  EXPECT_FALSE(r->T_arm_laser);
+}
+
+TEST(CalibrationIo, RoundTripsHomographyAndLaser) {
+  const std::string path = temp_path("homography.yaml");
+  Calibration c = sample();
+  c.method = "homography";
+  HomographyModel h;
+  h.H << 1.1, 0.01, 5, -0.02, 0.98, -3, 1e-5, 2e-5, 1;
+  h.focal_px = 114.6;
+  h.width = 241;
+  h.height = 181;
+  h.cx = 120;
+  h.cy = 90;
+  c.homography = h;
+  c.T_arm_laser = make_transform_rpy(0, 0, 0, Eigen::Vector3d(0, 0, 0.1));
+  ASSERT_TRUE(write_calibration(c, path));
+  auto r = read_calibration(path);
+  ASSERT_TRUE(r) << r.error().message;
+  ASSERT_TRUE(r->homography);
+  EXPECT_TRUE(r->homography->H.isApprox(h.H, 1e-12));
+  EXPECT_DOUBLE_EQ(r->homography->focal_px, 114.6);
+  EXPECT_EQ(r->homography->width, 241);
+  EXPECT_EQ(r->homography->height, 181);
+  EXPECT_DOUBLE_EQ(r->homography->cx, 120);
+  EXPECT_DOUBLE_EQ(r->homography->cy, 90);
+  ASSERT_TRUE(r->T_arm_laser);
+  EXPECT_NEAR(r->T_arm_laser->translation().z(), 0.1, 1e-12);
+}
+
+// The simulator's rig.yaml: no method, no figures; reads as method "truth".
+TEST(CalibrationIo, ReadsTruthRig) {
+  const std::string path = temp_path("rig.yaml");
+  write_text(path,
+             "%YAML:1.0\n---\n"
+             "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+             "   data: [ 500., 0., 320., 0., 500., 240., 0., 0., 1. ]\n"
+             "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n"
+             "   data: [ -0.2, 0.05, 0., 0., 0. ]\n"
+             "image_width: 640\nimage_height: 480\n"
+             "T_camera_arm: !!opencv-matrix\n   rows: 4\n   cols: 4\n   dt: d\n"
+             "   data: [ 0., -1., 0., 0., 0., 0., -1., 0.1, 1., 0., 0., 0., 0., 0., 0., 1. ]\n"
+             "T_arm_laser: !!opencv-matrix\n   rows: 4\n   cols: 4\n   dt: d\n"
+             "   data: [ 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1., 0.05, 0., 0., 0., 1. ]\n"
+             "tilt_axis: [ 0., 1., 0. ]\n");
+  auto r = read_calibration(path);
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->method, "truth");
+  EXPECT_NEAR(r->T_camera_arm.translation().y(), 0.1, 1e-12);
+  ASSERT_TRUE(r->T_arm_laser);
+  EXPECT_NEAR(r->T_arm_laser->translation().z(), 0.05, 1e-12);
+}
+
+struct BadCase {
+  const char* name;
+  std::string text;
+  const char* expected;  // a substring of the message
+};
+
+const char* kHead = "%YAML:1.0\n---\n";
+const char* kK =
+    "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+    "   data: [ 500., 0., 320., 0., 500., 240., 0., 0., 1. ]\n";
+const char* kD =
+    "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n"
+    "   data: [ 0., 0., 0., 0., 0. ]\n";
+const char* kSize = "image_width: 640\nimage_height: 480\n";
+const char* kT =
+    "T_camera_arm: !!opencv-matrix\n   rows: 4\n   cols: 4\n   dt: d\n"
+    "   data: [ 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1. ]\n";
+
+TEST(CalibrationIo, NamesFileAndField) {
+  const std::vector<BadCase> cases = {
+      {"no_K", std::string(kHead) + kD + kSize + kT, "missing field 'camera_matrix'"},
+      {"no_D", std::string(kHead) + kK + kSize + kT, "missing field 'distortion_coefficients'"},
+      {"no_w", std::string(kHead) + kK + kD + "image_height: 480\n" + kT,
+       "missing field 'image_width'"},
+      {"no_T", std::string(kHead) + kK + kD + kSize, "missing field 'T_camera_arm'"},
+      {"K_shape",
+       std::string(kHead) +
+           "camera_matrix: !!opencv-matrix\n   rows: 2\n   cols: 2\n   dt: d\n"
+           "   data: [ 1., 0., 0., 1. ]\n" +
+           kD + kSize + kT,
+       "field 'camera_matrix' expected 3x3, found 2x2"},
+      {"w_string", std::string(kHead) + kK + kD + "image_width: wide\nimage_height: 480\n" + kT,
+       "field 'image_width' expected an integer"},
+      {"T_not_rigid",
+       std::string(kHead) + kK + kD + kSize +
+           "T_camera_arm: !!opencv-matrix\n   rows: 4\n   cols: 4\n   dt: d\n"
+           "   data: [ 2., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1. ]\n",
+       "field 'T_camera_arm' is not a rigid transform"},
+      {"bad_method", std::string(kHead) + kK + kD + kSize + kT + "method: magic\n",
+       "field 'method' must be pnp, homography or truth"},
+      {"homography_missing", std::string(kHead) + kK + kD + kSize + kT + "method: homography\n",
+       "missing field 'homography'"},
+  };
+  for (const BadCase& c : cases) {
+    const std::string path = temp_path(std::string(c.name) + ".yaml");
+    write_text(path, c.text);
+    auto r = read_calibration(path);
+    ASSERT_FALSE(r) << c.name;
+    EXPECT_NE(r.error().message.find(path), std::string::npos) << c.name << ": " << r.error().message;
+    EXPECT_NE(r.error().message.find(c.expected), std::string::npos)
+        << c.name << ": " << r.error().message;
+  }
+}
+
+TEST(CalibrationIo, MissingAndGarbageFiles) {
+  auto r = read_calibration(temp_path("does_not_exist.yaml"));
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("does_not_exist.yaml"), std::string::npos);
+  const std::string garbage = temp_path("garbage.yaml");
+  write_text(garbage, "%YAML:1.0\n---\ncamera_matrix: [ unclosed\n  : : :\n");
+  auto g = read_calibration(garbage);
+  ASSERT_FALSE(g);
+  EXPECT_NE(g.error().message.find("garbage.yaml"), std::string::npos) << g.error().message;
+}
+
+}  // namespace
+}  // namespace lasercam::ws
