@@ -1,0 +1,66 @@
+// An offscreen point-splat renderer: clouds to pictures without a display, for the report
+// and for `lasercam render`. Pure: pixels in memory; write_png() is the only file I/O.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "lasercam/result.hpp"
+#include "lasercam/ws/cloud.hpp"
+
+namespace lasercam::ws {
+
+struct RgbImage {
+  int width = 0;
+  int height = 0;
+  std::vector<std::uint8_t> rgb;  // row-major, 3 bytes per pixel
+
+  [[nodiscard]] std::uint8_t* at(int x, int y) { return &rgb[3 * (y * width + x)]; }
+  [[nodiscard]] const std::uint8_t* at(int x, int y) const { return &rgb[3 * (y * width + x)]; }
+};
+
+enum class ViewKind {
+  kTop,          // orthographic, looking down -z, north (+y) up
+  kPerspective,  // a perspective camera orbiting the cloud's centre
+};
+
+enum class ColourMode {
+  kAuto,       // the point's colour where it has one, else height shading
+  kRgb,        // colour only (uncoloured points drawn grey)
+  kHeight,     // height (z) ramp
+  kIntensity,  // laser reflectivity
+};
+
+struct RenderOptions {
+  int width = 1024;
+  int height = 768;
+  ViewKind view = ViewKind::kTop;
+  double azimuth_deg = 225.0;   // perspective: direction the camera looks from, about +z
+  double elevation_deg = 35.0;  // perspective: above the horizon
+  double fov_deg = 55.0;        // perspective: horizontal field of view
+  double point_size_px = 0.0;   // splat size; 0 = from the cloud's density
+  ColourMode colour = ColourMode::kAuto;
+  bool shade = true;            // eye-dome style depth shading, for legible geometry
+  std::uint8_t background = 255;
+  // Points to ignore above this height (m) in the top view, so ceilings do not hide floors;
+  // NaN = keep everything.
+  double top_max_z = std::numeric_limits<double>::quiet_NaN();
+};
+
+struct RenderStats {
+  std::size_t points_drawn = 0;  // points that landed in the image
+  std::size_t pixels_covered = 0;
+};
+
+RgbImage render_cloud(const Cloud& cloud, const RenderOptions& opts, RenderStats* stats = nullptr);
+
+// Parses "top", "persp" / "persp:AZ:EL" (degrees).
+Result<RenderOptions> parse_view(const std::string& spec, RenderOptions base = {});
+
+Result<void> write_png(const RgbImage& image, const std::string& path);
+
+}  // namespace lasercam::ws
