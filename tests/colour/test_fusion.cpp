@@ -1,0 +1,279 @@
+// Fusion against brute-force references; dynamic radius; voxels; gain compensation.
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <random>
+#include <tuple>
+
+#include <gtest/gtest.h>
+
+#include "lasercam/ws/colour.hpp"
+#include "lasercam/ws/fusion.hpp"
+
+namespace lasercam::ws {
+namespace {
+
+// Points in clusters of different density, random colours and weights, some uncoloured.
+Cloud random_cloud(std::size_t n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+  std::normal_distribution<float> g(0.0f, 1.0f);
+  Cloud c;
+  for (std::size_t i = 0; i < n; ++i) {
+    const int cluster = static_cast<int>(i % 4);
+    const float spread = 0.02f + 0.1f * static_cast<float>(cluster);
+    c.xyz.emplace_back(cluster * 0.6f + spread * g(rng), -0.3f + spread * g(rng), spread * g(rng));
+    c.rgb.push_back(Rgb{static_cast<std::uint8_t>(u01(rng) * 255), static_cast<std::uint8_t>(u01(rng) * 255),
+                        static_cast<std::uint8_t>(u01(rng) * 255)});
+    const float w = u01(rng);
+    c.weight.push_back(w < 0.15f ? Cloud::kNoColour : (w < 0.2f ? 0.0f : w));
+  }
+  return c;
+}
+
+struct Ref {
+  Eigen::Vector3f rgb = Eigen::Vector3f::Zero();
+  int n = 0;
+};
+
+// Paper: I_p = sum I_i w_i / sum w_i over coloured i within rho(p); rho grows to the K-th
+// coloured neighbour other than p, clamped to [r, R2].
+Ref brute(const Cloud& c, std::size_t i, float r, int K, float R2) {
+  std::vector<float> d2;
+  for (std::size_t j = 0; j < c.size(); ++j) {
+    if (j == i || c.weight[j] < 0.0f) continue;
+    const Eigen::Vector3f d = c.xyz[i] - c.xyz[j];
+    d2.push_back(d.x() * d.x() + d.y() * d.y() + d.z() * d.z());
+  }
+  float rho2 = r * r;
+  if (K > 0) {
+    std::sort(d2.begin(), d2.end());
+    const float dk = d2.size() >= static_cast<std::size_t>(K) ? d2[K - 1] : R2 * R2;
+    rho2 = std::clamp(dk, r * r, R2 * R2);
+  }
+  Eigen::Vector3d s = Eigen::Vector3d::Zero();
+  double sw = 0.0;
+  Ref out;
+  for (std::size_t j = 0; j < c.size(); ++j) {
+    if (c.weight[j] < 0.0f) continue;
+    const Eigen::Vector3f d = c.xyz[i] - c.xyz[j];
+    if (d.x() * d.x() + d.y() * d.y() + d.z() * d.z() > rho2) continue;
+    const double w = std::max(c.weight[j], 1e-6f);
+    s += w * Eigen::Vector3d(c.rgb[j].r, c.rgb[j].g, c.rgb[j].b);
+    sw += w;
+    ++out.n;
+  }
+  if (out.n > 0) out.rgb = (s / sw).cast<float>();
+  return out;
+}
+
+TEST(Fusion, FixedRadiusEqualsBruteForce) {
+  const Cloud c = random_cloud(3000, 11);
+  FusionOptions opt;
+  opt.radius_m = 0.05f;
+  FusionStats st;
+  const FusedColours f = fuse_colours(c, opt, &st);
+  std::size_t with = 0;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const Ref r = brute(c, i, opt.radius_m, 0, 0.0f);
+    ASSERT_EQ(static_cast<int>(f.count[i]), r.n) << i;
+    if (r.n == 0) {
+      EXPECT_EQ(f.weight[i], Cloud::kNoColour);
+      continue;
+    }
+    ++with;
+    EXPECT_GE(f.weight[i], 0.0f);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(f.rgb[i][k], r.rgb[k], 2e-3f) << i;
+  }
+  EXPECT_EQ(st.n_coloured_out, with);
+  EXPECT_GT(st.mean_neighbours, 3.0);
+  // Results do not depend on the number of threads.
+  opt.threads = 1;
+  const FusedColours f1 = fuse_colours(c, opt);
+  for (std::size_t i = 0; i < c.size(); ++i) EXPECT_EQ(f1.rgb[i], f.rgb[i]);
+}
+
+TEST(Fusion, UncolouredPointsStayUncolouredWhenAsked) {
+  const Cloud c = random_cloud(800, 5);
+  FusionOptions opt;
+  opt.radius_m = 0.08f;
+  opt.colour_uncoloured = false;
+  const FusedColours f = fuse_colours(c, opt);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (c.weight[i] < 0.0f) EXPECT_EQ(f.weight[i], Cloud::kNoColour);
+    else EXPECT_GE(f.weight[i], 0.0f);
+  }
+}
+
+TEST(Fusion, DynamicRadiusEqualsBruteForce) {
+  const Cloud c = random_cloud(2500, 23);
+  FusionOptions opt;
+  opt.radius_m = 0.02f;
+  opt.min_neighbors = 12;
+  opt.max_radius_m = 0.09f;
+  FusionStats st;
+  const FusedColours f = fuse_colours(c, opt, &st);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const Ref r = brute(c, i, opt.radius_m, opt.min_neighbors, opt.max_radius_m);
+    ASSERT_EQ(static_cast<int>(f.count[i]), r.n) << i;
+    if (r.n == 0) continue;
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(f.rgb[i][k], r.rgb[k], 2e-3f) << i;
+  }
+  // The dense cluster needs no growth, the sparse ones do, and some stay short even at R2.
+  EXPECT_GT(st.n_grown, c.size() / 4);
+  EXPECT_LT(st.n_grown, c.size());
+  EXPECT_GT(st.n_below_k, 0u);
+  std::printf("dynamic radius: %zu of %zu grew, %zu short of K at R2\n", st.n_grown, c.size(),
+              st.n_below_k);
+}
+
+TEST(Fusion, FusedCloudIsANewCloudWithRoundedColours) {
+  const Cloud c = random_cloud(500, 3);
+  FusionOptions opt;
+  opt.radius_m = 0.1f;
+  const FusedColours f = fuse_colours(c, opt);
+  const Cloud out = fuse(c, opt);
+  ASSERT_EQ(out.size(), c.size());
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    EXPECT_EQ(out.xyz[i], c.xyz[i]);
+    if (f.weight[i] < 0.0f) continue;
+    EXPECT_EQ(out.rgb[i].r, static_cast<int>(std::lround(f.rgb[i][0])));
+  }
+}
+
+TEST(Fusion, VoxelVariantEqualsBruteForce) {
+  Cloud c = random_cloud(4000, 19);
+  c.intensity.assign(c.size(), 0.0f);
+  for (std::size_t i = 0; i < c.size(); ++i) c.intensity[i] = static_cast<float>(i % 4);
+  const float V = 0.07f;
+  const VoxelFusion vf = fuse_voxels(c, V);
+  struct Acc {
+    Eigen::Vector3d xyz = Eigen::Vector3d::Zero();
+    Eigen::Vector3d rgb = Eigen::Vector3d::Zero();
+    double sw = 0, si = 0;
+    int n = 0, nc = 0;
+  };
+  std::map<std::tuple<int, int, int>, Acc> ref;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const auto key = std::make_tuple(static_cast<int>(std::floor(c.xyz[i].x() * (1.0f / V))),
+                                     static_cast<int>(std::floor(c.xyz[i].y() * (1.0f / V))),
+                                     static_cast<int>(std::floor(c.xyz[i].z() * (1.0f / V))));
+    Acc& a = ref[key];
+    a.xyz += c.xyz[i].cast<double>();
+    a.si += c.intensity[i];
+    ++a.n;
+    if (c.weight[i] >= 0.0f) {
+      const double w = std::max(c.weight[i], 1e-6f);
+      a.rgb += w * Eigen::Vector3d(c.rgb[i].r, c.rgb[i].g, c.rgb[i].b);
+      a.sw += w;
+      ++a.nc;
+    }
+  }
+  ASSERT_EQ(vf.cloud.size(), ref.size());
+  std::size_t matched = 0;
+  for (std::size_t v = 0; v < vf.cloud.size(); ++v) {
+    const Eigen::Vector3f p = vf.cloud.xyz[v];
+    // The voxel of the centroid is the voxel itself.
+    const auto key = std::make_tuple(static_cast<int>(std::floor(p.x() * (1.0f / V))),
+                                     static_cast<int>(std::floor(p.y() * (1.0f / V))),
+                                     static_cast<int>(std::floor(p.z() * (1.0f / V))));
+    auto it = ref.find(key);
+    ASSERT_NE(it, ref.end());
+    const Acc& a = it->second;
+    EXPECT_EQ(static_cast<int>(vf.count[v]), a.n);
+    EXPECT_LT((p.cast<double>() - a.xyz / a.n).norm(), 1e-5);
+    EXPECT_NEAR(vf.cloud.intensity[v], a.si / a.n, 1e-5);
+    if (a.nc == 0) {
+      EXPECT_EQ(vf.cloud.weight[v], Cloud::kNoColour);
+    } else {
+      EXPECT_LT((vf.rgb[v].cast<double>() - a.rgb / a.sw).norm(), 1e-3);
+    }
+    ++matched;
+  }
+  EXPECT_EQ(matched, ref.size());
+}
+
+// Three captures of one textured wall, overlapping in strips, each under its own lighting.
+struct GainScene {
+  Cloud cloud;
+  std::vector<Eigen::Vector3f> albedo;  // per point
+};
+
+GainScene gain_scene(const std::vector<Eigen::Vector3f>& light, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> noise(0.0f, 2.0f);
+  GainScene s;
+  const int n_cap = static_cast<int>(light.size());
+  for (int k = 0; k < n_cap; ++k) {
+    // Capture k sees y in [k - 0.1, k + 1.1] m: 20 cm shared with each neighbour.
+    for (float y = k - 0.1f; y <= k + 1.1f; y += 0.01f) {
+      for (float z = 0.0f; z <= 1.0f; z += 0.01f) {
+        const float jy = y + 0.003f * noise(rng);
+        const Eigen::Vector3f a(120 + 60 * std::sin(3 * jy) * std::cos(2 * z),
+                                110 + 40 * std::cos(5 * z), 90 + 30 * std::sin(2 * jy + z));
+        s.albedo.push_back(a);
+        s.cloud.xyz.emplace_back(4.0f, jy, z);
+        Eigen::Vector3f obs = light[static_cast<std::size_t>(k)].cwiseProduct(a);
+        for (int ch = 0; ch < 3; ++ch) obs[ch] = std::clamp(obs[ch] + noise(rng), 0.0f, 255.0f);
+        s.cloud.rgb.push_back(Rgb{static_cast<std::uint8_t>(std::lround(obs[0])),
+                                  static_cast<std::uint8_t>(std::lround(obs[1])),
+                                  static_cast<std::uint8_t>(std::lround(obs[2]))});
+        s.cloud.weight.push_back(0.5f);
+        s.cloud.capture.push_back(static_cast<std::uint16_t>(k));
+      }
+    }
+  }
+  return s;
+}
+
+double mean_error(const Cloud& c, const std::vector<Eigen::Vector3f>& truth, float scale) {
+  double e = 0.0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (c.weight[i] < 0.0f) continue;
+    e += (Eigen::Vector3f(c.rgb[i].r, c.rgb[i].g, c.rgb[i].b) - scale * truth[i]).norm();
+    ++n;
+  }
+  return e / static_cast<double>(n);
+}
+
+TEST(Fusion, GainCompensationRecoversKnownGains) {
+  const std::vector<Eigen::Vector3f> light = {
+      {1.0f, 1.0f, 1.0f}, {0.7f, 0.75f, 0.8f}, {1.25f, 1.2f, 1.1f}, {0.9f, 0.85f, 1.0f}};
+  const GainScene s = gain_scene(light, 42);
+  GainOptions go;
+  go.radius_m = 0.03f;
+  const CaptureGains g = estimate_gains(s.cloud, go);
+  ASSERT_EQ(g.gain.size(), light.size());
+  EXPECT_EQ(g.n_pairs, 3u);
+  // Gains are known up to one common scale (the prior keeps it near 1): g_k * L_k is the same
+  // for every capture.
+  for (int ch = 0; ch < 3; ++ch) {
+    const float ref = g.gain[0][ch] * light[0][ch];
+    for (std::size_t k = 1; k < light.size(); ++k) {
+      EXPECT_NEAR(g.gain[k][ch] * light[k][ch] / ref, 1.0f, 0.02f) << "capture " << k << " ch " << ch;
+    }
+  }
+  // The prior keeps the gains' common scale near 1.
+  for (int ch = 0; ch < 3; ++ch) {
+    float mean = 0.0f;
+    for (const auto& gk : g.gain) mean += gk[ch] / static_cast<float>(g.gain.size());
+    EXPECT_NEAR(mean, 1.0f, 0.1f);
+  }
+  // Corrected colours are nearer the albedo (at the common scale), before and after fusion.
+  const Cloud corrected = apply_gains(s.cloud, g);
+  const float scale = g.gain[0][1] * light[0][1];
+  const double before = mean_error(s.cloud, s.albedo, scale);
+  const double after = mean_error(corrected, s.albedo, scale);
+  FusionOptions fo;
+  fo.radius_m = 0.03f;
+  const double fused_only = mean_error(fuse(s.cloud, fo), s.albedo, scale);
+  const double fused_after = mean_error(fuse(corrected, fo), s.albedo, scale);
+  std::printf("mean colour error: raw %.2f, fused %.2f, gain-compensated %.2f, +fused %.2f\n",
+              before, fused_only, after, fused_after);
+  EXPECT_LT(after, 0.25 * before);
+  EXPECT_LT(fused_after, fused_only);
+}
+
+}  // namespace
+}  // namespace lasercam::ws

@@ -1,0 +1,372 @@
+// Colour fusion and gain compensation (ws/fusion.hpp). Pure: no files, no PCL.
+#include "lasercam/ws/fusion.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <mutex>
+
+#include <Eigen/Dense>
+
+#include "colour/hash_grid.hpp"
+#include "colour/parallel.hpp"
+
+namespace lasercam::ws {
+namespace {
+
+// Weights below this count as this, so that a neighbourhood seen only at an image border
+// (weight 0) keeps its plain mean instead of losing its colour.
+constexpr float kMinWeight = 1e-6f;
+
+// A point as the fusion loops read it, stored cell by cell: position and premultiplied colour.
+struct Pt {
+  float x, y, z;
+  float w;         // weight (>= kMinWeight) if coloured, 0 if not
+  float wr, wg, wb;
+  float coloured;  // 1 or 0
+};
+
+std::vector<Pt> gather(const Cloud& c, const detail::HashGrid& grid) {
+  const auto& order = grid.order();
+  std::vector<Pt> pts(order.size());
+  const bool has = c.has_colour();
+  for (std::size_t s = 0; s < order.size(); ++s) {
+    const std::uint32_t i = order[s];
+    const Eigen::Vector3f& p = c.xyz[i];
+    Pt& q = pts[s];
+    q.x = p.x();
+    q.y = p.y();
+    q.z = p.z();
+    if (has && c.weight[i] >= 0.0f) {
+      q.w = std::max(c.weight[i], kMinWeight);
+      q.wr = q.w * c.rgb[i].r;
+      q.wg = q.w * c.rgb[i].g;
+      q.wb = q.w * c.rgb[i].b;
+      q.coloured = 1.0f;
+    } else {
+      q = Pt{p.x(), p.y(), p.z(), 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+    }
+  }
+  return pts;
+}
+
+struct Range {
+  std::uint32_t begin, end;
+};
+
+// Ranges (in cell-sorted order) of the cells within `ring` cells of cell c.
+void neighbour_ranges(const detail::HashGrid& grid, std::size_t c, int ring,
+                      std::vector<Range>& out) {
+  out.clear();
+  const Eigen::Vector3i& cc = grid.cell_coord(c);
+  for (int dx = -ring; dx <= ring; ++dx) {
+    for (int dy = -ring; dy <= ring; ++dy) {
+      for (int dz = -ring; dz <= ring; ++dz) {
+        const std::uint32_t id = grid.find(cc + Eigen::Vector3i(dx, dy, dz));
+        if (id != detail::HashGrid::kNone) out.push_back({grid.cell_begin(id), grid.cell_end(id)});
+      }
+    }
+  }
+}
+
+struct Sum {
+  float w = 0, r = 0, g = 0, b = 0, n = 0;
+};
+
+inline Sum accumulate(const std::vector<Pt>& pts, const std::vector<Range>& ranges, const Pt& q,
+                      float r2) {
+  Sum s;
+  for (const Range& rg : ranges) {
+    for (std::uint32_t j = rg.begin; j < rg.end; ++j) {
+      const Pt& p = pts[j];
+      const float dx = q.x - p.x;
+      const float dy = q.y - p.y;
+      const float dz = q.z - p.z;
+      const float d2 = dx * dx + dy * dy + dz * dz;
+      if (d2 <= r2) {
+        s.w += p.w;
+        s.r += p.wr;
+        s.g += p.wg;
+        s.b += p.wb;
+        s.n += p.coloured;
+      }
+    }
+  }
+  return s;
+}
+
+}  // namespace
+
+FusedColours fuse_colours(const Cloud& cloud, const FusionOptions& opt, FusionStats* stats) {
+  const std::size_t n = cloud.size();
+  FusedColours out;
+  out.rgb.assign(n, Eigen::Vector3f::Zero());
+  out.weight.assign(n, Cloud::kNoColour);
+  out.count.assign(n, 0);
+  FusionStats st;
+  st.n_points = n;
+  if (n == 0 || !(opt.radius_m > 0.0f)) {
+    if (stats) *stats = st;
+    return out;
+  }
+  const bool dynamic = opt.min_neighbors > 0 && opt.max_radius_m > opt.radius_m;
+  const float r2 = opt.radius_m * opt.radius_m;
+  const float R2sq = opt.max_radius_m * opt.max_radius_m;
+  const int big_ring = dynamic ? static_cast<int>(std::ceil(opt.max_radius_m / opt.radius_m)) : 1;
+
+  const detail::HashGrid grid(cloud.xyz, opt.radius_m);
+  const std::vector<Pt> pts = gather(cloud, grid);
+  const auto& order = grid.order();
+
+  std::atomic<std::size_t> n_grown{0}, n_below{0}, n_out{0};
+  std::atomic<std::uint64_t> n_sum{0};
+  detail::parallel_chunks(grid.cells(), 64, opt.threads, [&](std::size_t cb, std::size_t ce, int) {
+    std::vector<Range> ranges, big;
+    std::vector<float> d2s;
+    std::size_t grown = 0, below = 0, produced = 0;
+    std::uint64_t sum_n = 0;
+    for (std::size_t c = cb; c < ce; ++c) {
+      neighbour_ranges(grid, c, 1, ranges);
+      bool big_ready = false;
+      for (std::uint32_t s = grid.cell_begin(c); s < grid.cell_end(c); ++s) {
+        const Pt& q = pts[s];
+        if (!opt.colour_uncoloured && q.coloured == 0.0f) continue;
+        Sum sum = accumulate(pts, ranges, q, r2);
+        if (dynamic && sum.n - q.coloured < static_cast<float>(opt.min_neighbors)) {
+          // Grow the radius to the K-th coloured neighbour's distance, up to R2.
+          if (!big_ready) {
+            neighbour_ranges(grid, c, big_ring, big);
+            big_ready = true;
+          }
+          d2s.clear();
+          for (const Range& rg : big) {
+            for (std::uint32_t j = rg.begin; j < rg.end; ++j) {
+              const Pt& p = pts[j];
+              if (j == s || p.coloured == 0.0f) continue;
+              const float dx = q.x - p.x, dy = q.y - p.y, dz = q.z - p.z;
+              const float d2 = dx * dx + dy * dy + dz * dz;
+              if (d2 <= R2sq) d2s.push_back(d2);
+            }
+          }
+          float rho2 = R2sq;
+          const auto K = static_cast<std::size_t>(opt.min_neighbors);
+          if (d2s.size() >= K) {
+            std::nth_element(d2s.begin(), d2s.begin() + static_cast<std::ptrdiff_t>(K - 1),
+                             d2s.end());
+            rho2 = std::max(r2, d2s[K - 1]);
+          } else {
+            ++below;
+          }
+          if (rho2 > r2) {
+            ++grown;
+            sum = accumulate(pts, big, q, rho2);
+          }
+        }
+        if (sum.n <= 0.0f) continue;
+        const std::uint32_t i = order[s];
+        out.rgb[i] = Eigen::Vector3f(sum.r, sum.g, sum.b) / sum.w;
+        out.weight[i] = sum.w / sum.n;
+        out.count[i] = static_cast<std::uint32_t>(std::lround(sum.n));
+        ++produced;
+        sum_n += out.count[i];
+      }
+    }
+    n_grown += grown;
+    n_below += below;
+    n_out += produced;
+    n_sum += sum_n;
+  });
+  st.n_grown = n_grown;
+  st.n_below_k = n_below;
+  st.n_coloured_out = n_out;
+  st.mean_neighbours = n_out > 0 ? static_cast<double>(n_sum) / static_cast<double>(n_out) : 0.0;
+  if (cloud.has_colour()) {
+    st.n_coloured_in = static_cast<std::size_t>(
+        std::count_if(cloud.weight.begin(), cloud.weight.end(), [](float w) { return w >= 0.0f; }));
+  }
+  if (stats) *stats = st;
+  return out;
+}
+
+namespace {
+std::uint8_t to_byte(float v) {
+  return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 255.0f)));
+}
+}  // namespace
+
+Cloud fuse(const Cloud& cloud, const FusionOptions& options, FusionStats* stats) {
+  const FusedColours f = fuse_colours(cloud, options, stats);
+  Cloud out = cloud;
+  out.rgb.assign(cloud.size(), Rgb{});
+  out.weight = f.weight;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (f.weight[i] >= 0.0f) out.rgb[i] = Rgb{to_byte(f.rgb[i][0]), to_byte(f.rgb[i][1]),
+                                              to_byte(f.rgb[i][2])};
+  }
+  return out;
+}
+
+VoxelFusion fuse_voxels(const Cloud& cloud, float voxel_m, int threads) {
+  VoxelFusion out;
+  if (cloud.empty() || !(voxel_m > 0.0f)) return out;
+  const detail::HashGrid grid(cloud.xyz, voxel_m);
+  const std::size_t nv = grid.cells();
+  const auto& order = grid.order();
+  Cloud& vc = out.cloud;
+  vc.xyz.assign(nv, Eigen::Vector3f::Zero());
+  vc.rgb.assign(nv, Rgb{});
+  vc.weight.assign(nv, Cloud::kNoColour);
+  if (cloud.has_intensity()) vc.intensity.assign(nv, 0.0f);
+  out.rgb.assign(nv, Eigen::Vector3f::Zero());
+  out.count.assign(nv, 0);
+  const bool has = cloud.has_colour();
+  // Cells are numbered in order of their first point, so the output keeps that order.
+  detail::parallel_chunks(nv, 256, threads, [&](std::size_t cb, std::size_t ce, int) {
+    for (std::size_t c = cb; c < ce; ++c) {
+      Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+      Eigen::Vector3d crgb = Eigen::Vector3d::Zero();
+      double sw = 0.0, sw_raw = 0.0, si = 0.0;
+      std::size_t nc = 0;
+      const std::uint32_t b = grid.cell_begin(c), e = grid.cell_end(c);
+      for (std::uint32_t s = b; s < e; ++s) {
+        const std::uint32_t i = order[s];
+        centroid += cloud.xyz[i].cast<double>();
+        if (cloud.has_intensity()) si += cloud.intensity[i];
+        if (has && cloud.weight[i] >= 0.0f) {
+          const double w = std::max(cloud.weight[i], kMinWeight);
+          crgb += w * Eigen::Vector3d(cloud.rgb[i].r, cloud.rgb[i].g, cloud.rgb[i].b);
+          sw += w;
+          sw_raw += cloud.weight[i];
+          ++nc;
+        }
+      }
+      const double cnt = static_cast<double>(e - b);
+      vc.xyz[c] = (centroid / cnt).cast<float>();
+      if (cloud.has_intensity()) vc.intensity[c] = static_cast<float>(si / cnt);
+      out.count[c] = e - b;
+      if (nc > 0) {
+        out.rgb[c] = (crgb / sw).cast<float>();
+        vc.rgb[c] = Rgb{to_byte(out.rgb[c][0]), to_byte(out.rgb[c][1]), to_byte(out.rgb[c][2])};
+        vc.weight[c] = static_cast<float>(sw_raw / static_cast<double>(nc));
+      }
+    }
+  });
+  return out;
+}
+
+CaptureGains estimate_gains(const Cloud& cloud, const GainOptions& opt) {
+  CaptureGains res;
+  if (!cloud.has_colour() || !cloud.has_capture() || cloud.empty()) return res;
+  const int n_cap = 1 + *std::max_element(cloud.capture.begin(), cloud.capture.end());
+  res.gain.assign(static_cast<std::size_t>(n_cap), Eigen::Vector3f::Ones());
+  res.n_overlap.assign(static_cast<std::size_t>(n_cap), 0);
+
+  const detail::HashGrid grid(cloud.xyz, opt.radius_m);
+  const auto& order = grid.order();
+  const float r2 = opt.radius_m * opt.radius_m;
+  auto usable = [&](std::uint32_t i) {
+    if (cloud.weight[i] < 0.0f) return false;
+    const Rgb& c = cloud.rgb[i];
+    // Saturated or black pixels carry no gain information.
+    return std::max({c.r, c.g, c.b}) < 254 && std::max({c.r, c.g, c.b}) > 2;
+  };
+
+  // Per ordered capture pair (a, b): N, sum of a's colours, sum of b's local means around them.
+  const std::size_t nn = static_cast<std::size_t>(n_cap) * n_cap;
+  std::vector<double> N(nn, 0.0);
+  std::vector<Eigen::Vector3d> I(nn, Eigen::Vector3d::Zero()), J(nn, Eigen::Vector3d::Zero());
+  std::mutex merge;
+  detail::parallel_chunks(grid.cells(), 64, opt.threads, [&](std::size_t cb, std::size_t ce, int) {
+    std::vector<double> tN(nn, 0.0);
+    std::vector<Eigen::Vector3d> tI(nn, Eigen::Vector3d::Zero()), tJ(nn, Eigen::Vector3d::Zero());
+    std::vector<Range> ranges;
+    std::vector<Eigen::Vector3d> local_sum(static_cast<std::size_t>(n_cap));
+    std::vector<int> local_n(static_cast<std::size_t>(n_cap), 0);
+    std::vector<int> touched;
+    for (std::size_t c = cb; c < ce; ++c) {
+      neighbour_ranges(grid, c, 1, ranges);
+      for (std::uint32_t s = grid.cell_begin(c); s < grid.cell_end(c); ++s) {
+        const std::uint32_t i = order[s];
+        if (!usable(i)) continue;
+        const int a = cloud.capture[i];
+        const Eigen::Vector3f& q = cloud.xyz[i];
+        touched.clear();
+        for (const Range& rg : ranges) {
+          for (std::uint32_t t = rg.begin; t < rg.end; ++t) {
+            const std::uint32_t j = order[t];
+            const int b = cloud.capture[j];
+            if (b == a || !usable(j)) continue;
+            if ((cloud.xyz[j] - q).squaredNorm() > r2) continue;
+            if (local_n[static_cast<std::size_t>(b)] == 0) {
+              touched.push_back(b);
+              local_sum[static_cast<std::size_t>(b)].setZero();
+            }
+            ++local_n[static_cast<std::size_t>(b)];
+            local_sum[static_cast<std::size_t>(b)] +=
+                Eigen::Vector3d(cloud.rgb[j].r, cloud.rgb[j].g, cloud.rgb[j].b);
+          }
+        }
+        const Eigen::Vector3d ci(cloud.rgb[i].r, cloud.rgb[i].g, cloud.rgb[i].b);
+        for (const int b : touched) {
+          const std::size_t k = static_cast<std::size_t>(a) * n_cap + b;
+          tN[k] += 1.0;
+          tI[k] += ci;
+          tJ[k] += local_sum[static_cast<std::size_t>(b)] / local_n[static_cast<std::size_t>(b)];
+          local_n[static_cast<std::size_t>(b)] = 0;
+        }
+      }
+    }
+    const std::lock_guard<std::mutex> lock(merge);
+    for (std::size_t k = 0; k < nn; ++k) {
+      N[k] += tN[k];
+      I[k] += tI[k];
+      J[k] += tJ[k];
+    }
+  });
+
+  const double sn2 = static_cast<double>(opt.sigma_n) * opt.sigma_n;
+  const double sg2 = static_cast<double>(opt.sigma_g) * opt.sigma_g;
+  for (int a = 0; a < n_cap; ++a) {
+    for (int b = 0; b < n_cap; ++b) {
+      const double nab = N[static_cast<std::size_t>(a) * n_cap + b];
+      if (nab > 0) res.n_overlap[static_cast<std::size_t>(a)] += static_cast<std::size_t>(nab);
+      if (a < b && (nab > 0 || N[static_cast<std::size_t>(b) * n_cap + a] > 0)) ++res.n_pairs;
+    }
+  }
+  for (int ch = 0; ch < 3; ++ch) {
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n_cap, n_cap);
+    Eigen::VectorXd rhs = Eigen::VectorXd::Constant(n_cap, 1.0 / sg2);
+    A.diagonal().setConstant(1.0 / sg2);
+    for (int a = 0; a < n_cap; ++a) {
+      for (int b = 0; b < n_cap; ++b) {
+        const std::size_t k = static_cast<std::size_t>(a) * n_cap + b;
+        if (N[k] <= 0.0) continue;
+        // Term N (g_a Ibar - g_b Jbar)^2 / sigma_n^2, with the means Ibar = I/N, Jbar = J/N.
+        const double ib = I[k][ch] / N[k];
+        const double jb = J[k][ch] / N[k];
+        const double wgt = N[k] / sn2;
+        A(a, a) += wgt * ib * ib;
+        A(b, b) += wgt * jb * jb;
+        A(a, b) -= wgt * ib * jb;
+        A(b, a) -= wgt * ib * jb;
+      }
+    }
+    const Eigen::VectorXd g = A.ldlt().solve(rhs);
+    for (int k = 0; k < n_cap; ++k) res.gain[static_cast<std::size_t>(k)][ch] = static_cast<float>(g[k]);
+  }
+  return res;
+}
+
+Cloud apply_gains(const Cloud& cloud, const CaptureGains& gains) {
+  Cloud out = cloud;
+  if (!cloud.has_colour() || !cloud.has_capture()) return out;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (cloud.weight[i] < 0.0f || cloud.capture[i] >= gains.gain.size()) continue;
+    const Eigen::Vector3f& g = gains.gain[cloud.capture[i]];
+    const Rgb& c = cloud.rgb[i];
+    out.rgb[i] = Rgb{to_byte(g[0] * c.r), to_byte(g[1] * c.g), to_byte(g[2] * c.b)};
+  }
+  return out;
+}
+
+}  // namespace lasercam::ws
