@@ -232,6 +232,12 @@ lasercam::Result<void> V4l2Camera::map_buffers() {
           (buf.flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) == V4L2_BUF_FLAG_TSTAMP_SRC_SOE;
     }
   }
+  // An end-of-frame timestamp is turned into the frame's start by one frame period (the
+  // readout time of a sensor streaming at that rate); start-of-exposure ones are used as is.
+  eof_correction_us_ = 0;
+  if (format_.monotonic_timestamps && !format_.timestamp_start_of_exposure && format_.fps > 0) {
+    eof_correction_us_ = static_cast<std::int64_t>(std::lround(1e6 / format_.fps));
+  }
   if (!format_.monotonic_timestamps) {
     if (!notes_.empty()) notes_ += "; ";
     notes_ += "driver timestamps are not CLOCK_MONOTONIC: frames stamped at dequeue";
@@ -289,7 +295,8 @@ lasercam::Result<std::optional<CameraFrame>> V4l2Camera::read() {
     frame.height = format_.height;
     frame.exposure_start_mono_us =
         format_.monotonic_timestamps
-            ? static_cast<std::int64_t>(buf.timestamp.tv_sec) * 1000000 + buf.timestamp.tv_usec
+            ? static_cast<std::int64_t>(buf.timestamp.tv_sec) * 1000000 +
+                  buf.timestamp.tv_usec - eof_correction_us_
             : lasercam::monotonic_us();
     frame.sequence = buf.sequence;
     held_buffer_ = static_cast<int>(buf.index);
@@ -333,8 +340,10 @@ std::string V4l2Camera::describe() const {
   if (format_.fps > 0) out += " @" + std::to_string(format_.fps).substr(0, 5) + " fps";
   out += ", " + std::to_string(format_.buffers) + " mmap buffers, timestamps ";
   out += format_.monotonic_timestamps
-             ? (format_.timestamp_start_of_exposure ? "monotonic (start of exposure)"
-                                                    : "monotonic (end of frame)")
+             ? (format_.timestamp_start_of_exposure
+                    ? "monotonic (start of exposure)"
+                    : "monotonic (end of frame, less " + std::to_string(eof_correction_us_) +
+                          " us)")
              : "at dequeue";
   if (!notes_.empty()) out += " (" + notes_ + ")";
   return out;

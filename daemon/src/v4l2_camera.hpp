@@ -5,7 +5,11 @@
 //   for the frame rate, VIDIOC_REQBUFS (mmap, at least 4), mmap, VIDIOC_QBUF all,
 //   VIDIOC_STREAMON.
 //   read(): VIDIOC_DQBUF (non-blocking; nothing ready -> nullopt) after re-queueing the
-//   buffer handed out by the previous read(); no allocation.
+//   buffer handed out by the previous read(); no allocation. The buffer's CLOCK_MONOTONIC
+//   timestamp (V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC) becomes exposure_start_mono_us: as is when
+//   the driver stamps the start of exposure (TSTAMP_SRC_SOE, e.g. uvcvideo), less one frame
+//   period when it stamps the end of the frame (TSTAMP_SRC_EOF); a driver with other
+//   timestamps gets the dequeue time.
 //   close(): VIDIOC_STREAMOFF, munmap, VIDIOC_REQBUFS(0), close.
 // Every error is "<device>: <ioctl or step>: <strerror> (-errno)" and leaves the camera as it
 // was (open() cleans up after itself); after a read() error the caller closes and reopens.
@@ -89,6 +93,7 @@ class V4l2Camera final : public CameraSource {
   std::string driver_;
   std::string card_;
   std::uint64_t frames_ = 0;
+  std::int64_t eof_correction_us_ = 0;  // subtracted from end-of-frame timestamps
 };
 
 // "YUYV" from a FOURCC.
