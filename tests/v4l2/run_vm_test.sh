@@ -12,7 +12,8 @@
 #
 # Exit: 0 when every phase's command exited 0; 1 on a failure (console log in DIR/console.log);
 # 77 (ctest SKIP_RETURN_CODE) with "SKIPPED: <reason>" when qemu, a kernel image, the vivid
-# module, busybox-static, cpio or modprobe is missing.
+# module, busybox-static, cpio or modprobe is missing. LASERCAM_VM_QEMU (the qemu binary) and
+# LASERCAM_VM_BOOT_DIR (where vmlinuz-* is, default /boot) override the defaults.
 set -euo pipefail
 
 work=""
@@ -39,8 +40,8 @@ skip() {
 }
 
 export PATH="$PATH:/usr/sbin:/sbin"
-qemu="$(command -v qemu-system-x86_64 || true)"
-[ -n "$qemu" ] || skip "qemu-system-x86_64 not installed (package qemu-system-x86, scripts/setup)"
+qemu="${LASERCAM_VM_QEMU:-$(command -v qemu-system-x86_64 || true)}"
+[ -n "$qemu" ] && [ -x "$qemu" ] || skip "qemu-system-x86_64 not installed (package qemu-system-x86, scripts/setup)"
 command -v cpio >/dev/null || skip "cpio not installed"
 command -v modprobe >/dev/null || skip "modprobe not installed (package kmod)"
 busybox=""
@@ -52,17 +53,18 @@ done
 # The newest installed kernel whose modules hold vivid.
 kernel=""
 kver=""
-for image in $(ls -1 /boot/vmlinuz-* 2>/dev/null | sort -rV); do
-  v="${image#/boot/vmlinuz-}"
+boot="${LASERCAM_VM_BOOT_DIR:-/boot}"
+for image in $(ls -1 "$boot"/vmlinuz-* 2>/dev/null | sort -rV); do
+  v="${image#"$boot"/vmlinuz-}"
   if [ -r "$image" ] && modprobe -S "$v" --show-depends vivid >/dev/null 2>&1; then
     kernel="$image"; kver="$v"; break
   fi
 done
 if [ -z "$kernel" ]; then
-  if ls /boot/vmlinuz-* >/dev/null 2>&1; then
-    skip "no readable /boot/vmlinuz-* with a vivid module in /lib/modules (package linux-image-amd64)"
+  if ls "$boot"/vmlinuz-* >/dev/null 2>&1; then
+    skip "no readable $boot/vmlinuz-* with a vivid module in /lib/modules (package linux-image-amd64)"
   fi
-  skip "no kernel image /boot/vmlinuz-* (package linux-image-amd64)"
+  skip "no kernel image $boot/vmlinuz-* (package linux-image-amd64)"
 fi
 for p in "${programs[@]}"; do [ -x "$p" ] || { echo "run_vm_test.sh: $p is not an executable" >&2; exit 1; }; done
 

@@ -24,12 +24,26 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <new>
 #include <string>
 #include <vector>
 
 #include "jpeg_encoder.hpp"
 #include "lasercam/clock.hpp"
 #include "v4l2_camera.hpp"
+
+// Every operator new in this process is counted, so that the hot path can be shown to
+// allocate nothing (libjpeg's own per-image pools inside TurboJPEG use malloc, not counted).
+namespace {
+std::size_t g_news = 0;
+}  // namespace
+void* operator new(std::size_t n) {
+  ++g_news;
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace {
 
@@ -39,6 +53,8 @@ using lasercamd::V4l2Camera;
 
 int g_passed = 0;
 int g_total = 0;
+std::size_t g_read_news = 0;    // operator new calls inside successful V4l2Camera::read()
+std::size_t g_encode_news = 0;  // ... and inside JpegEncoder::encode_yuyv()
 
 bool check(const std::string& name, bool ok, const std::string& detail) {
   ++g_total;
@@ -71,7 +87,9 @@ std::optional<CameraFrame> next_frame(V4l2Camera& cam, int timeout_ms, std::stri
   if (waited != nullptr) *waited = false;
   const std::int64_t deadline = lasercam::monotonic_us() + std::int64_t{timeout_ms} * 1000;
   for (;;) {
+    const std::size_t news = g_news;
     auto r = cam.read();
+    if (r) g_read_news += g_news - news;
     if (!r) {
       error = r.error().message;
       return std::nullopt;
@@ -230,7 +248,9 @@ StreamStats stream(V4l2Camera& cam, int frames, const lasercam::DaemonClock& clo
       if (lag_us >= 0 && lag_us <= period_us) ++st.on_clock;
     }
     if (!encode || f->fourcc != lasercamd::fourcc('Y', 'U', 'Y', 'V')) continue;
+    const std::size_t news = g_news;
     auto jpeg = enc->encode_yuyv(f->data, static_cast<int>(fmt.bytes_per_line));
+    g_encode_news += g_news - news;
     if (!jpeg) {
       st.error = jpeg.error().message;
       continue;
@@ -348,6 +368,10 @@ void capture_mode(const std::string& device) {
             std::to_string(enc.increasing) + "/" + std::to_string(enc.frames) +
             ", mean |dY| of the first frame " + std::to_string(enc.luma_error) + " " + enc.error);
 
+  check("no_allocation_per_frame", g_read_news == 0 && g_encode_news == 0,
+        std::to_string(g_read_news) + " operator new calls in " +
+            std::to_string(st.frames + enc.frames) + " read()s, " +
+            std::to_string(g_encode_news) + " in " + std::to_string(enc.frames) + " encodes");
   cam.close();
   check("streamoff_close", !cam.streaming() && cam.fd() < 0, cam.describe());
   {
