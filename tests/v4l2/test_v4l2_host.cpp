@@ -53,7 +53,7 @@ double mean_luma_error(const std::vector<std::uint8_t>& yuyv, int stride,
   return sum / (static_cast<double>(width) * height);
 }
 
-TEST(JpegEncoder, RoundTripKeepsSizeAndLuma) {
+TEST(V4l2JpegEncoder, RoundTripKeepsSizeAndLuma) {
   constexpr int kW = 640;
   constexpr int kH = 480;
   auto frame = synthetic_yuyv(kW, kH, 2 * kW);
@@ -74,7 +74,7 @@ TEST(JpegEncoder, RoundTripKeepsSizeAndLuma) {
   EXPECT_LT(mean_luma_error(frame, 2 * kW, luma, kW, kH), 2.0);
 }
 
-TEST(JpegEncoder, HonoursRowStrideAndReusesItsBuffer) {
+TEST(V4l2JpegEncoder, HonoursRowStrideAndReusesItsBuffer) {
   constexpr int kW = 320;
   constexpr int kH = 240;
   constexpr int kStride = 2 * kW + 64;
@@ -94,7 +94,7 @@ TEST(JpegEncoder, HonoursRowStrideAndReusesItsBuffer) {
   EXPECT_EQ(second->size(), first->size());
 }
 
-TEST(JpegEncoder, QualityChangesTheSize) {
+TEST(V4l2JpegEncoder, QualityChangesTheSize) {
   constexpr int kW = 320;
   constexpr int kH = 240;
   std::mt19937 rng(7);
@@ -108,7 +108,7 @@ TEST(JpegEncoder, QualityChangesTheSize) {
   EXPECT_LT(low, high / 2);
 }
 
-TEST(JpegEncoder, RejectsBadInput) {
+TEST(V4l2JpegEncoder, RejectsBadInput) {
   EXPECT_FALSE(JpegEncoder::create(641, 480, 90));
   EXPECT_FALSE(JpegEncoder::create(0, 480, 90));
   EXPECT_FALSE(JpegEncoder::create(640, 480, 0));
@@ -166,7 +166,7 @@ TEST(V4l2Camera, FourccNames) {
   EXPECT_EQ(lasercamd::fourcc_name(0), "????");
 }
 
-TEST(UniqueFd, ClosesOnceAndMoves) {
+TEST(V4l2UniqueFd, ClosesOnceAndMoves) {
   const int raw = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
   ASSERT_GE(raw, 0);
   lasercamd::UniqueFd a(raw);
