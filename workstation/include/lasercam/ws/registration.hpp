@@ -1,0 +1,184 @@
+// Registration of two sweeps: plane-based egomotion (Viejo and Cazorla, IROS 2007) and a
+// point-to-plane ICP refinement, both pure functions over Clouds and Eigen types.
+//
+//   T_target_source = register_pair(source, target).T_target_source
+//   p_target = T_target_source * p_source
+//
+// Planes: patches of both clouds are matched (compatible normals, offsets and overlapping
+// extents under a motion hypothesis); hypotheses come from the prior (previous motion) and,
+// when the prior does not explain the planes, from every consistent triplet of non-parallel
+// planes (pairs in a corridor), scored by the matched planes' support. The motion is closed
+// form: rotation from the matched normals (SVD), translation from the plane offsets (least
+// squares). Directions the planes leave unconstrained are reported and left to the ICP.
+#pragma once
+
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "lasercam/ws/cloud.hpp"
+#include "lasercam/ws/planes.hpp"
+
+namespace lasercam::ws {
+
+enum class RegistrationMethod { kPlanes, kIcp, kPlanesIcp };
+
+[[nodiscard]] const char* method_name(RegistrationMethod m);
+[[nodiscard]] std::optional<RegistrationMethod> parse_method(const std::string& s);
+
+struct PlaneMatchOptions {
+  double max_normal_angle_deg = 8.0;   // matched normals after the hypothesis
+  double max_offset_m = 0.25;          // matched offsets after the hypothesis
+  double overlap_margin_m = 0.5;       // extents must overlap within this margin
+  double triplet_angle_tol_deg = 4.0;  // angle between two normals kept by a rotation
+  double min_pair_angle_deg = 25.0;    // "non-parallel": normals at least this far apart
+  double max_rotation_deg = 180.0;     // hypotheses rotating more are discarded
+  double max_translation_m = 1e9;      // hypotheses translating more are discarded
+  std::size_t max_planes = 12;         // largest planes used to make hypotheses
+  std::size_t max_hypotheses = 50000;
+  double degenerate_ratio = 0.02;      // eigenvalue / largest below it: unconstrained
+  int refine_rounds = 4;               // re-match and re-solve with the best hypothesis
+};
+
+struct IcpOptions {
+  double cell_m = 0.3;                 // target hash cell = largest correspondence distance
+  double target_spacing_m = -1.0;      // target downsampling; < 0: cell / 4; 0: every point
+  double source_voxel_m = 0.1;         // source downsampling (one point per voxel)
+  double min_correspondence_m = 0.05;  // floor of the shrinking correspondence gate
+  int max_iterations = 30;
+  double converge_rotation_rad = 2e-5;
+  double converge_translation_m = 2e-5;
+  std::size_t max_source_points = 8000;
+  int threads = 0;                     // 0 = all cores
+};
+
+struct RegistrationOptions {
+  RegistrationMethod method = RegistrationMethod::kPlanesIcp;
+  PlaneOptions planes;
+  PlaneMatchOptions match;
+  IcpOptions icp;              // the fine stage (after planes, or after the coarse stage)
+  double coarse_cell_m = 1.0;  // icp alone, or planes left a direction free: a coarse stage
+  double inlier_distance_m = 0.1;  // for the reported inlier RMSE and overlap
+};
+
+struct PlaneMatch {
+  int source = -1;
+  int target = -1;
+  double weight = 0.0;
+};
+
+struct RegistrationResult {
+  Eigen::Isometry3d T_target_source = Eigen::Isometry3d::Identity();
+  bool converged = false;
+  std::string method;
+  std::string message;  // why it did not converge, or what was done
+
+  // Planes.
+  std::size_t planes_source = 0;
+  std::size_t planes_target = 0;
+  std::size_t planes_matched = 0;
+  std::size_t hypotheses = 0;
+  bool used_prior = false;             // the prior explained the planes
+  double plane_rms_angle_deg = 0.0;    // matched normals after the solution
+  double plane_rms_offset_m = 0.0;     // matched offsets after the solution
+  bool degenerate = false;             // some direction unconstrained by the planes
+  std::vector<Eigen::Vector3d> unconstrained_translation;  // unit directions (target frame)
+  std::vector<Eigen::Vector3d> unconstrained_rotation;     // unit rotation axes
+  Eigen::Vector3d translation_eigenvalues = Eigen::Vector3d::Zero();  // normalised, ascending
+  std::vector<PlaneMatch> matches;
+
+  // ICP.
+  int iterations = 0;
+  std::size_t icp_source_points = 0;
+  std::size_t icp_inliers = 0;
+  double icp_rmse_m = 0.0;  // point-to-plane, inliers, last iteration
+
+  // Final, on the full clouds: nearest-neighbour distance of the source points under
+  // the result, within inlier_distance_m.
+  double inlier_distance_m = 0.0;
+  double inlier_rmse_m = 0.0;
+  double overlap = 0.0;  // fraction of source points with a target neighbour within it
+
+  double seconds_planes = 0.0;
+  double seconds_icp = 0.0;
+};
+
+// Plane-based motion from already extracted patches (no points needed).
+[[nodiscard]] RegistrationResult register_planes(
+    const std::vector<PlanePatch>& source, const std::vector<PlanePatch>& target,
+    const std::optional<Eigen::Isometry3d>& prior, const PlaneMatchOptions& opt = {});
+
+// The closed form: rotation from matched normals (SVD), translation from offsets (least
+// squares; directions with no constraint keep t_fallback's component). Exposed for tests.
+struct PlaneMotion {
+  Eigen::Isometry3d T_target_source = Eigen::Isometry3d::Identity();
+  std::vector<Eigen::Vector3d> unconstrained_translation;
+  std::vector<Eigen::Vector3d> unconstrained_rotation;
+  Eigen::Vector3d translation_eigenvalues = Eigen::Vector3d::Zero();
+};
+[[nodiscard]] PlaneMotion solve_plane_motion(const std::vector<PlanePatch>& source,
+                                             const std::vector<PlanePatch>& target,
+                                             const std::vector<PlaneMatch>& matches,
+                                             const Eigen::Vector3d& t_fallback,
+                                             double degenerate_ratio = 0.02);
+
+// A prepared target: points, normals and a voxel hash map for nearest neighbours. Built once
+// per sweep, reused when the sweep becomes the next pair's target.
+class IcpTarget {
+ public:
+  // Points with a normal (every point when normals is empty: for distances only), thinned to one per spacing_m voxel (< 0: cell_m / 4; 0: all),
+  // hashed in cells of cell_m: a nearest-neighbour query is exact up to cell_m.
+  IcpTarget(const Cloud& cloud, const std::vector<Eigen::Vector3f>& normals, double cell_m,
+            double spacing_m = -1.0);
+  ~IcpTarget();
+  IcpTarget(IcpTarget&&) noexcept;
+  IcpTarget& operator=(IcpTarget&&) noexcept;
+  IcpTarget(const IcpTarget&) = delete;
+  IcpTarget& operator=(const IcpTarget&) = delete;
+
+  // Nearest target point within max_m of q: index, or -1.
+  [[nodiscard]] int nearest(const Eigen::Vector3f& q, float max_m, float* dist2 = nullptr) const;
+  [[nodiscard]] const Eigen::Vector3f& point(int i) const;
+  [[nodiscard]] const Eigen::Vector3f& normal(int i) const;
+  [[nodiscard]] double cell_m() const;
+  [[nodiscard]] std::size_t size() const;
+
+ private:
+  struct Impl;
+  Impl* impl_;
+};
+
+// Point-to-plane ICP of source onto target from T_init.
+[[nodiscard]] RegistrationResult refine_icp(const Cloud& source, const IcpTarget& target,
+                                            const Eigen::Isometry3d& T_init,
+                                            const IcpOptions& opt = {});
+
+// Inlier RMSE and overlap of source under T against target (nearest neighbours, point to
+// point; build the target with spacing 0 and cell >= inlier_distance_m).
+void measure_alignment(const Cloud& source, const IcpTarget& target, const Eigen::Isometry3d& T,
+                       double inlier_distance_m, RegistrationResult& out);
+
+// The whole pair: planes, ICP, or planes then ICP, with the options' method.
+[[nodiscard]] RegistrationResult register_pair(const Cloud& source, const Cloud& target,
+                                               const std::optional<Eigen::Isometry3d>& prior,
+                                               const RegistrationOptions& opt = {});
+
+// A sequence: pose k = T_first_k, chained pairwise with the previous motion as the prior.
+struct SequenceResult {
+  std::vector<Eigen::Isometry3d> T_first_k;
+  std::vector<RegistrationResult> pairs;  // pairs[k-1]: cloud k onto cloud k-1
+};
+[[nodiscard]] SequenceResult register_sequence(const std::vector<Cloud>& clouds,
+                                               const RegistrationOptions& opt = {});
+
+// Diagnostics of one pair as a JSON object (no trailing newline).
+[[nodiscard]] std::string to_json(const RegistrationResult& r);
+
+// TUM trajectory line: "t tx ty tz qx qy qz qw".
+[[nodiscard]] std::string tum_line(double t_s, const Eigen::Isometry3d& T);
+
+}  // namespace lasercam::ws

@@ -1,0 +1,273 @@
+// Point-to-plane ICP on a voxel hash map of the target: Gauss-Newton on the 6-DoF left
+// perturbation, a robust kernel, a correspondence gate that shrinks with the residuals, and
+// the correspondences and normal equations spread over all cores.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <unordered_map>
+#include <unordered_set>
+
+#include <Eigen/Cholesky>
+
+#include "colour/parallel.hpp"  // the colour stage's parallel loop, shared
+#include "lasercam/ws/registration.hpp"
+#include "registration/voxel_key.hpp"
+
+namespace lasercam::ws {
+
+struct IcpTarget::Impl {
+  float cell = 0.3f;
+  std::vector<Eigen::Vector3f> pts;
+  std::vector<Eigen::Vector3f> nrm;
+  std::unordered_map<detail::VoxelKey, std::pair<std::uint32_t, std::uint32_t>, detail::VoxelKeyHash>
+      cells;  // key -> (first, count) in pts
+};
+
+IcpTarget::IcpTarget(const Cloud& cloud, const std::vector<Eigen::Vector3f>& normals, double cell_m,
+                     double spacing_m)
+    : impl_(new Impl) {
+  impl_->cell = static_cast<float>(cell_m);
+  const double spacing = spacing_m < 0.0 ? cell_m / 4.0 : spacing_m;
+  std::vector<std::uint32_t> keep;
+  keep.reserve(cloud.size());
+  std::unordered_set<detail::VoxelKey, detail::VoxelKeyHash> seen;
+  if (spacing > 0.0) seen.reserve(cloud.size() / 2 + 16);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (!normals.empty() && (i >= normals.size() || normals[i].squaredNorm() < 0.5)) continue;
+    if (spacing > 0.0 && !seen.insert(detail::voxel_key(cloud.xyz[i], static_cast<float>(spacing))).second)
+      continue;
+    keep.push_back(static_cast<std::uint32_t>(i));
+  }
+  std::vector<std::pair<detail::VoxelKey, std::uint32_t>> keyed(keep.size());
+  for (std::size_t k = 0; k < keep.size(); ++k)
+    keyed[k] = {detail::voxel_key(cloud.xyz[keep[k]], impl_->cell), keep[k]};
+  std::sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) {
+    return std::tie(a.first.x, a.first.y, a.first.z) < std::tie(b.first.x, b.first.y, b.first.z);
+  });
+  impl_->pts.reserve(keyed.size());
+  impl_->nrm.reserve(keyed.size());
+  impl_->cells.reserve(keyed.size() / 4 + 16);
+  for (std::size_t k = 0; k < keyed.size(); ++k) {
+    const auto idx = static_cast<std::uint32_t>(impl_->pts.size());
+    impl_->pts.push_back(cloud.xyz[keyed[k].second]);
+    impl_->nrm.push_back(normals.empty() ? Eigen::Vector3f::Zero() : normals[keyed[k].second]);
+    auto [it, inserted] = impl_->cells.try_emplace(keyed[k].first, idx, 0u);
+    ++it->second.second;
+  }
+}
+
+IcpTarget::~IcpTarget() { delete impl_; }
+IcpTarget::IcpTarget(IcpTarget&& o) noexcept : impl_(o.impl_) { o.impl_ = nullptr; }
+IcpTarget& IcpTarget::operator=(IcpTarget&& o) noexcept {
+  if (this != &o) {
+    delete impl_;
+    impl_ = o.impl_;
+    o.impl_ = nullptr;
+  }
+  return *this;
+}
+
+const Eigen::Vector3f& IcpTarget::point(int i) const { return impl_->pts[i]; }
+const Eigen::Vector3f& IcpTarget::normal(int i) const { return impl_->nrm[i]; }
+double IcpTarget::cell_m() const { return impl_->cell; }
+std::size_t IcpTarget::size() const { return impl_->pts.size(); }
+
+int IcpTarget::nearest(const Eigen::Vector3f& q, float max_m, float* dist2) const {
+  const Impl& m = *impl_;
+  const float c = m.cell;
+  max_m = std::min(max_m, c);
+  const Eigen::Vector3f s = q / c;
+  const detail::VoxelKey k{static_cast<std::int32_t>(std::floor(s.x())),
+                           static_cast<std::int32_t>(std::floor(s.y())),
+                           static_cast<std::int32_t>(std::floor(s.z()))};
+  // Only the neighbour cells that a ball of radius max_m around q reaches.
+  int lo[3], hi[3];
+  const float r = max_m / c;
+  const float fr[3] = {s.x() - k.x, s.y() - k.y, s.z() - k.z};
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = fr[a] < r ? -1 : 0;
+    hi[a] = fr[a] > 1.0f - r ? 1 : 0;
+  }
+  float best = max_m * max_m;
+  int bi = -1;
+  for (int dx = lo[0]; dx <= hi[0]; ++dx)
+    for (int dy = lo[1]; dy <= hi[1]; ++dy)
+      for (int dz = lo[2]; dz <= hi[2]; ++dz) {
+        auto it = m.cells.find({k.x + dx, k.y + dy, k.z + dz});
+        if (it == m.cells.end()) continue;
+        const std::uint32_t e = it->second.first + it->second.second;
+        for (std::uint32_t i = it->second.first; i < e; ++i) {
+          const float d2 = (m.pts[i] - q).squaredNorm();
+          if (d2 < best) {
+            best = d2;
+            bi = static_cast<int>(i);
+          }
+        }
+      }
+  if (dist2 != nullptr) *dist2 = best;
+  return bi;
+}
+
+namespace {
+
+// One point per voxel (the first), then an even stride down to max_points.
+std::vector<Eigen::Vector3f> downsample(const Cloud& c, double voxel_m, std::size_t max_points) {
+  std::vector<Eigen::Vector3f> out;
+  std::unordered_set<detail::VoxelKey, detail::VoxelKeyHash> seen;
+  seen.reserve(c.size() / 2 + 16);
+  for (const auto& p : c.xyz) {
+    if (!p.allFinite()) continue;
+    if (voxel_m > 0.0 && !seen.insert(detail::voxel_key(p, static_cast<float>(voxel_m))).second)
+      continue;
+    out.push_back(p);
+  }
+  if (max_points > 0 && out.size() > max_points) {
+    std::vector<Eigen::Vector3f> thin;
+    thin.reserve(max_points);
+    const double step = static_cast<double>(out.size()) / static_cast<double>(max_points);
+    for (std::size_t k = 0; k < max_points; ++k) thin.push_back(out[static_cast<std::size_t>(k * step)]);
+    out.swap(thin);
+  }
+  return out;
+}
+
+Eigen::Matrix3d exp_so3(const Eigen::Vector3d& w) {
+  const double a = w.norm();
+  if (a < 1e-12) return Eigen::Matrix3d::Identity();
+  return Eigen::AngleAxisd(a, w / a).toRotationMatrix();
+}
+
+struct Accum {
+  Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+  double sq = 0.0;       // point-to-plane squared residuals
+  double sq_point = 0.0; // point-to-point squared distances
+  std::size_t n = 0;
+};
+
+}  // namespace
+
+RegistrationResult refine_icp(const Cloud& source, const IcpTarget& target,
+                              const Eigen::Isometry3d& T_init, const IcpOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  RegistrationResult res;
+  res.method = "icp";
+  res.T_target_source = T_init;
+  const std::vector<Eigen::Vector3f> src = downsample(source, opt.source_voxel_m, opt.max_source_points);
+  res.icp_source_points = src.size();
+  if (src.empty() || target.size() == 0) {
+    res.message = "empty source or target";
+    return res;
+  }
+  const int threads = detail::thread_count(opt.threads);
+  Eigen::Isometry3d T = T_init;
+  double gate = target.cell_m();
+  const double floor_gate = std::min(opt.min_correspondence_m, gate);
+  std::vector<Accum> acc(static_cast<std::size_t>(threads));
+  for (int it = 0; it < opt.max_iterations; ++it) {
+    res.iterations = it + 1;
+    for (auto& a : acc) a = Accum{};
+    const Eigen::Matrix3f R = T.linear().cast<float>();
+    const Eigen::Vector3f t = T.translation().cast<float>();
+    const float g = static_cast<float>(gate);
+    // Robust kernel (Geman-McClure-like weight), scale a third of the gate.
+    const double kappa = (gate / 3.0) * (gate / 3.0);
+    detail::parallel_chunks(src.size(), 1024, threads, [&](std::size_t b, std::size_t e, int ti) {
+      Accum& a = acc[static_cast<std::size_t>(ti)];
+      for (std::size_t i = b; i < e; ++i) {
+        const Eigen::Vector3f p = R * src[i] + t;
+        float d2 = 0.0f;
+        const int j = target.nearest(p, g, &d2);
+        if (j < 0) continue;
+        const Eigen::Vector3d n = target.normal(j).cast<double>();
+        const Eigen::Vector3d pd = p.cast<double>();
+        const double r = n.dot(pd - target.point(j).cast<double>());
+        Eigen::Matrix<double, 6, 1> J;
+        J.head<3>() = pd.cross(n);
+        J.tail<3>() = n;
+        const double w = (kappa / (kappa + r * r)) * (kappa / (kappa + r * r));
+        a.H.noalias() += w * J * J.transpose();
+        a.g.noalias() += w * r * J;
+        a.sq += r * r;
+        a.sq_point += d2;
+        ++a.n;
+      }
+    });
+    Accum sum;
+    for (const auto& a : acc) {
+      sum.H += a.H;
+      sum.g += a.g;
+      sum.sq += a.sq;
+      sum.sq_point += a.sq_point;
+      sum.n += a.n;
+    }
+    res.icp_inliers = sum.n;
+    if (sum.n < 12) {
+      res.message = "too few correspondences";
+      res.converged = false;
+      res.T_target_source = T;
+      res.seconds_icp = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      return res;
+    }
+    res.icp_rmse_m = std::sqrt(sum.sq / static_cast<double>(sum.n));
+    // Levenberg damping keeps directions the geometry leaves free (a corridor) in place.
+    Eigen::Matrix<double, 6, 6> H = sum.H;
+    H.diagonal().array() += 1e-6 * std::max(1.0, H.diagonal().maxCoeff());
+    const Eigen::Matrix<double, 6, 1> dx = -H.ldlt().solve(sum.g);
+    Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
+    D.linear() = exp_so3(dx.head<3>());
+    D.translation() = dx.tail<3>();
+    T = D * T;
+    // Gate: shrink towards a few times the point distances, never below the floor.
+    const double rms_point = std::sqrt(sum.sq_point / static_cast<double>(sum.n));
+    const double next_gate = std::clamp(3.0 * rms_point, floor_gate, gate);
+    const bool small = dx.head<3>().norm() < opt.converge_rotation_rad &&
+                       dx.tail<3>().norm() < opt.converge_translation_m;
+    if (small && next_gate >= gate * 0.95) {
+      res.converged = true;
+      break;
+    }
+    gate = next_gate;
+  }
+  if (!res.converged) {
+    res.converged = res.icp_inliers >= 12;  // stopped at the iteration limit but aligned
+    res.message = "iteration limit";
+  } else {
+    res.message = "ok";
+  }
+  res.T_target_source = T;
+  res.seconds_icp = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
+void measure_alignment(const Cloud& source, const IcpTarget& target, const Eigen::Isometry3d& T,
+                       double inlier_distance_m, RegistrationResult& out) {
+  const Eigen::Matrix3f R = T.linear().cast<float>();
+  const Eigen::Vector3f t = T.translation().cast<float>();
+  const float g = static_cast<float>(inlier_distance_m);
+  const int threads = detail::thread_count(0);
+  std::vector<double> sq(static_cast<std::size_t>(threads), 0.0);
+  std::vector<std::size_t> cnt(static_cast<std::size_t>(threads), 0), all(static_cast<std::size_t>(threads), 0);
+  detail::parallel_chunks(source.size(), 4096, threads, [&](std::size_t b, std::size_t e, int ti) {
+    for (std::size_t i = b; i < e; ++i) {
+      if (!source.xyz[i].allFinite()) continue;
+      ++all[ti];
+      float d2 = 0.0f;
+      if (target.nearest(R * source.xyz[i] + t, g, &d2) < 0) continue;
+      sq[ti] += d2;
+      ++cnt[ti];
+    }
+  });
+  double s = 0.0;
+  std::size_t n = 0, a = 0;
+  for (int k = 0; k < threads; ++k) {
+    s += sq[k];
+    n += cnt[k];
+    a += all[k];
+  }
+  out.inlier_distance_m = inlier_distance_m;
+  out.inlier_rmse_m = n > 0 ? std::sqrt(s / static_cast<double>(n)) : 0.0;
+  out.overlap = a > 0 ? static_cast<double>(n) / static_cast<double>(a) : 0.0;
+}
+
+}  // namespace lasercam::ws

@@ -1,0 +1,391 @@
+// Plane-based egomotion (Viejo and Cazorla, IROS 2007): match planar patches between two
+// sweeps under a motion hypothesis, solve the motion in closed form from the matches.
+//
+// Hypotheses, without a prior: every pair of non-parallel source planes and every target pair
+// at the same angle give a rotation (two directions fix it); rotations are ranked by how much
+// source plane area finds a target normal, and for the best few, every triplet of
+// non-parallel planes (normals compatible under the rotation) gives a translation from the
+// three offsets. Each full hypothesis is scored by the area of the planes it matches
+// (normals, offsets and overlapping extents). Where no triplet exists (a corridor: normals in
+// one plane), the pairs give hypotheses with the free direction left at the prior's.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+
+#include "lasercam/ws/registration.hpp"
+
+namespace lasercam::ws {
+namespace {
+
+double deg(double d) { return d * std::numbers::pi / 180.0; }
+
+double angle_between(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b));
+}
+
+// Half-length of a patch's in-plane box along unit direction u.
+double support(const PlanePatch& p, const Eigen::Vector3d& u) {
+  return p.half_major * std::abs(u.dot(p.axis_major)) + p.half_minor * std::abs(u.dot(p.axis_minor));
+}
+
+struct Gates {
+  double cos_angle;
+  double offset_m;
+  double margin_m;
+};
+
+// Compatible: normals, offsets, overlapping extents. Returns a cost in [0, 2], or < 0.
+double match_cost(const PlanePatch& s, const PlanePatch& t, const Gates& g, double angle_gate_rad,
+                  double offset_gate_m) {
+  const double c = s.normal.dot(t.normal);
+  if (c < g.cos_angle) return -1.0;
+  const double dd = std::abs(s.offset - t.offset);
+  if (dd > g.offset_m) return -1.0;
+  Eigen::Vector3d delta = t.centroid - s.centroid;
+  delta -= t.normal * t.normal.dot(delta);
+  const double len = delta.norm();
+  if (len > 1e-9) {
+    const Eigen::Vector3d u = delta / len;
+    if (len > support(s, u) + support(t, u) + g.margin_m) return -1.0;
+  }
+  return std::acos(std::min(1.0, c)) / angle_gate_rad + dd / offset_gate_m;
+}
+
+double pair_weight(const PlanePatch& s, const PlanePatch& t) {
+  return static_cast<double>(std::min(s.point_count, t.point_count));
+}
+
+double score_area(const PlanePatch& s, const PlanePatch& t) {
+  return std::min(s.area_m2(), t.area_m2());
+}
+
+std::vector<PlanePatch> moved(const std::vector<PlanePatch>& src, const Eigen::Isometry3d& T) {
+  std::vector<PlanePatch> out;
+  out.reserve(src.size());
+  for (const auto& p : src) out.push_back(transform_patch(p, T.linear(), T.translation()));
+  return out;
+}
+
+// Best target for each source plane under T; score = matched area.
+std::vector<PlaneMatch> match_all(const std::vector<PlanePatch>& src,
+                                  const std::vector<PlanePatch>& tgt, const Eigen::Isometry3d& T,
+                                  const PlaneMatchOptions& opt, double* score) {
+  const Gates g{std::cos(deg(opt.max_normal_angle_deg)), opt.max_offset_m, opt.overlap_margin_m};
+  const std::vector<PlanePatch> s = moved(src, T);
+  std::vector<PlaneMatch> out;
+  double total = 0.0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    int best = -1;
+    double best_cost = 1e9;
+    for (std::size_t j = 0; j < tgt.size(); ++j) {
+      const double c = match_cost(s[i], tgt[j], g, deg(opt.max_normal_angle_deg), opt.max_offset_m);
+      if (c >= 0.0 && c < best_cost) {
+        best_cost = c;
+        best = static_cast<int>(j);
+      }
+    }
+    if (best < 0) continue;
+    out.push_back({static_cast<int>(i), best, pair_weight(src[i], tgt[best])});
+    total += score_area(src[i], tgt[best]);
+  }
+  if (score != nullptr) *score = total;
+  return out;
+}
+
+// Kabsch on unit normals: R maximising sum w n_t . R n_s.
+Eigen::Matrix3d rotation_from_normals(const std::vector<Eigen::Vector3d>& ns,
+                                      const std::vector<Eigen::Vector3d>& nt,
+                                      const std::vector<double>& w, Eigen::Vector3d* sv) {
+  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+  for (std::size_t k = 0; k < ns.size(); ++k) H.noalias() += w[k] * ns[k] * nt[k].transpose();
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Matrix3d U = svd.matrixU();
+  const Eigen::Matrix3d V = svd.matrixV();
+  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+  D(2, 2) = (V * U.transpose()).determinant() < 0.0 ? -1.0 : 1.0;
+  if (sv != nullptr) *sv = svd.singularValues();
+  return V * D * U.transpose();
+}
+
+// Rotation taking two non-parallel source directions onto two target ones.
+Eigen::Matrix3d rotation_from_pair(const Eigen::Vector3d& s1, const Eigen::Vector3d& s2,
+                                   const Eigen::Vector3d& t1, const Eigen::Vector3d& t2) {
+  return rotation_from_normals({s1, s2, s1.cross(s2).normalized()},
+                               {t1, t2, t1.cross(t2).normalized()}, {1.0, 1.0, 1.0}, nullptr);
+}
+
+struct Hypothesis {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  double score = -1.0;
+};
+
+bool within_bounds(const Eigen::Isometry3d& T, const PlaneMatchOptions& opt) {
+  return Eigen::AngleAxisd(T.linear()).angle() <= deg(opt.max_rotation_deg) + 1e-9 &&
+         T.translation().norm() <= opt.max_translation_m;
+}
+
+}  // namespace
+
+PlaneMotion solve_plane_motion(const std::vector<PlanePatch>& source,
+                               const std::vector<PlanePatch>& target,
+                               const std::vector<PlaneMatch>& matches,
+                               const Eigen::Vector3d& t_fallback, double degenerate_ratio) {
+  PlaneMotion m;
+  if (matches.empty()) {
+    m.T_target_source.translation() = t_fallback;
+    return m;
+  }
+  std::vector<Eigen::Vector3d> ns, nt;
+  std::vector<double> w;
+  for (const auto& mt : matches) {
+    ns.push_back(source[mt.source].normal);
+    nt.push_back(target[mt.target].normal);
+    w.push_back(std::max(mt.weight, 1e-9));
+  }
+  Eigen::Vector3d sv;
+  const Eigen::Matrix3d R = rotation_from_normals(ns, nt, w, &sv);
+  if (sv(1) < degenerate_ratio * sv(0)) {
+    // All normals parallel: the rotation about them is free.
+    Eigen::Vector3d axis = Eigen::Vector3d::Zero();
+    for (std::size_t k = 0; k < nt.size(); ++k) axis += w[k] * nt[k];
+    m.unconstrained_rotation.push_back(axis.normalized());
+  }
+  // Translation: (R n_s) . t = d_t - d_s for every match, least squares.
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  for (std::size_t k = 0; k < matches.size(); ++k) {
+    const Eigen::Vector3d n = (R * ns[k] + nt[k]).normalized();
+    const double r = target[matches[k].target].offset - source[matches[k].source].offset;
+    A.noalias() += w[k] * n * n.transpose();
+    b += w[k] * r * n;
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(A);
+  const Eigen::Vector3d lam = es.eigenvalues();  // ascending
+  const double lmax = std::max(lam(2), 1e-300);
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+  for (int i = 0; i < 3; ++i) {
+    const Eigen::Vector3d q = es.eigenvectors().col(i);
+    if (lam(i) >= degenerate_ratio * lmax && lam(i) > 0.0) {
+      t += q * (q.dot(b) / lam(i));
+    } else {
+      t += q * q.dot(t_fallback);
+      m.unconstrained_translation.push_back(q);
+    }
+  }
+  m.translation_eigenvalues = lam / lmax;
+  m.T_target_source.linear() = R;
+  m.T_target_source.translation() = t;
+  return m;
+}
+
+RegistrationResult register_planes(const std::vector<PlanePatch>& source,
+                                   const std::vector<PlanePatch>& target,
+                                   const std::optional<Eigen::Isometry3d>& prior,
+                                   const PlaneMatchOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  RegistrationResult res;
+  res.method = "planes";
+  res.planes_source = source.size();
+  res.planes_target = target.size();
+  if (source.empty() || target.empty()) {
+    res.message = "no planes in one of the clouds";
+    if (prior) res.T_target_source = *prior;
+    return res;
+  }
+  double source_area = 0.0, target_area = 0.0;
+  for (const auto& p : source) source_area += p.area_m2();
+  for (const auto& p : target) target_area += p.area_m2();
+  const Eigen::Vector3d t_prior = prior ? Eigen::Vector3d(prior->translation()) : Eigen::Vector3d::Zero();
+
+  Hypothesis best;
+  // 1. The prior, when it explains the planes well, is the answer's start.
+  if (prior) {
+    double score = 0.0;
+    (void)match_all(source, target, *prior, opt, &score);
+    best = {*prior, score};
+    res.used_prior = score >= 0.5 * std::min(source_area, target_area);
+  }
+
+  if (!res.used_prior) {
+    // The largest planes (by area) make the hypotheses; every plane scores them.
+    auto top = [&](const std::vector<PlanePatch>& v) {
+      std::vector<int> idx(v.size());
+      for (std::size_t i = 0; i < v.size(); ++i) idx[i] = static_cast<int>(i);
+      std::stable_sort(idx.begin(), idx.end(),
+                       [&](int x, int y) { return v[x].area_m2() > v[y].area_m2(); });
+      if (idx.size() > opt.max_planes) idx.resize(opt.max_planes);
+      return idx;
+    };
+    const std::vector<int> ts = top(source);
+    const std::vector<int> tt = top(target);
+    const std::size_t ms = ts.size();
+    const std::size_t mt = tt.size();
+    const double tol = deg(opt.triplet_angle_tol_deg);
+    const double min_pair = deg(opt.min_pair_angle_deg);
+    const double max_rot = deg(opt.max_rotation_deg);
+    const double cmax = std::cos(deg(opt.max_normal_angle_deg));
+    const Gates gates{cmax, opt.max_offset_m, opt.overlap_margin_m};
+    Eigen::MatrixXd as(ms, ms), at(mt, mt);
+    for (std::size_t i = 0; i < ms; ++i)
+      for (std::size_t j = 0; j < ms; ++j)
+        as(i, j) = angle_between(source[ts[i]].normal, source[ts[j]].normal);
+    for (std::size_t i = 0; i < mt; ++i)
+      for (std::size_t j = 0; j < mt; ++j)
+        at(i, j) = angle_between(target[tt[i]].normal, target[tt[j]].normal);
+    auto non_parallel = [&](double a) { return a >= min_pair && a <= std::numbers::pi - min_pair; };
+
+    // 2. Rotations from consistent pairs, ranked by the area whose normals they match.
+    struct RotCand {
+      Eigen::Matrix3d R;
+      double score;
+    };
+    std::vector<RotCand> rots;
+    auto rotation_score = [&](const Eigen::Matrix3d& R) {
+      double s = 0.0;
+      for (const auto& p : source) {
+        const Eigen::Vector3d n = R * p.normal;
+        double bestc = 0.0;
+        for (const auto& q : target)
+          if (n.dot(q.normal) >= cmax) bestc = std::max(bestc, score_area(p, q));
+        s += bestc;
+      }
+      return s;
+    };
+    // Symmetric scenes (a box room, a corridor) match equally under their symmetries; a
+    // small bias prefers the smaller rotation among equals (robots turn little between sweeps).
+    auto small_motion_bias = [](const Eigen::Matrix3d& R) {
+      return 1.0 - 0.05 * Eigen::AngleAxisd(R).angle() / std::numbers::pi;
+    };
+    if (prior) rots.push_back({prior->linear(), rotation_score(prior->linear())});
+    for (std::size_t i = 0; i < ms; ++i)
+      for (std::size_t j = i + 1; j < ms; ++j) {
+        if (!non_parallel(as(i, j))) continue;
+        const Eigen::Vector3d& si = source[ts[i]].normal;
+        const Eigen::Vector3d& sj = source[ts[j]].normal;
+        for (std::size_t a = 0; a < mt; ++a) {
+          if (angle_between(si, target[tt[a]].normal) > max_rot + tol) continue;
+          for (std::size_t b = 0; b < mt; ++b) {
+            if (a == b || std::abs(at(a, b) - as(i, j)) > tol) continue;
+            if (angle_between(sj, target[tt[b]].normal) > max_rot + tol) continue;
+            const Eigen::Matrix3d R =
+                rotation_from_pair(si, sj, target[tt[a]].normal, target[tt[b]].normal);
+            if (Eigen::AngleAxisd(R).angle() > max_rot + tol) continue;
+            bool dup = false;
+            for (const auto& rc : rots)
+              if ((rc.R - R).squaredNorm() < 2.0 * tol * tol) {  // ||R1 - R2||_F ~ sqrt2 angle
+                dup = true;
+                break;
+              }
+            if (!dup) rots.push_back({R, rotation_score(R) * small_motion_bias(R)});
+          }
+        }
+      }
+    std::sort(rots.begin(), rots.end(), [](const auto& x, const auto& y) { return x.score > y.score; });
+    if (rots.size() > 12) rots.resize(12);
+
+    // 3. Per rotation: triplets (pairs, in a corridor) of the largest planes give
+    // translations; each is scored by the area it matches among all planes.
+    for (const auto& rc : rots) {
+      std::vector<std::vector<int>> cand(source.size());
+      for (std::size_t i = 0; i < source.size(); ++i) {
+        const Eigen::Vector3d n = rc.R * source[i].normal;
+        for (std::size_t a = 0; a < target.size(); ++a)
+          if (n.dot(target[a].normal) >= cmax) cand[i].push_back(static_cast<int>(a));
+      }
+      auto consider = [&](const std::vector<PlaneMatch>& m) {
+        if (res.hypotheses >= opt.max_hypotheses) return;
+        ++res.hypotheses;
+        const PlaneMotion pm = solve_plane_motion(source, target, m, t_prior, opt.degenerate_ratio);
+        const Eigen::Isometry3d& T = pm.T_target_source;
+        if (!within_bounds(T, opt)) return;
+        double score = 0.0;
+        for (std::size_t i = 0; i < source.size(); ++i) {
+          if (cand[i].empty()) continue;
+          const PlanePatch s = transform_patch(source[i], T.linear(), T.translation());
+          double bs = 0.0;
+          for (int a : cand[i])
+            if (match_cost(s, target[a], gates, deg(opt.max_normal_angle_deg), opt.max_offset_m) >= 0.0)
+              bs = std::max(bs, score_area(source[i], target[a]));
+          score += bs;
+        }
+        score *= small_motion_bias(T.linear());
+        if (score > best.score) best = {T, score};
+      };
+      bool any_triplet = false;
+      for (std::size_t i = 0; i < ms; ++i) {
+        const int si = ts[i];
+        if (cand[si].empty()) continue;
+        for (std::size_t j = i + 1; j < ms; ++j) {
+          const int sj = ts[j];
+          if (cand[sj].empty() || !non_parallel(as(i, j))) continue;
+          const Eigen::Vector3d axis = source[si].normal.cross(source[sj].normal).normalized();
+          for (std::size_t k = j + 1; k < ms; ++k) {
+            const int sk = ts[k];
+            if (cand[sk].empty() || std::abs(source[sk].normal.dot(axis)) < std::sin(min_pair))
+              continue;
+            any_triplet = true;
+            for (int a : cand[si])
+              for (int b : cand[sj])
+                for (int c : cand[sk]) consider({{si, a, 1.0}, {sj, b, 1.0}, {sk, c, 1.0}});
+          }
+        }
+      }
+      if (!any_triplet) {
+        for (std::size_t i = 0; i < ms; ++i)
+          for (std::size_t j = i + 1; j < ms; ++j) {
+            if (!non_parallel(as(i, j))) continue;
+            for (int a : cand[ts[i]])
+              for (int b : cand[ts[j]]) consider({{ts[i], a, 1.0}, {ts[j], b, 1.0}});
+          }
+      }
+    }
+  }
+
+  if (best.score <= 0.0) {
+    res.message = "no motion hypothesis matched the planes";
+    if (prior) res.T_target_source = *prior;
+    res.seconds_planes = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return res;
+  }
+
+  // 4. Refine: re-match every plane under the estimate and solve with all matches.
+  Eigen::Isometry3d T = best.T;
+  PlaneMotion pm;
+  std::vector<PlaneMatch> matches;
+  for (int round = 0; round < std::max(1, opt.refine_rounds); ++round) {
+    matches = match_all(source, target, T, opt, nullptr);
+    if (matches.empty()) break;
+    pm = solve_plane_motion(source, target, matches, T.translation(), opt.degenerate_ratio);
+    T = pm.T_target_source;
+  }
+  matches = match_all(source, target, T, opt, nullptr);
+  res.T_target_source = T;
+  res.matches = matches;
+  res.planes_matched = matches.size();
+  res.unconstrained_translation = pm.unconstrained_translation;
+  res.unconstrained_rotation = pm.unconstrained_rotation;
+  res.translation_eigenvalues = pm.translation_eigenvalues;
+  res.degenerate = !pm.unconstrained_translation.empty() || !pm.unconstrained_rotation.empty();
+  double sa = 0.0, so = 0.0;
+  for (const auto& m : matches) {
+    const PlanePatch s = transform_patch(source[m.source], T.linear(), T.translation());
+    const double a = angle_between(s.normal, target[m.target].normal);
+    sa += a * a;
+    so += (s.offset - target[m.target].offset) * (s.offset - target[m.target].offset);
+  }
+  if (!matches.empty()) {
+    res.plane_rms_angle_deg = std::sqrt(sa / matches.size()) * 180.0 / std::numbers::pi;
+    res.plane_rms_offset_m = std::sqrt(so / matches.size());
+  }
+  res.converged = matches.size() >= 3 && pm.unconstrained_rotation.empty();
+  res.message = res.converged ? (res.degenerate ? "planes leave a direction unconstrained" : "ok")
+                              : "too few matched planes";
+  res.seconds_planes = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
+}  // namespace lasercam::ws

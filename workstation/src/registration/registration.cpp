@@ -1,0 +1,220 @@
+// Pairs and sequences: planes, ICP (coarse then fine), or planes then fine ICP; diagnostics.
+#include "lasercam/ws/registration.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+
+namespace lasercam::ws {
+
+const char* method_name(RegistrationMethod m) {
+  switch (m) {
+    case RegistrationMethod::kPlanes: return "planes";
+    case RegistrationMethod::kIcp: return "icp";
+    case RegistrationMethod::kPlanesIcp: return "planes+icp";
+  }
+  return "?";
+}
+
+std::optional<RegistrationMethod> parse_method(const std::string& s) {
+  if (s == "planes") return RegistrationMethod::kPlanes;
+  if (s == "icp") return RegistrationMethod::kIcp;
+  if (s == "planes+icp") return RegistrationMethod::kPlanesIcp;
+  return std::nullopt;
+}
+
+namespace {
+
+// A cloud with what registration derives from it, computed once and on demand (a sweep is
+// the source of one pair and the target of the next).
+class Prepared {
+ public:
+  Prepared(const Cloud& c, const RegistrationOptions& o) : cloud_(c), opt_(o) {}
+
+  const Cloud& cloud() const { return cloud_; }
+  const PlaneExtraction& planes() {
+    if (!planes_) planes_ = std::make_unique<PlaneExtraction>(extract_planes(cloud_, opt_.planes));
+    return *planes_;
+  }
+  const std::vector<Eigen::Vector3f>& normals() {
+    if (planes_) return planes_->normals;
+    if (normals_.empty()) normals_ = estimate_normals(cloud_, opt_.planes);
+    return normals_;
+  }
+  const IcpTarget& fine() {
+    if (!fine_) fine_ = std::make_unique<IcpTarget>(cloud_, normals(), opt_.icp.cell_m, opt_.icp.target_spacing_m);
+    return *fine_;
+  }
+  const IcpTarget& coarse() {
+    if (!coarse_) coarse_ = std::make_unique<IcpTarget>(cloud_, normals(), opt_.coarse_cell_m);
+    return *coarse_;
+  }
+  const IcpTarget& exact() {
+    if (!exact_)
+      exact_ = std::make_unique<IcpTarget>(cloud_, std::vector<Eigen::Vector3f>{},
+                                           opt_.inlier_distance_m, 0.0);
+    return *exact_;
+  }
+
+ private:
+  const Cloud& cloud_;
+  const RegistrationOptions& opt_;
+  std::unique_ptr<PlaneExtraction> planes_;
+  std::vector<Eigen::Vector3f> normals_;
+  std::unique_ptr<IcpTarget> fine_, coarse_, exact_;
+};
+
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+RegistrationResult register_prepared(Prepared& src, Prepared& tgt,
+                                     const std::optional<Eigen::Isometry3d>& prior,
+                                     const RegistrationOptions& opt) {
+  RegistrationResult r;
+  Eigen::Isometry3d init = prior.value_or(Eigen::Isometry3d::Identity());
+  const bool use_planes = opt.method != RegistrationMethod::kIcp;
+  const bool use_icp = opt.method != RegistrationMethod::kPlanes;
+  if (use_planes) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto& ps = src.planes().patches;
+    const auto& pt = tgt.planes().patches;
+    const double extract_s = since(t0);
+    r = register_planes(ps, pt, prior, opt.match);
+    r.seconds_planes += extract_s;
+    if (r.converged) init = r.T_target_source;
+  }
+  r.method = method_name(opt.method);
+  if (use_icp) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const bool coarse = opt.method == RegistrationMethod::kIcp || !r.converged || r.degenerate;
+    Eigen::Isometry3d T = init;
+    int iterations = 0;
+    if (coarse) {
+      IcpOptions co = opt.icp;
+      co.source_voxel_m = std::max(opt.icp.source_voxel_m, opt.coarse_cell_m / 5.0);
+      co.min_correspondence_m = std::max(opt.icp.cell_m, opt.icp.min_correspondence_m);
+      const RegistrationResult rc = refine_icp(src.cloud(), tgt.coarse(), T, co);
+      iterations += rc.iterations;
+      if (rc.icp_inliers >= 12) T = rc.T_target_source;
+    }
+    const RegistrationResult rf = refine_icp(src.cloud(), tgt.fine(), T, opt.icp);
+    iterations += rf.iterations;
+    r.T_target_source = rf.T_target_source;
+    r.iterations = iterations;
+    r.icp_source_points = rf.icp_source_points;
+    r.icp_inliers = rf.icp_inliers;
+    r.icp_rmse_m = rf.icp_rmse_m;
+    r.converged = rf.converged;
+    r.message = use_planes ? (r.message + "; icp: " + rf.message) : rf.message;
+    r.seconds_icp = since(t0);
+  }
+  measure_alignment(src.cloud(), tgt.exact(), r.T_target_source, opt.inlier_distance_m, r);
+  return r;
+}
+
+void put(std::ostringstream& o, const char* key, double v, bool comma = true) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.9g", std::isfinite(v) ? v : 0.0);
+  o << '"' << key << "\":" << buf << (comma ? "," : "");
+}
+
+void put_vec(std::ostringstream& o, const Eigen::Vector3d& v) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "[%.6g,%.6g,%.6g]", v.x(), v.y(), v.z());
+  o << buf;
+}
+
+std::string escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    if (static_cast<unsigned char>(c) < 0x20) continue;
+    out += c;
+  }
+  return out;
+}
+
+}  // namespace
+
+RegistrationResult register_pair(const Cloud& source, const Cloud& target,
+                                 const std::optional<Eigen::Isometry3d>& prior,
+                                 const RegistrationOptions& opt) {
+  Prepared s(source, opt), t(target, opt);
+  return register_prepared(s, t, prior, opt);
+}
+
+SequenceResult register_sequence(const std::vector<Cloud>& clouds, const RegistrationOptions& opt) {
+  SequenceResult out;
+  if (clouds.empty()) return out;
+  out.T_first_k.push_back(Eigen::Isometry3d::Identity());
+  std::unique_ptr<Prepared> prev = std::make_unique<Prepared>(clouds[0], opt);
+  std::optional<Eigen::Isometry3d> prior;  // the previous motion (none for the first pair)
+  for (std::size_t k = 1; k < clouds.size(); ++k) {
+    auto cur = std::make_unique<Prepared>(clouds[k], opt);
+    RegistrationResult r = register_prepared(*cur, *prev, prior, opt);
+    out.T_first_k.push_back(out.T_first_k.back() * r.T_target_source);
+    prior = r.converged ? std::optional<Eigen::Isometry3d>(r.T_target_source) : std::nullopt;
+    out.pairs.push_back(std::move(r));
+    prev = std::move(cur);
+  }
+  return out;
+}
+
+std::string to_json(const RegistrationResult& r) {
+  std::ostringstream o;
+  o << "{\"method\":\"" << escape(r.method) << "\",\"converged\":" << (r.converged ? "true" : "false")
+    << ",\"message\":\"" << escape(r.message) << "\",";
+  const Eigen::Matrix4d M = r.T_target_source.matrix();
+  o << "\"T_target_source\":[";
+  for (int i = 0; i < 16; ++i) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.9g", M(i / 4, i % 4));
+    o << buf << (i < 15 ? "," : "");
+  }
+  o << "],";
+  put(o, "planes_source", static_cast<double>(r.planes_source));
+  put(o, "planes_target", static_cast<double>(r.planes_target));
+  put(o, "planes_matched", static_cast<double>(r.planes_matched));
+  put(o, "hypotheses", static_cast<double>(r.hypotheses));
+  o << "\"used_prior\":" << (r.used_prior ? "true" : "false") << ",";
+  put(o, "plane_rms_angle_deg", r.plane_rms_angle_deg);
+  put(o, "plane_rms_offset_m", r.plane_rms_offset_m);
+  o << "\"degenerate\":" << (r.degenerate ? "true" : "false") << ",\"unconstrained_translation\":[";
+  for (std::size_t i = 0; i < r.unconstrained_translation.size(); ++i) {
+    if (i) o << ",";
+    put_vec(o, r.unconstrained_translation[i]);
+  }
+  o << "],\"unconstrained_rotation\":[";
+  for (std::size_t i = 0; i < r.unconstrained_rotation.size(); ++i) {
+    if (i) o << ",";
+    put_vec(o, r.unconstrained_rotation[i]);
+  }
+  o << "],\"translation_eigenvalues\":";
+  put_vec(o, r.translation_eigenvalues);
+  o << ",";
+  put(o, "iterations", r.iterations);
+  put(o, "icp_source_points", static_cast<double>(r.icp_source_points));
+  put(o, "icp_inliers", static_cast<double>(r.icp_inliers));
+  put(o, "icp_rmse_m", r.icp_rmse_m);
+  put(o, "inlier_distance_m", r.inlier_distance_m);
+  put(o, "inlier_rmse_m", r.inlier_rmse_m);
+  put(o, "overlap", r.overlap);
+  put(o, "seconds_planes", r.seconds_planes);
+  put(o, "seconds_icp", r.seconds_icp, false);
+  o << "}";
+  return o.str();
+}
+
+std::string tum_line(double t_s, const Eigen::Isometry3d& T) {
+  const Eigen::Quaterniond q(T.linear());
+  const Eigen::Vector3d p = T.translation();
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%.6f %.9f %.9f %.9f %.9f %.9f %.9f %.9f", t_s, p.x(), p.y(), p.z(),
+                q.x(), q.y(), q.z(), q.w());
+  return buf;
+}
+
+}  // namespace lasercam::ws
