@@ -1,0 +1,42 @@
+// Ground truth files (--truth DIR; docs/simulator.md): rig.yaml (OpenCV FileStorage),
+// poses.tum, scans.csv, sweeps.csv. Times are utime on a DaemonClock (monotonic + offset).
+#pragma once
+
+#include <cstdio>
+#include <string>
+
+#include "lasercam/clock.hpp"
+#include "lasercam/result.hpp"
+#include "lasercam/sim/scene.hpp"
+#include "lasercam/sim/sick_emulator.hpp"
+#include "lasercam/sim/world.hpp"
+
+namespace lasercam::sim {
+
+// rig.yaml alone (also written by the render mode).
+Result<void> write_rig_yaml(const std::string& path, const Scene& scene);
+
+class TruthWriter {
+ public:
+  TruthWriter() = default;
+  TruthWriter(const TruthWriter&) = delete;
+  TruthWriter& operator=(const TruthWriter&) = delete;
+  ~TruthWriter();
+
+  Result<void> open(const std::string& dir, const Scene& scene, const DaemonClock& clock);
+  void scan(const ScanTruth& s);
+  // Writes the sweeps that have ended by t.
+  void sweeps(const World& world, double t);
+  void flush();
+
+ private:
+  [[nodiscard]] Utime utime(double t) const;
+  const Scene* scene_ = nullptr;
+  DaemonClock clock_{0};
+  std::FILE* scans_ = nullptr;
+  std::FILE* sweeps_ = nullptr;
+  std::FILE* poses_ = nullptr;
+  std::size_t written_ = 0;
+};
+
+}  // namespace lasercam::sim

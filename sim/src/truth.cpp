@@ -1,0 +1,100 @@
+#include "lasercam/sim/truth.hpp"
+
+#include <cmath>
+#include <filesystem>
+
+#include <opencv2/core.hpp>
+
+namespace lasercam::sim {
+namespace {
+cv::Mat mat4(const Isometry& T) {
+  cv::Mat m(4, 4, CV_64F);
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) m.at<double>(r, c) = T.matrix()(r, c);
+  }
+  return m;
+}
+}  // namespace
+
+Result<void> write_rig_yaml(const std::string& path, const Scene& s) {
+  try {
+    cv::FileStorage fs(path, cv::FileStorage::WRITE);
+    if (!fs.isOpened()) return fail(path, ": cannot write");
+    const CameraModel& c = s.camera;
+    cv::Mat K = (cv::Mat_<double>(3, 3) << c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
+    cv::Mat D(1, 5, CV_64F);
+    for (int i = 0; i < 5; ++i) D.at<double>(0, i) = c.distortion[static_cast<std::size_t>(i)];
+    fs << "camera_matrix" << K;
+    fs << "distortion_coefficients" << D;
+    fs << "image_width" << c.width;
+    fs << "image_height" << c.height;
+    fs << "T_camera_arm" << mat4(c.T_camera_arm);
+    fs << "T_arm_laser" << mat4(s.rig.T_arm_laser);
+    cv::Mat axis = (cv::Mat_<double>(3, 1) << s.rig.tilt_axis.x(), s.rig.tilt_axis.y(),
+                    s.rig.tilt_axis.z());
+    fs << "tilt_axis" << axis;
+    fs.release();
+  } catch (const cv::Exception& e) {
+    return fail(path, ": ", e.what());
+  }
+  return ok();
+}
+
+TruthWriter::~TruthWriter() {
+  for (std::FILE* f : {scans_, sweeps_, poses_}) {
+    if (f) std::fclose(f);
+  }
+}
+
+Utime TruthWriter::utime(double t) const {
+  return clock_.from_monotonic_us(static_cast<std::int64_t>(std::llround(t * 1e6)));
+}
+
+Result<void> TruthWriter::open(const std::string& dir, const Scene& scene, const DaemonClock& clock) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return fail(dir, ": ", ec.message());
+  scene_ = &scene;
+  clock_ = clock;
+  if (auto r = write_rig_yaml(dir + "/rig.yaml", scene); !r) return r;
+  scans_ = std::fopen((dir + "/scans.csv").c_str(), "w");
+  sweeps_ = std::fopen((dir + "/sweeps.csv").c_str(), "w");
+  poses_ = std::fopen((dir + "/poses.tum").c_str(), "w");
+  if (!scans_ || !sweeps_ || !poses_) return fail(dir, ": cannot create the truth files");
+  std::fprintf(scans_, "utime_first_beam,tilt_mid_rad,sweep\n");
+  std::fprintf(sweeps_, "sweep,start_utime,end_utime,start_tilt_rad,end_tilt_rad,pose\n");
+  std::fprintf(poses_, "# sweep start (s, daemon clock) tx ty tz qx qy qz qw: base in the first sweep's base frame\n");
+  return ok();
+}
+
+void TruthWriter::scan(const ScanTruth& s) {
+  if (!scans_) return;
+  std::fprintf(scans_, "%lld,%.9f,%d\n", static_cast<long long>(utime(s.first_beam_time)),
+               s.tilt_mid, s.sweep);
+}
+
+void TruthWriter::sweeps(const World& world, double t) {
+  if (!sweeps_) return;
+  const auto& all = world.sweeps();
+  while (written_ < all.size() && all[written_].end <= t) {
+    const SweepRecord& s = all[written_];
+    std::fprintf(sweeps_, "%d,%lld,%lld,%.9f,%.9f,%d\n", s.index,
+                 static_cast<long long>(utime(s.start)), static_cast<long long>(utime(s.end)),
+                 s.start_tilt, s.end_tilt, s.pose);
+    const Isometry T = scene_->pose(0).T_world_base.inverse() * scene_->pose(s.pose).T_world_base;
+    const Eigen::Quaterniond q(T.linear());
+    const Eigen::Vector3d p = T.translation();
+    std::fprintf(poses_, "%.6f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n",
+                 static_cast<double>(utime(s.start)) * 1e-6, p.x(), p.y(), p.z(), q.x(), q.y(),
+                 q.z(), q.w());
+    ++written_;
+  }
+}
+
+void TruthWriter::flush() {
+  for (std::FILE* f : {scans_, sweeps_, poses_}) {
+    if (f) std::fflush(f);
+  }
+}
+
+}  // namespace lasercam::sim
