@@ -68,6 +68,9 @@ if [ -z "$kernel" ]; then
 fi
 for p in "${programs[@]}"; do [ -x "$p" ] || { echo "run_vm_test.sh: $p is not an executable" >&2; exit 1; }; done
 
+case "$(cd "$(dirname "$work")" 2>/dev/null && pwd)/$(basename "$work")" in
+  / | /. | "$HOME" | //*) echo "run_vm_test.sh: refusing to use $work as the work directory" >&2; exit 2 ;;
+esac
 rm -rf "$work"
 mkdir -p "$work/root"/{bin,dev,proc,sys,tmp,lib/modules}
 root="$work/root"
