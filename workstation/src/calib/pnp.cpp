@@ -1,0 +1,344 @@
+// The full method: 3D reflector centroids to 2D blob centroids, correspondences by a robust
+// search over assignments (P3P hypotheses from triples, scored over every capture), then PnP
+// refined by nonlinear least squares over all captures together, with held-out errors.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "cv_util.hpp"
+#include "matching.hpp"
+
+namespace lasercam::ws::calib {
+namespace {
+
+struct View {
+  std::vector<Eigen::Vector3d> P;   // reflector centroids, arm frame
+  std::vector<Eigen::Vector2d> px;  // blob centroids, distorted pixels
+  std::vector<Eigen::Vector2d> n;   // blob centroids, undistorted normalised
+};
+
+struct Match {
+  int capture = 0;
+  int i = 0;  // reflector
+  int j = 0;  // blob
+};
+
+Isometry from_rt(const cv::Mat& rvec, const cv::Mat& tvec) {
+  cv::Mat R;
+  cv::Rodrigues(rvec, R);
+  Eigen::Matrix3d Re;
+  Eigen::Vector3d te;
+  cv::cv2eigen(R, Re);
+  for (int k = 0; k < 3; ++k) te(k) = tvec.at<double>(k);
+  return make_transform(Re, te);
+}
+
+void to_rt(const Isometry& T, cv::Mat& rvec, cv::Mat& tvec) {
+  cv::Mat R;
+  const Eigen::Matrix3d Re = T.linear();
+  cv::eigen2cv(Re, R);
+  cv::Rodrigues(R, rvec);
+  tvec = (cv::Mat_<double>(3, 1) << T.translation().x(), T.translation().y(), T.translation().z());
+}
+
+// Matches of every capture's reflectors to its blobs under pose T (normalised coordinates).
+std::vector<Match> associate(const std::vector<View>& views, const Isometry& T, double tol_n,
+                             double* cost = nullptr) {
+  std::vector<Match> out;
+  double c = 0;
+  for (std::size_t v = 0; v < views.size(); ++v) {
+    std::vector<Eigen::Vector2d> pred(views[v].P.size());
+    std::vector<bool> valid(views[v].P.size(), false);
+    for (std::size_t i = 0; i < views[v].P.size(); ++i) {
+      const Eigen::Vector3d pc = T * views[v].P[i];
+      if (pc.z() > 0.05) {
+        pred[i] = pc.hnormalized();
+        valid[i] = true;
+      }
+    }
+    for (const auto& [i, j] : detail::mutual_nearest(pred, valid, views[v].n, tol_n)) {
+      out.push_back({static_cast<int>(v), i, j});
+      c += (pred[static_cast<std::size_t>(i)] - views[v].n[static_cast<std::size_t>(j)]).norm();
+    }
+  }
+  if (cost) *cost = c;
+  return out;
+}
+
+// PnP (Levenberg-Marquardt on the reprojection error in pixels) from an initial pose.
+Isometry refine(const std::vector<View>& views, const std::vector<Match>& m, const CameraModel& cam,
+                const Isometry& T0) {
+  std::vector<cv::Point3d> obj;
+  std::vector<cv::Point2d> img;
+  for (const Match& k : m) {
+    const auto& P = views[static_cast<std::size_t>(k.capture)].P[static_cast<std::size_t>(k.i)];
+    const auto& q = views[static_cast<std::size_t>(k.capture)].px[static_cast<std::size_t>(k.j)];
+    obj.emplace_back(P.x(), P.y(), P.z());
+    img.emplace_back(q.x(), q.y());
+  }
+  if (obj.size() < 4) return T0;
+  cv::Mat rvec, tvec;
+  to_rt(T0, rvec, tvec);
+  cv::solvePnPRefineLM(obj, img, detail::camera_matrix(cam), detail::distortion(cam), rvec, tvec,
+                       cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-12));
+  return from_rt(rvec, tvec);
+}
+
+// Singular values of the centred point set, descending.
+Eigen::Vector3d spread(const std::vector<Eigen::Vector3d>& pts) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const auto& p : pts) c += p;
+  c /= static_cast<double>(std::max<std::size_t>(pts.size(), 1));
+  Eigen::MatrixXd A(static_cast<Eigen::Index>(pts.size()), 3);
+  for (std::size_t i = 0; i < pts.size(); ++i) A.row(static_cast<Eigen::Index>(i)) = (pts[i] - c).transpose();
+  return Eigen::JacobiSVD<Eigen::MatrixXd>(A).singularValues();
+}
+
+// The robust search: P3P on every triple of reflectors and every ordered triple of blobs of a
+// seed capture; the hypothesis that matches the most targets over all captures wins.
+std::optional<Isometry> search(const std::vector<View>& views, int seed, const Options& opts,
+                               double tol_n, int* best_count) {
+  const View& s = views[static_cast<std::size_t>(seed)];
+  const int nP = std::min<int>(static_cast<int>(s.P.size()), opts.max_targets_per_capture);
+  const int nq = std::min<int>(static_cast<int>(s.n.size()), opts.max_targets_per_capture);
+  int possible = 0;
+  for (const View& v : views) possible += static_cast<int>(std::min(v.P.size(), v.n.size()));
+  std::optional<Isometry> best;
+  int best_n = 0;
+  double best_cost = std::numeric_limits<double>::infinity();
+  const cv::Mat K = cv::Mat::eye(3, 3, CV_64F);
+  for (int a = 0; a < nP; ++a) {
+    for (int b = a + 1; b < nP; ++b) {
+      for (int c = b + 1; c < nP; ++c) {
+        const std::vector<cv::Point3d> obj{{s.P[a].x(), s.P[a].y(), s.P[a].z()},
+                                           {s.P[b].x(), s.P[b].y(), s.P[b].z()},
+                                           {s.P[c].x(), s.P[c].y(), s.P[c].z()}};
+        for (int i = 0; i < nq; ++i) {
+          for (int j = 0; j < nq; ++j) {
+            if (j == i) continue;
+            for (int k = 0; k < nq; ++k) {
+              if (k == i || k == j) continue;
+              const std::vector<cv::Point2d> img{{s.n[i].x(), s.n[i].y()},
+                                                 {s.n[j].x(), s.n[j].y()},
+                                                 {s.n[k].x(), s.n[k].y()}};
+              std::vector<cv::Mat> rvecs, tvecs;
+              int ns = 0;
+              try {
+                ns = cv::solveP3P(obj, img, K, cv::noArray(), rvecs, tvecs, cv::SOLVEPNP_P3P);
+              } catch (const cv::Exception&) {
+                continue;
+              }
+              for (int h = 0; h < ns; ++h) {
+                const Isometry T = from_rt(rvecs[static_cast<std::size_t>(h)], tvecs[static_cast<std::size_t>(h)]);
+                if (!T.matrix().allFinite()) continue;
+                // The camera is mounted on the arm, close to its origin.
+                if ((T.inverse().translation()).norm() > opts.max_baseline_m) continue;
+                double cost = 0;
+                const auto m = associate(views, T, tol_n, &cost);
+                const int n = static_cast<int>(m.size());
+                if (n > best_n || (n == best_n && cost < best_cost)) {
+                  best_n = n;
+                  best_cost = cost;
+                  best = T;
+                }
+              }
+            }
+          }
+        }
+        if (best_n == possible && best_n >= 6) break;  // every target explained
+      }
+    }
+  }
+  *best_count = best_n;
+  return best;
+}
+
+double rms(const std::vector<double>& e) {
+  if (e.empty()) return -1.0;
+  double s = 0;
+  for (double x : e) s += x * x;
+  return std::sqrt(s / static_cast<double>(e.size()));
+}
+
+}  // namespace
+
+Solution calibrate_pnp(const std::vector<Capture>& captures, const CameraModel& camera, const Options& opts) {
+  Solution sol;
+  sol.method = "pnp";
+  std::vector<View> views;
+  int nP_total = 0, nq_total = 0;
+  for (const Capture& cap : captures) {
+    CaptureFindings f;
+    f.label = cap.label;
+    f.reflectors = find_reflectors(cap.cloud_arm, opts.reflectors);
+    f.virtual_image = render_virtual_image(cap.cloud_arm, opts.virtual_image);
+    f.blobs = segment_colour(cap.image, opts.hsv, opts.camera_blobs);
+    View v;
+    for (const Reflector& r : f.reflectors) v.P.push_back(r.centroid);
+    for (const Blob& b : f.blobs) v.px.push_back(b.centroid);
+    v.n = detail::undistort_normalised(camera, v.px);
+    nP_total += static_cast<int>(v.P.size());
+    nq_total += static_cast<int>(v.px.size());
+    views.push_back(std::move(v));
+    sol.captures.push_back(std::move(f));
+  }
+  if (camera.K(0, 0) <= 0 || camera.width <= 0) {
+    sol.failure = Failure::kNoTargets;
+    sol.error = "the pnp method needs the camera intrinsics (--camera camera.yaml)";
+    return sol;
+  }
+  if (nP_total == 0 || nq_total == 0) {
+    sol.failure = Failure::kNoTargets;
+    sol.error = "no targets found: " + std::to_string(nP_total) + " reflector clusters in the sweeps, " +
+                std::to_string(nq_total) + " target blobs in the camera images (check that the "
+                "reflectors are in both views, the HSV thresholds and the reflectivity threshold)";
+    return sol;
+  }
+  const double tol_n = opts.match_tolerance_px / camera.K(0, 0);
+  // Seed captures, the richest first.
+  std::vector<int> seeds;
+  int collinear_captures = 0;
+  for (std::size_t v = 0; v < views.size(); ++v) {
+    if (views[v].P.size() < 3 || views[v].n.size() < 3) continue;
+    const Eigen::Vector3d s = spread(views[v].P);
+    if (s(1) < 0.02 * s(0)) {
+      ++collinear_captures;  // P3P on a line is degenerate
+      continue;
+    }
+    seeds.push_back(static_cast<int>(v));
+  }
+  if (seeds.empty() && collinear_captures > 0) {
+    sol.failure = Failure::kDegenerate;
+    sol.error = "degenerate target layout: the reflectors of every capture lie (nearly) on one line, "
+                "which leaves the rotation about it undetermined; place the targets spread over the "
+                "camera's view, not in a row, at different heights and depths";
+    return sol;
+  }
+  std::sort(seeds.begin(), seeds.end(), [&](int a, int b) {
+    return std::min(views[a].P.size(), views[a].n.size()) > std::min(views[b].P.size(), views[b].n.size());
+  });
+  std::optional<Isometry> T;
+  int found = 0;
+  for (std::size_t k = 0; k < seeds.size() && k < 2 && found < 4; ++k) {
+    int n = 0;
+    auto t = search(views, seeds[k], opts, tol_n, &n);
+    if (t && n > found) {
+      T = t;
+      found = n;
+    }
+  }
+  std::vector<Match> m;
+  if (T) m = associate(views, *T, tol_n);
+  if (!T || m.size() < 4) {
+    sol.failure = Failure::kTooFewMatched;
+    sol.error = "only " + std::to_string(m.size()) + " targets matched between the sweeps (" +
+                std::to_string(nP_total) + " reflectors) and the images (" + std::to_string(nq_total) +
+                " blobs), at least 4 are needed: place 6 or more targets visible to both the laser "
+                "and the camera, spread over the camera's view at different depths";
+    return sol;
+  }
+  std::vector<Eigen::Vector3d> pts;
+  for (const Match& k : m) pts.push_back(views[static_cast<std::size_t>(k.capture)].P[static_cast<std::size_t>(k.i)]);
+  const Eigen::Vector3d sv = spread(pts);
+  if (sv(1) < 0.02 * sv(0) || sv(0) < 1e-6) {
+    sol.failure = Failure::kDegenerate;
+    sol.error = "degenerate target layout: the " + std::to_string(m.size()) +
+                " matched targets lie (nearly) on one line, which leaves the rotation about it "
+                "undetermined; place the targets spread over the camera's view, not in a row, "
+                "at different heights and depths";
+    return sol;
+  }
+  // Refine and re-associate in pixels until the matches settle.
+  Isometry Tr = refine(views, m, camera, *T);
+  for (int iter = 0; iter < 4; ++iter) {
+    auto next = associate(views, Tr, tol_n);
+    if (next.size() < 4) break;
+    const bool same = next.size() == m.size() &&
+                      std::equal(next.begin(), next.end(), m.begin(), [](const Match& a, const Match& b) {
+                        return a.capture == b.capture && a.i == b.i && a.j == b.j;
+                      });
+    m = std::move(next);
+    Tr = refine(views, m, camera, Tr);
+    if (same) break;
+  }
+
+  // Held out: each capture predicted by the pose fitted on the others; with one capture, each
+  // target by the pose fitted on the rest.
+  std::vector<double> heldout(m.size(), -1.0);
+  std::vector<int> caps_used;
+  for (const Match& k : m) {
+    if (std::find(caps_used.begin(), caps_used.end(), k.capture) == caps_used.end()) caps_used.push_back(k.capture);
+  }
+  const bool by_capture = caps_used.size() >= 2;
+  for (std::size_t g = 0; g < (by_capture ? caps_used.size() : m.size()); ++g) {
+    std::vector<Match> train;
+    std::vector<std::size_t> test;
+    for (std::size_t k = 0; k < m.size(); ++k) {
+      const bool out = by_capture ? m[k].capture == caps_used[g] : k == g;
+      if (out) test.push_back(k);
+      else train.push_back(m[k]);
+    }
+    if (train.size() < 4) continue;
+    const Isometry Tk = refine(views, train, camera, Tr);
+    for (std::size_t k : test) {
+      const auto& P = views[static_cast<std::size_t>(m[k].capture)].P[static_cast<std::size_t>(m[k].i)];
+      const auto& q = views[static_cast<std::size_t>(m[k].capture)].px[static_cast<std::size_t>(m[k].j)];
+      const auto p = project(camera, Tk, P);
+      if (p) heldout[k] = (*p - q).norm();
+    }
+  }
+
+  std::vector<double> err, herr;
+  Eigen::Vector2d lo(1e18, 1e18), hi(-1e18, -1e18);
+  for (std::size_t k = 0; k < m.size(); ++k) {
+    Residual r;
+    r.capture = m[k].capture;
+    r.reflector = m[k].i;
+    r.blob = m[k].j;
+    r.point_arm = views[static_cast<std::size_t>(r.capture)].P[static_cast<std::size_t>(r.reflector)];
+    r.observed_px = views[static_cast<std::size_t>(r.capture)].px[static_cast<std::size_t>(r.blob)];
+    r.predicted_px = project(camera, Tr, r.point_arm).value_or(Eigen::Vector2d(-1, -1));
+    r.heldout_px = heldout[k];
+    err.push_back(r.error_px());
+    if (r.heldout_px >= 0) herr.push_back(r.heldout_px);
+    lo = lo.cwiseMin(r.observed_px);
+    hi = hi.cwiseMax(r.observed_px);
+    sol.residuals.push_back(r);
+  }
+  Calibration& cal = sol.calibration;
+  cal.camera = camera;
+  cal.T_camera_arm = Tr;
+  cal.method = "pnp";
+  cal.n_correspondences = static_cast<int>(m.size());
+  cal.rms_px = rms(err);
+  cal.heldout_rms_px = rms(herr);
+
+  // Weak geometry.
+  if (caps_used.size() == 1) {
+    sol.warnings.push_back("one capture only: take 3 or more from different robot poses, so that "
+                           "the held-out error checks the calibration on unseen targets");
+  }
+  if (m.size() < 6) sol.warnings.push_back("few targets (" + std::to_string(m.size()) + " matched): use 6 or more");
+  const Eigen::Vector2d ext = hi - lo;
+  if (ext.x() < 0.4 * camera.width || ext.y() < 0.4 * camera.height) {
+    sol.warnings.push_back("small spread: the matched targets cover " +
+                           std::to_string(static_cast<int>(100 * ext.x() / camera.width)) + "% x " +
+                           std::to_string(static_cast<int>(100 * ext.y() / camera.height)) +
+                           "% of the image; spread them to the edges of the view");
+  }
+  if (sv(1) < 0.1 * sv(0)) sol.warnings.push_back("near-collinear targets: place them off a single line");
+  if (cal.heldout_rms_px < 0) sol.warnings.push_back("no held-out error could be measured (too few targets)");
+  int unmatched = nq_total - static_cast<int>(m.size());
+  if (unmatched > 0) {
+    sol.warnings.push_back(std::to_string(unmatched) + " camera blob(s) matched no reflector "
+                           "(outside the sweep, occluded, or not a target)");
+  }
+  return sol;
+}
+
+}  // namespace lasercam::ws::calib
