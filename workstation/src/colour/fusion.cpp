@@ -7,6 +7,9 @@
 #include <mutex>
 
 #include <Eigen/Dense>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "colour/hash_grid.hpp"
 #include "colour/parallel.hpp"
@@ -17,81 +20,125 @@ namespace {
 // Weights below this count as this, so that a neighbourhood seen only at an image border
 // (weight 0) keeps its plain mean instead of losing its colour.
 constexpr float kMinWeight = 1e-6f;
+// Padding coordinate: its squared distance to any real point is huge but finite.
+constexpr float kFar = 1e18f;
 
-// A point as the fusion loops read it, stored cell by cell: position and premultiplied colour.
-struct Pt {
-  float x, y, z;
-  float w;         // weight (>= kMinWeight) if coloured, 0 if not
-  float wr, wg, wb;
-  float coloured;  // 1 or 0
-};
+using Run = detail::HashGrid::Run;
 
-std::vector<Pt> gather(const Cloud& c, const detail::HashGrid& grid) {
-  const auto& order = grid.order();
-  std::vector<Pt> pts(order.size());
-  const bool has = c.has_colour();
-  for (std::size_t s = 0; s < order.size(); ++s) {
-    const std::uint32_t i = order[s];
-    const Eigen::Vector3f& p = c.xyz[i];
-    Pt& q = pts[s];
-    q.x = p.x();
-    q.y = p.y();
-    q.z = p.z();
-    if (has && c.weight[i] >= 0.0f) {
-      q.w = std::max(c.weight[i], kMinWeight);
-      q.wr = q.w * c.rgb[i].r;
-      q.wg = q.w * c.rgb[i].g;
-      q.wb = q.w * c.rgb[i].b;
-      q.coloured = 1.0f;
-    } else {
-      q = Pt{p.x(), p.y(), p.z(), 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
-    }
+// Points as the fusion loops read them: structure of arrays, premultiplied colour, in the
+// grid's cell order (or gathered from a block of cells, padded to a multiple of 4).
+struct Soa {
+  std::vector<float> x, y, z, w, wr, wg, wb, c;  // c: 1 if coloured, else 0 (and w = 0)
+  std::size_t n = 0;
+
+  void resize(std::size_t m) {
+    for (auto* v : {&x, &y, &z, &w, &wr, &wg, &wb, &c}) v->resize(m);
+    n = m;
   }
-  return pts;
-}
-
-struct Range {
-  std::uint32_t begin, end;
+  // Copies the runs of `src`, then pads with far, colourless points.
+  void gather(const Soa& src, const std::vector<Run>& runs) {
+    std::size_t m = 0;
+    for (const Run& r : runs) m += r.end - r.begin;
+    const std::size_t padded = (m + 3) & ~std::size_t{3};
+    if (x.size() < padded) {
+      for (auto* v : {&x, &y, &z, &w, &wr, &wg, &wb, &c}) v->resize(padded);
+    }
+    std::size_t o = 0;
+    for (const Run& r : runs) {
+      const std::size_t len = r.end - r.begin;
+      auto cp = [&](std::vector<float>& dst, const std::vector<float>& s) {
+        std::copy_n(s.data() + r.begin, len, dst.data() + o);
+      };
+      cp(x, src.x);
+      cp(y, src.y);
+      cp(z, src.z);
+      cp(w, src.w);
+      cp(wr, src.wr);
+      cp(wg, src.wg);
+      cp(wb, src.wb);
+      cp(c, src.c);
+      o += len;
+    }
+    for (; o < padded; ++o) {
+      x[o] = y[o] = z[o] = kFar;
+      w[o] = wr[o] = wg[o] = wb[o] = c[o] = 0.0f;
+    }
+    n = padded;
+  }
 };
 
-// Ranges (in cell-sorted order) of the cells within `ring` cells of cell c.
-void neighbour_ranges(const detail::HashGrid& grid, std::size_t c, int ring,
-                      std::vector<Range>& out) {
-  out.clear();
-  const Eigen::Vector3i& cc = grid.cell_coord(c);
-  for (int dx = -ring; dx <= ring; ++dx) {
-    for (int dy = -ring; dy <= ring; ++dy) {
-      for (int dz = -ring; dz <= ring; ++dz) {
-        const std::uint32_t id = grid.find(cc + Eigen::Vector3i(dx, dy, dz));
-        if (id != detail::HashGrid::kNone) out.push_back({grid.cell_begin(id), grid.cell_end(id)});
+Soa sorted_points(const Cloud& cl, const detail::HashGrid& grid, int threads) {
+  const auto& order = grid.order();
+  Soa s;
+  s.resize(order.size());
+  const bool has = cl.has_colour();
+  detail::parallel_chunks(order.size(), 16384, threads, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t k = b; k < e; ++k) {
+      const std::uint32_t i = order[k];
+      s.x[k] = cl.xyz[i].x();
+      s.y[k] = cl.xyz[i].y();
+      s.z[k] = cl.xyz[i].z();
+      if (has && cl.weight[i] >= 0.0f) {
+        const float w = std::max(cl.weight[i], kMinWeight);
+        s.w[k] = w;
+        s.wr[k] = w * cl.rgb[i].r;
+        s.wg[k] = w * cl.rgb[i].g;
+        s.wb[k] = w * cl.rgb[i].b;
+        s.c[k] = 1.0f;
+      } else {
+        s.w[k] = s.wr[k] = s.wg[k] = s.wb[k] = s.c[k] = 0.0f;
       }
     }
-  }
+  });
+  return s;
 }
 
 struct Sum {
   float w = 0, r = 0, g = 0, b = 0, n = 0;
 };
 
-inline Sum accumulate(const std::vector<Pt>& pts, const std::vector<Range>& ranges, const Pt& q,
-                      float r2) {
+// Sums over the points of L within sqrt(r2) of q (d2 = (dx^2 + dy^2) + dz^2 <= r2).
+inline Sum accumulate(const Soa& L, float qx, float qy, float qz, float r2) {
   Sum s;
-  for (const Range& rg : ranges) {
-    for (std::uint32_t j = rg.begin; j < rg.end; ++j) {
-      const Pt& p = pts[j];
-      const float dx = q.x - p.x;
-      const float dy = q.y - p.y;
-      const float dz = q.z - p.z;
-      const float d2 = dx * dx + dy * dy + dz * dz;
-      if (d2 <= r2) {
-        s.w += p.w;
-        s.r += p.wr;
-        s.g += p.wg;
-        s.b += p.wb;
-        s.n += p.coloured;
-      }
+#if defined(__SSE2__)
+  const __m128 X = _mm_set1_ps(qx), Y = _mm_set1_ps(qy), Z = _mm_set1_ps(qz);
+  const __m128 R2 = _mm_set1_ps(r2);
+  __m128 sw = _mm_setzero_ps(), sr = sw, sg = sw, sb = sw, sn = sw;
+  for (std::size_t j = 0; j < L.n; j += 4) {
+    const __m128 dx = _mm_sub_ps(X, _mm_loadu_ps(L.x.data() + j));
+    const __m128 dy = _mm_sub_ps(Y, _mm_loadu_ps(L.y.data() + j));
+    const __m128 dz = _mm_sub_ps(Z, _mm_loadu_ps(L.z.data() + j));
+    const __m128 d2 =
+        _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
+    const __m128 m = _mm_cmple_ps(d2, R2);
+    sw = _mm_add_ps(sw, _mm_and_ps(m, _mm_loadu_ps(L.w.data() + j)));
+    sr = _mm_add_ps(sr, _mm_and_ps(m, _mm_loadu_ps(L.wr.data() + j)));
+    sg = _mm_add_ps(sg, _mm_and_ps(m, _mm_loadu_ps(L.wg.data() + j)));
+    sb = _mm_add_ps(sb, _mm_and_ps(m, _mm_loadu_ps(L.wb.data() + j)));
+    sn = _mm_add_ps(sn, _mm_and_ps(m, _mm_loadu_ps(L.c.data() + j)));
+  }
+  auto hsum = [](__m128 v) {
+    alignas(16) float a[4];
+    _mm_store_ps(a, v);
+    return (a[0] + a[1]) + (a[2] + a[3]);
+  };
+  s.w = hsum(sw);
+  s.r = hsum(sr);
+  s.g = hsum(sg);
+  s.b = hsum(sb);
+  s.n = hsum(sn);
+#else
+  for (std::size_t j = 0; j < L.n; ++j) {
+    const float dx = qx - L.x[j], dy = qy - L.y[j], dz = qz - L.z[j];
+    if ((dx * dx + dy * dy) + dz * dz <= r2) {
+      s.w += L.w[j];
+      s.r += L.wr[j];
+      s.g += L.wg[j];
+      s.b += L.wb[j];
+      s.n += L.c[j];
     }
   }
+#endif
   return s;
 }
 
@@ -110,41 +157,45 @@ FusedColours fuse_colours(const Cloud& cloud, const FusionOptions& opt, FusionSt
     return out;
   }
   const bool dynamic = opt.min_neighbors > 0 && opt.max_radius_m > opt.radius_m;
-  const float r2 = opt.radius_m * opt.radius_m;
-  const float R2sq = opt.max_radius_m * opt.max_radius_m;
+  // Squared radii rounded from double, as PCL's radius search does.
+  const float r2 = static_cast<float>(static_cast<double>(opt.radius_m) * opt.radius_m);
+  const float R2sq = static_cast<float>(static_cast<double>(opt.max_radius_m) * opt.max_radius_m);
   const int big_ring = dynamic ? static_cast<int>(std::ceil(opt.max_radius_m / opt.radius_m)) : 1;
 
-  const detail::HashGrid grid(cloud.xyz, opt.radius_m);
-  const std::vector<Pt> pts = gather(cloud, grid);
+  const detail::HashGrid grid(cloud.xyz, opt.radius_m, opt.threads);
+  const Soa P = sorted_points(cloud, grid, opt.threads);
   const auto& order = grid.order();
 
   std::atomic<std::size_t> n_grown{0}, n_below{0}, n_out{0};
   std::atomic<std::uint64_t> n_sum{0};
-  detail::parallel_chunks(grid.cells(), 64, opt.threads, [&](std::size_t cb, std::size_t ce, int) {
-    std::vector<Range> ranges, big;
+  detail::parallel_chunks(grid.cells(), 256, opt.threads, [&](std::size_t cb, std::size_t ce, int) {
+    std::vector<Run> runs, big_runs;
+    detail::HashGrid::BlockCursor near(grid, 1);
+    Soa L, B;
     std::vector<float> d2s;
     std::size_t grown = 0, below = 0, produced = 0;
     std::uint64_t sum_n = 0;
     for (std::size_t c = cb; c < ce; ++c) {
-      neighbour_ranges(grid, c, 1, ranges);
+      near.block(c, runs);
+      L.gather(P, runs);
       bool big_ready = false;
       for (std::uint32_t s = grid.cell_begin(c); s < grid.cell_end(c); ++s) {
-        const Pt& q = pts[s];
-        if (!opt.colour_uncoloured && q.coloured == 0.0f) continue;
-        Sum sum = accumulate(pts, ranges, q, r2);
-        if (dynamic && sum.n - q.coloured < static_cast<float>(opt.min_neighbors)) {
+        const float qx = P.x[s], qy = P.y[s], qz = P.z[s], qc = P.c[s];
+        if (!opt.colour_uncoloured && qc == 0.0f) continue;
+        Sum sum = accumulate(L, qx, qy, qz, r2);
+        if (dynamic && sum.n - qc < static_cast<float>(opt.min_neighbors)) {
           // Grow the radius to the K-th coloured neighbour's distance, up to R2.
           if (!big_ready) {
-            neighbour_ranges(grid, c, big_ring, big);
+            grid.block(c, big_ring, big_runs);
+            B.gather(P, big_runs);
             big_ready = true;
           }
           d2s.clear();
-          for (const Range& rg : big) {
+          for (const Run& rg : big_runs) {
             for (std::uint32_t j = rg.begin; j < rg.end; ++j) {
-              const Pt& p = pts[j];
-              if (j == s || p.coloured == 0.0f) continue;
-              const float dx = q.x - p.x, dy = q.y - p.y, dz = q.z - p.z;
-              const float d2 = dx * dx + dy * dy + dz * dz;
+              if (j == s || P.c[j] == 0.0f) continue;
+              const float dx = qx - P.x[j], dy = qy - P.y[j], dz = qz - P.z[j];
+              const float d2 = (dx * dx + dy * dy) + dz * dz;
               if (d2 <= R2sq) d2s.push_back(d2);
             }
           }
@@ -159,7 +210,7 @@ FusedColours fuse_colours(const Cloud& cloud, const FusionOptions& opt, FusionSt
           }
           if (rho2 > r2) {
             ++grown;
-            sum = accumulate(pts, big, q, rho2);
+            sum = accumulate(B, qx, qy, qz, rho2);
           }
         }
         if (sum.n <= 0.0f) continue;
@@ -209,7 +260,7 @@ Cloud fuse(const Cloud& cloud, const FusionOptions& options, FusionStats* stats)
 VoxelFusion fuse_voxels(const Cloud& cloud, float voxel_m, int threads) {
   VoxelFusion out;
   if (cloud.empty() || !(voxel_m > 0.0f)) return out;
-  const detail::HashGrid grid(cloud.xyz, voxel_m);
+  const detail::HashGrid grid(cloud.xyz, voxel_m, threads);
   const std::size_t nv = grid.cells();
   const auto& order = grid.order();
   Cloud& vc = out.cloud;
@@ -220,7 +271,6 @@ VoxelFusion fuse_voxels(const Cloud& cloud, float voxel_m, int threads) {
   out.rgb.assign(nv, Eigen::Vector3f::Zero());
   out.count.assign(nv, 0);
   const bool has = cloud.has_colour();
-  // Cells are numbered in order of their first point, so the output keeps that order.
   detail::parallel_chunks(nv, 256, threads, [&](std::size_t cb, std::size_t ce, int) {
     for (std::size_t c = cb; c < ce; ++c) {
       Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
@@ -261,7 +311,7 @@ CaptureGains estimate_gains(const Cloud& cloud, const GainOptions& opt) {
   res.gain.assign(static_cast<std::size_t>(n_cap), Eigen::Vector3f::Ones());
   res.n_overlap.assign(static_cast<std::size_t>(n_cap), 0);
 
-  const detail::HashGrid grid(cloud.xyz, opt.radius_m);
+  const detail::HashGrid grid(cloud.xyz, opt.radius_m, opt.threads);
   const auto& order = grid.order();
   const float r2 = opt.radius_m * opt.radius_m;
   auto usable = [&](std::uint32_t i) {
@@ -279,19 +329,20 @@ CaptureGains estimate_gains(const Cloud& cloud, const GainOptions& opt) {
   detail::parallel_chunks(grid.cells(), 64, opt.threads, [&](std::size_t cb, std::size_t ce, int) {
     std::vector<double> tN(nn, 0.0);
     std::vector<Eigen::Vector3d> tI(nn, Eigen::Vector3d::Zero()), tJ(nn, Eigen::Vector3d::Zero());
-    std::vector<Range> ranges;
+    std::vector<Run> ranges;
+    detail::HashGrid::BlockCursor near(grid, 1);
     std::vector<Eigen::Vector3d> local_sum(static_cast<std::size_t>(n_cap));
     std::vector<int> local_n(static_cast<std::size_t>(n_cap), 0);
     std::vector<int> touched;
     for (std::size_t c = cb; c < ce; ++c) {
-      neighbour_ranges(grid, c, 1, ranges);
+      near.block(c, ranges);
       for (std::uint32_t s = grid.cell_begin(c); s < grid.cell_end(c); ++s) {
         const std::uint32_t i = order[s];
         if (!usable(i)) continue;
         const int a = cloud.capture[i];
         const Eigen::Vector3f& q = cloud.xyz[i];
         touched.clear();
-        for (const Range& rg : ranges) {
+        for (const Run& rg : ranges) {
           for (std::uint32_t t = rg.begin; t < rg.end; ++t) {
             const std::uint32_t j = order[t];
             const int b = cloud.capture[j];

@@ -57,7 +57,7 @@ struct VoxelFusion {
   std::vector<Eigen::Vector3f> rgb;    // fused colours before rounding
   std::vector<std::uint32_t> count;    // points in the voxel
 };
-// Voxel index = floor(p / voxel_m) per axis; output in order of each voxel's first point.
+// Voxel index = floor(p / voxel_m) per axis; output ordered by voxel index (x, then y, then z).
 [[nodiscard]] VoxelFusion fuse_voxels(const Cloud& cloud, float voxel_m, int threads = 0);
 
 // Gain compensation (Brown & Lowe's, per capture and per colour channel): for points that
