@@ -192,6 +192,10 @@ sick::Telegram SickEmulator::build_scan(std::int64_t i) {
   truth.nbeams = g.nbeams;
   truth.true_range_m.resize(static_cast<std::size_t>(g.nbeams));
   truth.beam_time.resize(static_cast<std::size_t>(g.nbeams));
+  truth.mixed.resize(static_cast<std::size_t>(g.nbeams));
+  truth.reflect.resize(static_cast<std::size_t>(g.nbeams));
+  truth.measuring_mode = mode;
+  truth.units_mm = mm;
   std::vector<std::uint16_t> values(static_cast<std::size_t>(g.nbeams));
   (void)bits;
   for (int j = 0; j < g.nbeams; ++j) {
@@ -199,6 +203,7 @@ sick::Telegram SickEmulator::build_scan(std::int64_t i) {
     const BeamSample b = world_.cast_beam(tj, g.angle_rad(j), max_range, rng_);
     truth.true_range_m[static_cast<std::size_t>(j)] = b.true_range_m;
     truth.beam_time[static_cast<std::size_t>(j)] = tj;
+    truth.mixed[static_cast<std::size_t>(j)] = b.mixed ? 1 : 0;
     std::uint16_t range = 0;
     std::uint8_t high = 0;
     switch (b.kind) {
@@ -220,6 +225,7 @@ sick::Telegram SickEmulator::build_scan(std::int64_t i) {
         range = sick::special_range(sick::BeamCode::kSnrTooLow, mode);
         break;
     }
+    truth.reflect[static_cast<std::size_t>(j)] = high;
     values[static_cast<std::size_t>(j)] = sick::scan_value(range, high, mode);
   }
   std::optional<std::uint16_t> rti;

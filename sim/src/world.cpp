@@ -138,6 +138,8 @@ BeamSample World::cast_beam_from(const Isometry& T, double angle, double max_ran
     return out;  // mostly sky: no return
   }
   out.true_range_m = centre ? centre->distance : 0.0;
+  // The footprint measured another surface than the centre ray's: a footprint effect.
+  if (!centre || std::abs(range - centre->distance) > 1e-9) out.mixed = true;
   // Grazing incidence: too little light comes back.
   const Hit* main = centre ? &*centre : nullptr;
   if (main) {

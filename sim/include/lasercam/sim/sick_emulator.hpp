@@ -41,6 +41,10 @@ struct ScanTruth {
   int nbeams = 0;
   std::vector<double> true_range_m;  // centre ray, 0 where nothing was hit
   std::vector<double> beam_time;     // seconds, per beam
+  std::vector<std::uint8_t> mixed;   // 1 where the beam straddled a depth edge
+  std::vector<std::uint8_t> reflect; // the reflectivity level sent (0 ordinary)
+  std::uint8_t measuring_mode = 0;
+  bool units_mm = false;
 };
 
 struct SickCounters {
