@@ -1,0 +1,478 @@
+// Sweep assembly (ws/sweeps.hpp): scans + tilt readings + rig -> arm-frame clouds.
+#include "lasercam/ws/sweeps.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numeric>
+
+namespace lasercam::ws {
+namespace {
+
+// The per-beam part of a scan's geometry that does not depend on the range: the beam's
+// direction in the arm frame at tilt 0 (T_arm_laser's rotation applied) and its time
+// after beam 0. Cached while consecutive scans share the geometry.
+struct BeamTable {
+  int nbeams = -1;
+  float start = 0, step = 0, beam_dt = 0, revolution = 0;
+  int interlace = 0;
+  std::vector<Eigen::Vector3d> dir;
+  std::vector<double> dt_us;
+  double mid_us = 0.0;  // middle of the scan's time span
+
+  bool matches(const lasercam::laser_scan_t& s) const {
+    return s.nbeams == nbeams && s.start_angle_rad == start && s.angle_step_rad == step &&
+           s.beam_dt_s == beam_dt && s.revolution_s == revolution && s.interlace == interlace;
+  }
+
+  void build(const lasercam::laser_scan_t& s, const Eigen::Matrix3d& R_arm_laser) {
+    nbeams = s.nbeams;
+    start = s.start_angle_rad;
+    step = s.angle_step_rad;
+    beam_dt = s.beam_dt_s;
+    revolution = s.revolution_s;
+    interlace = s.interlace;
+    ScanGeometry g;
+    g.nbeams = nbeams;
+    g.start_angle_rad = start;
+    g.step_rad = step;
+    g.interlace = std::max(1, interlace);
+    g.revolution_s = revolution;
+    g.beam_dt_s = beam_dt;
+    dir.resize(static_cast<std::size_t>(nbeams));
+    dt_us.resize(static_cast<std::size_t>(nbeams));
+    for (int j = 0; j < nbeams; ++j) {
+      const double a = g.angle_rad(j);
+      dir[static_cast<std::size_t>(j)] = R_arm_laser * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
+      dt_us[static_cast<std::size_t>(j)] = 1e6 * g.beam_time_s(j);
+    }
+    mid_us = 1e6 * g.mid_time_s();
+  }
+};
+
+// Scan messages are outside input: reject geometry that would make nonsense points.
+bool scan_sane(const lasercam::laser_scan_t& s) {
+  return s.nbeams > 0 && static_cast<std::size_t>(s.nbeams) == s.range_m.size() &&
+         s.code.size() == s.range_m.size() && s.reflectivity.size() == s.range_m.size() &&
+         (s.interlace == 1 || s.interlace == 2 || s.interlace == 4) &&
+         std::isfinite(s.start_angle_rad) && std::isfinite(s.angle_step_rad) &&
+         std::isfinite(s.beam_dt_s) && std::isfinite(s.revolution_s) && s.beam_dt_s >= 0 &&
+         s.beam_dt_s < 0.1f && s.revolution_s >= 0 && s.revolution_s < 0.1f &&
+         std::abs(s.start_angle_rad) < 10.0f && std::abs(s.angle_step_rad) < 1.0f;
+}
+
+// cos and sin of (base + eps) from those of base, for the small eps between a beam's tilt
+// and its scan's mid tilt (a few milliradians): a short series instead of sincos per beam.
+inline void rotate_small(double c0, double s0, double eps, double& c, double& s) {
+  if (std::abs(eps) > 0.1) {
+    const double ce = std::cos(eps), se = std::sin(eps);
+    c = c0 * ce - s0 * se;
+    s = s0 * ce + c0 * se;
+    return;
+  }
+  const double e2 = eps * eps;
+  const double ce = 1.0 - e2 * (0.5 - e2 * (1.0 / 24.0));        // error < eps^6/720
+  const double se = eps * (1.0 - e2 * (1.0 / 6.0 - e2 * (1.0 / 120.0)));
+  c = c0 * ce - s0 * se;
+  s = s0 * ce + c0 * se;
+}
+
+std::string utime_str(std::int64_t u) { return std::to_string(u); }
+
+}  // namespace
+
+// ---- rig -------------------------------------------------------------------------------
+
+Result<Rig> rig_from_message(const lasercam::rig_t& m) {
+  Rig r;
+  Eigen::Matrix4d M;
+  for (int i = 0; i < 16; ++i) M(i / 4, i % 4) = m.T_arm_laser[i];
+  if (!M.allFinite() || !is_rigid(M, 1e-4))
+    return fail("LASERCAM_RIG: field T_arm_laser is not a rigid transform");
+  r.T_arm_laser.matrix() = M;
+  const Eigen::Vector3d axis(m.tilt_axis[0], m.tilt_axis[1], m.tilt_axis[2]);
+  if (!axis.allFinite() || axis.norm() < 1e-9) return fail("LASERCAM_RIG: field tilt_axis is zero");
+  r.tilt_axis = axis.normalized();
+  r.fov_deg = m.fov_deg;
+  r.resolution_cdeg = m.resolution_cdeg;
+  if (auto g = scan_geometry(r.fov_deg, r.resolution_cdeg); !g)
+    return fail("LASERCAM_RIG: fields fov_deg/resolution_cdeg: ", g.error().message);
+  r.measuring_mode = m.measuring_mode;
+  r.units_mm = m.units_mm != 0;
+  r.tilt_min_rad = m.tilt_min_rad;
+  r.tilt_max_rad = m.tilt_max_rad;
+  if (!std::isfinite(r.tilt_min_rad) || !std::isfinite(r.tilt_max_rad))
+    return fail("LASERCAM_RIG: fields tilt_min_rad/tilt_max_rad are not finite");
+  r.laser_model = m.laser_model;
+  return r;
+}
+
+// ---- tilt --------------------------------------------------------------------------------
+
+TiltTrack::TiltTrack(const std::vector<lasercam::tilt_state_t>& readings) {
+  std::vector<std::pair<std::int64_t, double>> v;
+  v.reserve(readings.size());
+  for (const auto& r : readings) {
+    if (std::isfinite(r.position_rad)) v.emplace_back(r.utime, r.position_rad);
+  }
+  std::stable_sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (const auto& [t, p] : v) {
+    if (!t_.empty() && t == t_.back()) continue;  // a repeated stamp adds nothing
+    t_.push_back(t);
+    p_.push_back(p);
+  }
+  slope_.resize(t_.size(), 0.0);
+  for (std::size_t i = 0; i + 1 < t_.size(); ++i)
+    slope_[i] = (p_[i + 1] - p_[i]) / static_cast<double>(t_[i + 1] - t_[i]);
+}
+
+std::size_t TiltTrack::segment(double utime) const {
+  if (t_.size() < 2) return 0;
+  const auto it = std::upper_bound(t_.begin(), t_.end(), utime,
+                                   [](double u, std::int64_t t) { return u < static_cast<double>(t); });
+  const auto i = static_cast<std::size_t>(std::max<std::ptrdiff_t>(it - t_.begin() - 1, 0));
+  return std::min(i, t_.size() - 2);
+}
+
+double TiltTrack::at(double utime) const {
+  if (t_.empty()) return 0.0;
+  if (utime <= static_cast<double>(t_.front())) return p_.front();
+  if (utime >= static_cast<double>(t_.back())) return p_.back();
+  const std::size_t i = segment(utime);
+  return p_[i] + slope_[i] * (utime - static_cast<double>(t_[i]));
+}
+
+std::size_t TiltTrack::count_between(std::int64_t from, std::int64_t to) const {
+  const auto a = std::lower_bound(t_.begin(), t_.end(), from);
+  const auto b = std::upper_bound(t_.begin(), t_.end(), to);
+  return b > a ? static_cast<std::size_t>(b - a) : 0;
+}
+
+double TiltTrack::max_gap_s(std::int64_t from, std::int64_t to) const {
+  if (t_.size() < 2) return std::numeric_limits<double>::infinity();
+  auto a = std::lower_bound(t_.begin(), t_.end(), from);
+  auto b = std::upper_bound(t_.begin(), t_.end(), to);
+  if (a != t_.begin()) --a;
+  if (b == t_.end()) --b;
+  double gap = 0.0;
+  for (auto it = a; it < b; ++it) gap = std::max(gap, 1e-6 * static_cast<double>(*(it + 1) - *it));
+  // Before the first reading or after the last: uncovered.
+  if (from < t_.front()) gap = std::max(gap, 1e-6 * static_cast<double>(t_.front() - from));
+  if (to > t_.back()) gap = std::max(gap, 1e-6 * static_cast<double>(to - t_.back()));
+  return gap;
+}
+
+// ---- mixed pixels ------------------------------------------------------------------------
+
+std::size_t mark_mixed_pixels(const std::vector<float>& R, int rows, int cols,
+                              const MixedPixelOptions& opt, std::vector<std::uint8_t>& mixed,
+                              int interlace) {
+  mixed.assign(R.size(), 0);
+  if (!opt.enabled || rows <= 0 || cols <= 0) return 0;
+  const auto min_gap = static_cast<float>(opt.min_gap_m);
+  const auto rel = static_cast<float>(opt.rel_gap);
+  const auto frac = static_cast<float>(opt.jump_fraction);
+  std::size_t count = 0;
+  // One grid line: n points `stride` apart starting at `base`. Neighbours are taken within
+  // one line: along a scan, the beams of one revolution (interlace apart), since the
+  // revolutions of an interlaced scan see the scene at different tilts (a zigzag in range
+  // on surfaces the tilt sweeps across).
+  auto line = [&](std::size_t base, std::ptrdiff_t stride, int n) {
+    const float* p = R.data() + base;
+    for (int k = 1; k + 1 < n; ++k) {
+      const float r = p[k * stride];
+      const float a = p[(k - 1) * stride];
+      const float b = p[(k + 1) * stride];
+      if (r <= 0.0f || a <= 0.0f || b <= 0.0f) continue;
+      const float lo = std::min(a, b), hi = std::max(a, b);
+      const float gap = std::max({min_gap, rel * r, frac * (hi - lo)});
+      if (!(r > lo + gap && r < hi - gap)) continue;  // not between the two neighbours
+      // An edge, not a slope: both sides' surfaces are known (two points each), change
+      // little next to the jump, and, extended by their slopes, miss the point.
+      if (k < 2 || k + 2 >= n) continue;
+      const float a2 = p[(k - 2) * stride];
+      const float b2 = p[(k + 2) * stride];
+      if (a2 <= 0.0f || b2 <= 0.0f) continue;
+      if (std::abs(a - a2) + std::abs(b - b2) > 0.5f * (hi - lo)) continue;
+      if (std::abs(r - (2.0f * a - a2)) <= gap || std::abs(r - (2.0f * b - b2)) <= gap) continue;
+      std::uint8_t& m = mixed[base + static_cast<std::size_t>(k * stride)];
+      if (m == 0) {
+        m = 1;
+        ++count;
+      }
+    }
+  };
+  const int il = std::max(1, interlace);
+  for (int r = 0; r < rows; ++r) {
+    for (int p = 0; p < il && p < cols; ++p)
+      line(static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + static_cast<std::size_t>(p), il,
+           (cols - p + il - 1) / il);
+  }
+  for (int c = 0; c < cols; ++c) line(static_cast<std::size_t>(c), cols, rows);
+  return count;
+}
+
+// ---- one sweep ---------------------------------------------------------------------------
+
+Result<Sweep> assemble_sweep(int id, const std::vector<const lasercam::laser_scan_t*>& scans_in,
+                             const lasercam::sweep_t* sweep_msg, const lasercam::image_t* image,
+                             const TiltTrack& tilt, const Rig& rig, const SweepOptions& opt) {
+  const std::string name = "sweep " + std::to_string(id);
+  std::vector<const lasercam::laser_scan_t*> scans;
+  scans.reserve(scans_in.size());
+  std::uint64_t insane = 0;
+  for (const auto* s : scans_in) {
+    if (scan_sane(*s)) scans.push_back(s);
+    else ++insane;
+  }
+  if (scans.empty()) return fail(name, ": no usable LASER_SCAN message");
+  std::stable_sort(scans.begin(), scans.end(), [](const auto* a, const auto* b) { return a->seq < b->seq; });
+  scans.erase(std::unique(scans.begin(), scans.end(),
+                          [](const auto* a, const auto* b) { return a->seq == b->seq; }),
+              scans.end());
+
+  // Grid rows by scan number, so that lost scans leave empty rows.
+  std::int64_t first_seq = scans.front()->seq;
+  if (sweep_msg && sweep_msg->first_scan_seq >= 0 && sweep_msg->first_scan_seq <= first_seq &&
+      first_seq - sweep_msg->first_scan_seq < 1000)
+    first_seq = sweep_msg->first_scan_seq;
+  const std::int64_t seq_span = scans.back()->seq - first_seq + 1;
+  const bool by_seq = seq_span <= 65535 && seq_span <= 2 * static_cast<std::int64_t>(scans.size()) + 1000;
+  const int rows = by_seq ? static_cast<int>(seq_span) : static_cast<int>(scans.size());
+  if (rows > 65535) return fail(name, ": ", std::to_string(rows), " scans: more than a grid holds");
+  int cols = 0;
+  for (const auto* s : scans) cols = std::max<int>(cols, s->nbeams);
+
+  Sweep out;
+  out.id = id;
+  out.rig = rig;
+  out.time_origin_utime = scans.front()->utime;
+  out.closed = sweep_msg != nullptr;
+  out.start_utime = sweep_msg ? sweep_msg->start_utime : scans.front()->utime;
+  out.end_utime = sweep_msg ? sweep_msg->end_utime : scans.back()->utime;
+  out.stats.scans = scans.size();
+  out.stats.bad_scans = insane;
+  out.stats.missing_scans = by_seq ? static_cast<std::uint64_t>(rows) - scans.size() : 0;
+
+  // Tilt readings must cover the sweep.
+  const std::int64_t t_begin = scans.front()->utime;
+  const std::int64_t t_end = scans.back()->utime + 100000;  // + a scan's span, generously
+  const auto margin = static_cast<std::int64_t>(1e6 * opt.max_tilt_extrapolation_s);
+  if (tilt.empty() || tilt.count_between(t_begin - margin, t_end + margin) == 0) {
+    return fail(name, ": no TILT_STATE readings between utime ", utime_str(t_begin), " and ",
+                utime_str(t_end), " (", std::to_string(scans.size()), " scans)");
+  }
+  out.stats.max_tilt_gap_s = tilt.max_gap_s(t_begin, scans.back()->utime);
+  out.start_tilt_rad = sweep_msg && std::isfinite(sweep_msg->start_tilt_rad)
+                           ? sweep_msg->start_tilt_rad
+                           : tilt.at(static_cast<double>(t_begin));
+  out.end_tilt_rad = sweep_msg && std::isfinite(sweep_msg->end_tilt_rad)
+                         ? sweep_msg->end_tilt_rad
+                         : tilt.at(static_cast<double>(scans.back()->utime));
+  if (image) {
+    SweepImage im;
+    im.pixelformat = image->pixelformat;
+    im.width = image->width;
+    im.height = image->height;
+    im.utime = image->utime;
+    im.seq = image->seq;
+    im.tilt_rad = std::isfinite(image->tilt_rad) ? image->tilt_rad
+                                                 : tilt.at(static_cast<double>(image->utime));
+    if (opt.keep_image_data) im.data = image->data;
+    out.reference_tilt_rad = im.tilt_rad;
+    out.reference_is_image = true;
+    out.image = std::move(im);
+  } else {
+    out.reference_tilt_rad = out.start_tilt_rad;
+  }
+
+  // Pass 1: the range grid, with the beams' codes counted.
+  const std::size_t cells = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
+  std::vector<float> range(cells, 0.0f);
+  std::vector<int> row_of(scans.size());
+  const auto valid = static_cast<std::int8_t>(lasercam::laser_scan_t::CODE_VALID);
+  for (std::size_t k = 0; k < scans.size(); ++k) {
+    const auto& s = *scans[k];
+    const int row = by_seq ? static_cast<int>(s.seq - first_seq) : static_cast<int>(k);
+    row_of[k] = row;
+    float* R = range.data() + static_cast<std::size_t>(row) * static_cast<std::size_t>(cols);
+    out.stats.beams += static_cast<std::uint64_t>(s.nbeams);
+    for (int j = 0; j < s.nbeams; ++j) {
+      const float r = s.range_m[static_cast<std::size_t>(j)];
+      const std::int8_t code = s.code[static_cast<std::size_t>(j)];
+      if (code == valid && std::isfinite(r) && r > 0.0f && r < 1000.0f) {
+        R[j] = r;
+      } else {
+        const int idx = code == valid ? 0 : std::clamp<int>(code, 1, 7);
+        ++out.stats.dropped_code[static_cast<std::size_t>(idx)];
+      }
+    }
+  }
+
+  // Pass 2: the mixed-pixel filter on the grid.
+  std::vector<std::uint8_t> mixed;
+  out.stats.mixed_removed = mark_mixed_pixels(range, rows, cols, opt.mixed, mixed, scans.front()->interlace);
+
+  // Pass 3: points.
+  Cloud& cloud = out.cloud;
+  cloud.grid_rows = rows;
+  cloud.grid_cols = cols;
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < cells; ++i) kept += (range[i] > 0.0f && mixed[i] == 0) ? 1 : 0;
+  cloud.xyz.reserve(kept);
+  cloud.intensity.reserve(kept);
+  cloud.row.reserve(kept);
+  cloud.col.reserve(kept);
+  cloud.time_s.reserve(kept);
+
+  const Eigen::Matrix3d R_al = rig.T_arm_laser.linear();
+  const Eigen::Vector3d t_al = rig.T_arm_laser.translation();
+  const Eigen::Vector3d axis = rig.tilt_axis.normalized();
+  const auto& T = tilt.times();
+  const auto& P = tilt.positions();
+  const auto& S = tilt.slopes();
+  const std::size_t nT = T.size();
+  const double ext_us = 1e6 * opt.max_tilt_extrapolation_s;
+  const double t_first = static_cast<double>(T.front()), t_last = static_cast<double>(T.back());
+  double phi_min = std::numeric_limits<double>::infinity(), phi_max = -phi_min;
+
+  BeamTable table;
+  std::vector<double> phi;  // per beam of the current scan; NaN: no tilt
+  for (std::size_t k = 0; k < scans.size(); ++k) {
+    const auto& s = *scans[k];
+    if (!table.matches(s)) table.build(s, R_al);
+    const int n = s.nbeams;
+    const auto row = static_cast<std::size_t>(row_of[k]);
+    const float* Rr = range.data() + row * static_cast<std::size_t>(cols);
+    const std::uint8_t* Mr = mixed.data() + row * static_cast<std::size_t>(cols);
+    const auto t0 = static_cast<double>(s.utime);
+
+    // Tilt per beam, walking the readings forward within each interlace phase (whose beams
+    // are in time order).
+    phi.resize(static_cast<std::size_t>(n));
+    const double t_mid = t0 + table.mid_us;
+    auto tilt_at = [&](double t, std::size_t& seg) -> double {
+      if (t < t_first) return t_first - t <= ext_us ? P.front() : std::numeric_limits<double>::quiet_NaN();
+      if (t >= t_last) return t - t_last <= ext_us ? P.back() : std::numeric_limits<double>::quiet_NaN();
+      while (seg + 2 < nT && static_cast<double>(T[seg + 1]) <= t) ++seg;
+      return P[seg] + S[seg] * (t - static_cast<double>(T[seg]));
+    };
+    const std::size_t seg0 = nT >= 2 ? tilt.segment(t0) : 0;
+    std::size_t seg_mid = seg0;
+    const double phi_mid = tilt_at(t_mid, seg_mid);
+    if (opt.per_beam_tilt) {
+      const int il = std::max<int>(1, s.interlace);
+      for (int p = 0; p < il && p < n; ++p) {
+        std::size_t seg = seg0;
+        for (int j = p; j < n; j += il) phi[static_cast<std::size_t>(j)] = tilt_at(t0 + table.dt_us[static_cast<std::size_t>(j)], seg);
+      }
+    } else {
+      std::fill(phi.begin(), phi.end(), phi_mid);
+    }
+    const double d_mid = std::isfinite(phi_mid) ? phi_mid - out.reference_tilt_rad : 0.0;
+    const double c_mid = std::cos(d_mid), s_mid = std::sin(d_mid);
+
+    for (int j = 0; j < n; ++j) {
+      const float r = Rr[j];
+      if (r <= 0.0f || Mr[j] != 0) continue;
+      const double ph = phi[static_cast<std::size_t>(j)];
+      if (!std::isfinite(ph)) {
+        ++out.stats.dropped_no_tilt;
+        continue;
+      }
+      phi_min = std::min(phi_min, ph);
+      phi_max = std::max(phi_max, ph);
+      double c, sn;
+      rotate_small(c_mid, s_mid, ph - out.reference_tilt_rad - d_mid, c, sn);
+      // Rodrigues: v' = v cos + (k x v) sin + k (k.v)(1 - cos).
+      const Eigen::Vector3d v = static_cast<double>(r) * table.dir[static_cast<std::size_t>(j)] + t_al;
+      const Eigen::Vector3d kv = axis.cross(v);
+      const double kd = axis.dot(v) * (1.0 - c);
+      cloud.xyz.emplace_back(static_cast<float>(v.x() * c + kv.x() * sn + axis.x() * kd),
+                             static_cast<float>(v.y() * c + kv.y() * sn + axis.y() * kd),
+                             static_cast<float>(v.z() * c + kv.z() * sn + axis.z() * kd));
+      cloud.intensity.push_back(static_cast<float>(s.reflectivity[static_cast<std::size_t>(j)]));
+      cloud.row.push_back(static_cast<std::uint16_t>(row));
+      cloud.col.push_back(static_cast<std::uint16_t>(j));
+      cloud.time_s.push_back(1e-6 * (t0 + table.dt_us[static_cast<std::size_t>(j)] -
+                                     static_cast<double>(out.time_origin_utime)));
+    }
+  }
+  out.stats.points = cloud.size();
+  out.stats.tilt_min_rad = std::isfinite(phi_min) ? phi_min : out.start_tilt_rad;
+  out.stats.tilt_max_rad = std::isfinite(phi_max) ? phi_max : out.start_tilt_rad;
+  return out;
+}
+
+// ---- every sweep of a log ----------------------------------------------------------------
+
+Result<SweepSet> assemble_sweeps(const Log& log, const SweepOptions& opt) {
+  SweepSet set;
+  if (opt.rig) {
+    set.rig = *opt.rig;
+    set.rig_source = "command line";
+  } else if (!log.rigs.empty()) {
+    auto rig = rig_from_message(log.rigs.back());
+    if (!rig) return tl::unexpected(rig.error().context(log.path));
+    set.rig = *rig;
+    set.rig_source = "log (LASERCAM_RIG)";
+    for (const auto& m : log.rigs) {
+      if (auto other = rig_from_message(m);
+          other && (!other->T_arm_laser.isApprox(set.rig.T_arm_laser, 1e-9) ||
+                    !other->tilt_axis.isApprox(set.rig.tilt_axis, 1e-9))) {
+        set.problems.push_back("LASERCAM_RIG changes during the log; the last one is used");
+        break;
+      }
+    }
+  } else {
+    return fail(log.path, ": no rig: the log has no LASERCAM_RIG message and none was given (--rig)");
+  }
+  if (log.scans.empty()) return fail(log.path, ": no LASER_SCAN messages");
+  if (log.tilts.empty()) return fail(log.path, ": no TILT_STATE messages");
+
+  std::map<int, std::vector<const lasercam::laser_scan_t*>> by_sweep;
+  for (const auto& s : log.scans) {
+    if (s.sweep_id >= 0) by_sweep[s.sweep_id].push_back(&s);
+  }
+  if (by_sweep.empty())
+    return fail(log.path, ": no LASER_SCAN message belongs to a sweep (all sweep_id -1): the arm never swept");
+  std::map<int, const lasercam::sweep_t*> closing;
+  for (const auto& m : log.sweeps) closing[m.sweep_id] = &m;
+  for (const auto& [id, m] : closing) {
+    if (!by_sweep.contains(id))
+      set.problems.push_back("sweep " + std::to_string(id) + ": SWEEP message but no LASER_SCAN of it in the log");
+  }
+
+  const TiltTrack tilt(log.tilts);
+  for (const auto& [id, scans] : by_sweep) {
+    const auto it = closing.find(id);
+    const lasercam::sweep_t* msg = it == closing.end() ? nullptr : it->second;
+    // The sweep's image: the one the SWEEP message names, else any with its sweep id.
+    const lasercam::image_t* image = nullptr;
+    for (const auto& im : log.images) {
+      if (im.sweep_id != id) continue;
+      if (!image || (msg && im.utime == msg->image_utime)) image = &im;
+    }
+    auto sweep = assemble_sweep(id, scans, msg, image, tilt, set.rig, opt);
+    if (!sweep) {
+      set.problems.push_back(sweep.error().message + "; skipped");
+      continue;
+    }
+    if (!msg)
+      set.problems.push_back("sweep " + std::to_string(id) +
+                             ": no SWEEP message closes it (log ended or damaged); assembled from its scans");
+    if (sweep->stats.max_tilt_gap_s > 0.25)
+      set.problems.push_back("sweep " + std::to_string(id) + ": tilt readings " +
+                             std::to_string(sweep->stats.max_tilt_gap_s) + " s apart; tilt interpolated across the gap");
+    set.sweeps.push_back(std::move(*sweep));
+  }
+  if (set.sweeps.empty()) {
+    std::string why;
+    for (const auto& p : set.problems) why += "\n  " + p;
+    return fail(log.path, ": no sweep could be assembled:", why);
+  }
+  return set;
+}
+
+}  // namespace lasercam::ws
