@@ -80,14 +80,14 @@ RgbImage render_cloud(const Cloud& cloud, const RenderOptions& opts, RenderStats
     return img;
   }
 
-  const bool clip_top = opts.view == ViewKind::kTop && !std::isnan(opts.top_max_z);
+  const bool clip_top = !std::isnan(opts.max_z);
   std::vector<float> xs, ys, zs;
   xs.reserve(cloud.size());
   ys.reserve(cloud.size());
   zs.reserve(cloud.size());
   for (const auto& p : cloud.xyz) {
     if (!p.allFinite()) continue;
-    if (clip_top && p.z() > opts.top_max_z) continue;
+    if (clip_top && p.z() > opts.max_z) continue;
     xs.push_back(p.x());
     ys.push_back(p.y());
     zs.push_back(p.z());
@@ -150,7 +150,7 @@ RgbImage render_cloud(const Cloud& cloud, const RenderOptions& opts, RenderStats
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const Eigen::Vector3f& p = cloud.xyz[i];
     if (!p.allFinite()) continue;
-    if (clip_top && p.z() > opts.top_max_z) continue;
+    if (clip_top && p.z() > opts.max_z) continue;
     float u = 0, v = 0, depth = 0;
     if (!proj.project(p, u, v, depth)) continue;
     Rgb c;

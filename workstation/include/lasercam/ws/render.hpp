@@ -46,9 +46,9 @@ struct RenderOptions {
   ColourMode colour = ColourMode::kAuto;
   bool shade = true;            // eye-dome style depth shading, for legible geometry
   std::uint8_t background = 255;
-  // Points to ignore above this height (m) in the top view, so ceilings do not hide floors;
+  // Points to ignore above this height (m), so ceilings do not hide floors;
   // NaN = keep everything.
-  double top_max_z = std::numeric_limits<double>::quiet_NaN();
+  double max_z = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct RenderStats {
