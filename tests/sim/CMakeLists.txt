@@ -9,3 +9,9 @@ if(TARGET lasercam::sim)
     SOURCES test_sim_devices.cpp
     LIBS lasercam::sim)
 endif()
+if(TARGET lasercam::sim AND OpenCV_FOUND)
+  lasercam_add_gtest(test_sim_chessboard
+    SOURCES test_chessboard.cpp
+    LIBS lasercam::sim ${OpenCV_LIBS})
+  target_include_directories(test_sim_chessboard SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+endif()

@@ -1,1 +1,133 @@
 #include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "lasercam/sim/scene.hpp"
+
+using lasercam::sim::parse_scene;
+
+namespace {
+const std::string kScenes = std::string(LASERCAM_SOURCE_DIR) + "/sim/scenes";
+
+std::string with_pose(const std::string& body) {
+  return "rig = \"robot.toml\"\n" + body +
+         "\n[[pose]]\ntranslation = [0, 0, 0.8]\n"
+         "[[plane]]\ncenter = [3, 0, 1]\nnormal = [-1, 0, 0]\nsize = [4, 2]\n";
+}
+}  // namespace
+
+TEST(Scene, ShippedScenesLoad) {
+  for (const char* name : {"calibration-room", "corridor-loop", "outdoor-yard", "occlusion", "chessboard"}) {
+    auto s = lasercam::sim::load_scene(kScenes + "/" + name + ".toml");
+    ASSERT_TRUE(s) << name << ": " << s.error().message;
+    EXPECT_FALSE(s->poses.empty());
+    EXPECT_FALSE(s->primitives.empty());
+    EXPECT_EQ(s->camera.width, 640);
+    EXPECT_EQ(s->camera.height, 480);
+    EXPECT_DOUBLE_EQ(s->camera.fps, 10.0);
+    // The camera is about 10 cm from the laser.
+    const Eigen::Vector3d cam = s->camera.T_camera_arm.inverse().translation();
+    const double d = (cam - s->rig.T_arm_laser.translation()).norm();
+    EXPECT_GT(d, 0.08) << name;
+    EXPECT_LT(d, 0.12) << name;
+  }
+}
+
+TEST(Scene, CalibrationRoomHasSixReflectorsAtDifferentDepths) {
+  auto s = lasercam::sim::load_scene(kScenes + "/calibration-room.toml");
+  ASSERT_TRUE(s) << s.error().message;
+  std::vector<double> depth;
+  for (const auto& o : s->objects) {
+    if (o.kind == lasercam::sim::Object::Kind::Reflector) depth.push_back(o.centre.x());
+  }
+  ASSERT_GE(depth.size(), 6u);
+  std::sort(depth.begin(), depth.end());
+  EXPECT_GT(depth.back() - depth.front(), 3.0);
+  EXPECT_GE(s->poses.size(), 3u);
+}
+
+TEST(Scene, CorridorLoopStepsAndLighting) {
+  auto s = lasercam::sim::load_scene(kScenes + "/corridor-loop.toml");
+  ASSERT_TRUE(s) << s.error().message;
+  ASSERT_GE(s->poses.size(), 10u);
+  bool light_changes = false;
+  for (std::size_t k = 1; k < s->poses.size(); ++k) {
+    const auto& a = s->poses[k - 1].T_world_base;
+    const auto& b = s->poses[k].T_world_base;
+    EXPECT_LE(lasercam::translation_between(a, b), 2.0 + 1e-9) << k;
+    EXPECT_LE(lasercam::rad_to_deg(lasercam::rotation_angle_between(a, b)), 15.0 + 1e-9) << k;
+    if (std::abs(s->poses[k].light.gain - s->poses[k - 1].light.gain) > 0.01) light_changes = true;
+  }
+  EXPECT_TRUE(light_changes);
+}
+
+TEST(Scene, ErrorsNameFileLineAndKey) {
+  auto r = parse_scene(with_pose("[[plane]]\ncenter = [1, 2]\nnormal = [0, 0, 1]\nsize = [1, 1]\n"),
+                       "bad.toml", kScenes);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("bad.toml:3"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("center"), std::string::npos) << r.error().message;
+
+  r = parse_scene(with_pose("[[plane]]\ncenter = [1, 2, 3]\nnormal = [0, 0, 1]\nsize = [1, 1]\ncolor = [1, 0, 0]\n"),
+                  "typo.toml", kScenes);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("color"), std::string::npos) << r.error().message;
+
+  r = parse_scene(with_pose("[[reflector]]\ncenter = [1, 2, 3]\nnormal = [0, 0, 0]\nsize = 0.2\n"),
+                  "zero.toml", kScenes);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("normal"), std::string::npos) << r.error().message;
+
+  r = parse_scene(with_pose("[[plane]]\ncenter = [1, 2, 3]\nnormal = [0, 0, 1]\nsize = [1, 1]\n"
+                            "texture = { kind = \"plaid\" }\n"),
+                  "tex.toml", kScenes);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("kind"), std::string::npos) << r.error().message;
+
+  r = parse_scene(with_pose("[[box]]\ncenter = [1, 2, 3]\nsize = [1, -1, 1]\nmaterial = \"shiny\"\n"),
+                  "box.toml", kScenes);
+  ASSERT_FALSE(r);
+
+  r = parse_scene("rig = \"no-such-rig.toml\"\n", "norig.toml", kScenes);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("no-such-rig.toml"), std::string::npos) << r.error().message;
+
+  r = parse_scene("rig = \"robot.toml\"\n[[plane]]\ncenter = [3, 0, 1]\nnormal = [-1, 0, 0]\nsize = [4, 2]\n",
+                  "nopose.toml", kScenes);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("pose"), std::string::npos) << r.error().message;
+
+  r = parse_scene("rig = \"robot.toml\"\n[[pose]\n", "syntax.toml", kScenes);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("syntax.toml:2"), std::string::npos) << r.error().message;
+}
+
+TEST(Scene, RigFileErrorsNameTheRigFile) {
+  const auto dir = std::filesystem::temp_directory_path() / "lasercam-scene-test";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "rig.toml") << "[rig]\nfov_deg = 90\n[camera]\nfx = 500\nfy = 500\ncx = 320\ncy = 240\n"
+                                     "T_arm_camera = { translation = [0, 0, 0.2], rpy_deg = [-90, 0, -90] }\n";
+  auto r = parse_scene(with_pose("").replace(0, 18, "rig = \"rig.toml\"\n"), "s.toml", dir.string());
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("rig.toml:2"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("fov_deg"), std::string::npos) << r.error().message;
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Scene, Textures) {
+  lasercam::sim::Texture t;
+  t.kind = lasercam::sim::Texture::Kind::Checker;
+  t.period_m = 0.5;
+  EXPECT_EQ(t.at(0.1, 0.1), t.colour);
+  EXPECT_EQ(t.at(0.6, 0.1), t.colour2);
+  EXPECT_EQ(t.at(0.6, 0.6), t.colour);
+  t.kind = lasercam::sim::Texture::Kind::Stripes;
+  EXPECT_EQ(t.at(0.6, 0.1), t.colour2);
+  EXPECT_EQ(t.at(0.6, 0.9), t.colour2);
+  t.kind = lasercam::sim::Texture::Kind::Noise;
+  t.amplitude = 0.3;
+  const auto a = t.at(1.234, 5.678), b = t.at(1.234, 5.678);
+  EXPECT_EQ(a, b) << "deterministic";
+  EXPECT_LE((a - t.colour).cwiseAbs().maxCoeff(), 0.3 * t.colour.maxCoeff() + 1e-12);
+}
