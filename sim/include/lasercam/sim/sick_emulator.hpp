@@ -27,7 +27,7 @@ struct SickOptions {
   double ack_delay_s = 0.002;    // request received -> ACK
   double reply_delay_s = 0.010;  // ACK -> reply (ordinary requests)
   double mode_change_s = 0.150;  // ACK -> reply for 0x20 mode changes
-  double eeprom_write_s = 1.0;   // ACK -> reply for 0x77
+  double eeprom_write_s = 0.35;  // ACK -> reply for 0x77 (MRPT allows 600 ms)
   bool strict_baud = true;       // bytes at a host baud other than the scanner's are garbage
   std::uint64_t seed = 1;
 };
