@@ -327,19 +327,22 @@ ColourResult colorize(const Cloud& cloud, const RgbImageView& image, const Camer
   return colour_core(cloud, image, project, px_per_rad, options);
 }
 
-std::optional<Eigen::Vector2d> virtual_pixel(const HomographyModel& h, const Eigen::Vector3d& p) {
-  if (p.x() <= 1e-6) return std::nullopt;
-  return Eigen::Vector2d(h.focal_px * (-p.y() / p.x()) + h.cx, h.focal_px * (-p.z() / p.x()) + h.cy);
+std::optional<Eigen::Vector2d> virtual_pixel(const HomographyModel& h, const Eigen::Vector3d& p_arm,
+                                             const Eigen::Vector3d& origin_arm) {
+  const Eigen::Vector3d d = p_arm - origin_arm;
+  if (d.x() <= 1e-6) return std::nullopt;
+  return Eigen::Vector2d(h.focal_px * (-d.y() / d.x()) + h.cx, h.focal_px * (-d.z() / d.x()) + h.cy);
 }
 
 ColourResult colorize_homography(const Cloud& cloud, const RgbImageView& image,
-                                 const HomographyModel& h, const ColourOptions& options) {
+                                 const HomographyModel& h, const ColourOptions& options,
+                                 const Eigen::Vector3d& origin_arm) {
   auto project = [&](const Eigen::Vector3d& p) -> std::optional<Eigen::Vector3d> {
-    const auto vp = virtual_pixel(h, p);
+    const auto vp = virtual_pixel(h, p, origin_arm);
     if (!vp) return std::nullopt;
     const Eigen::Vector3d q = h.H * Eigen::Vector3d(vp->x(), vp->y(), 1.0);
     if (!(q.z() > 1e-12)) return std::nullopt;
-    return Eigen::Vector3d(q.x() / q.z(), q.y() / q.z(), p.x());
+    return Eigen::Vector3d(q.x() / q.z(), q.y() / q.z(), p.x() - origin_arm.x());
   };
   // Pixels per radian: the virtual focal length scaled by the homography's local scale.
   const double scale = std::sqrt(std::abs(h.H.topLeftCorner<2, 2>().determinant())) /

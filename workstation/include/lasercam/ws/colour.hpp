@@ -122,14 +122,16 @@ struct ColourResult {
 
 // The paper's mapping: the point's pixel in the virtual pinhole image of the laser cloud
 // (virtual_pixel), then the homography to the camera image. No lens model; occlusion uses
-// the virtual image's depth (X forward).
-// Virtual pinhole convention (arm frame: x forward, y left, z up): depth X, and
-// u = f * (-Y / X) + cx, v = f * (-Z / X) + cy.
-[[nodiscard]] std::optional<Eigen::Vector2d> virtual_pixel(const HomographyModel& h,
-                                                           const Eigen::Vector3d& p_arm);
-[[nodiscard]] ColourResult colorize_homography(const Cloud& cloud, const RgbImageView& image,
-                                               const HomographyModel& h,
-                                               const ColourOptions& options = {});
+// the virtual camera's depth. The virtual camera is calib::VirtualImage's: centre origin_arm
+// (the laser's origin, T_arm_laser's translation, as `lasercam calibrate` renders it),
+// looking along arm x (arm frame: x forward, y left, z up), so with d = p - origin_arm:
+// u = f * (-d.y / d.x) + cx, v = f * (-d.z / d.x) + cy.
+[[nodiscard]] std::optional<Eigen::Vector2d> virtual_pixel(
+    const HomographyModel& h, const Eigen::Vector3d& p_arm,
+    const Eigen::Vector3d& origin_arm = Eigen::Vector3d::Zero());
+[[nodiscard]] ColourResult colorize_homography(
+    const Cloud& cloud, const RgbImageView& image, const HomographyModel& h,
+    const ColourOptions& options = {}, const Eigen::Vector3d& origin_arm = Eigen::Vector3d::Zero());
 
 // Angular spacing (radians) of the points seen from the origin of their frame: the median
 // angle between grid neighbours (the coarser of the two grid directions), or for
