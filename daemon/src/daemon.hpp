@@ -1,0 +1,23 @@
+// lasercamd's poll loop: the serial ports, the camera, a timerfd (5 ms tick) and a signalfd,
+// one thread, nothing blocks. Devices are opened when they appear and reopened with backoff
+// when they go; the drivers, the sweep controller and the publisher do the rest.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "daemon_config.hpp"
+
+namespace lasercamd {
+
+struct RunOptions {
+  bool handle_signals = true;            // SIGINT/SIGTERM stop the loop (signalfd)
+  std::atomic<bool>* stop_flag = nullptr;  // tests: set to stop
+};
+
+// Runs until a stop signal; returns the exit status (0 on a clean stop).
+int run_daemon(const DaemonConfig& config, const RunOptions& options = {});
+
+}  // namespace lasercamd

@@ -1,0 +1,113 @@
+// The PowerCube tilt driver: a pure state machine over a Link, driven by the bytes read and
+// the time (CLOCK_MONOTONIC microseconds). One request at a time (RS-232 is half duplex for
+// this protocol). Bring-up: find the module (get version), read its state, reset if it
+// reports an error, home (poll the state until "home ok"), set the ramp velocity and
+// acceleration; then it is ready and moves with FRAMP when asked (move_to), polling the
+// extended state (0x62: position and short state) at `poll_hz`, each reading stamped at the
+// midpoint of its request and reply. An error bit, or `max_timeouts` requests in a row without
+// a reply (a lost device): halt, reset, re-home, resume, counted.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+
+#include "lasercam/powercube.hpp"
+#include "link.hpp"
+
+namespace lasercamd {
+
+struct PowerCubeDriverConfig {
+  std::uint8_t module_id = 11;
+  double ramp_velocity_rad_s = 0.35;
+  double ramp_acceleration_rad_s2 = 0.7;
+  double poll_hz = 50.0;
+  std::int64_t reply_timeout_us = 100'000;
+  std::int64_t home_timeout_us = 30'000'000;
+  int max_timeouts = 5;
+};
+
+struct TiltReading {
+  std::int64_t mono_us = 0;       // midpoint of request and reply
+  std::int32_t round_trip_us = 0;
+  float position_rad = 0;
+  float velocity_rad_s = 0;       // from consecutive readings
+  std::uint32_t state = 0;        // 0x27 bit layout (built from the short state)
+};
+
+class TiltListener {
+ public:
+  virtual ~TiltListener() = default;
+  virtual void on_tilt(const TiltReading& r) = 0;
+  // The module faulted or vanished: any move in progress is void.
+  virtual void on_tilt_fault() {}
+};
+
+struct PowerCubeCounters {
+  std::uint64_t readings = 0;
+  std::uint64_t errors = 0;      // error states seen
+  std::uint64_t recoveries = 0;  // halt-reset-home cycles completed
+  std::uint64_t timeouts = 0;
+  std::uint64_t bad_frames = 0;  // bad BCC or malformed
+};
+
+class PowerCubeDriver {
+ public:
+  enum class State : std::uint8_t {
+    kClosed, kFinding, kCheckingState, kHalting, kResetting, kHoming, kWaitingHome,
+    kSettingRampVelocity, kSettingRampAcceleration, kReady,
+  };
+
+  PowerCubeDriver(PowerCubeDriverConfig config, Link& link, TiltListener& listener);
+
+  void start(std::int64_t now_us);
+  void stop();
+  void on_bytes(std::span<const std::uint8_t> bytes, std::int64_t now_us);
+  void tick(std::int64_t now_us);
+
+  // Ready: homed and configured; readings flow.
+  [[nodiscard]] bool ready() const { return state_ == State::kReady; }
+  // A FRAMP to target (sent before the next poll). Ignored unless ready.
+  void move_to(float target_rad);
+  // Sends halt now (shutdown).
+  void send_halt();
+
+  [[nodiscard]] State state() const { return state_; }
+  [[nodiscard]] const char* state_name() const;
+  [[nodiscard]] bool recovering() const { return recovering_; }
+  [[nodiscard]] const PowerCubeCounters& counters() const { return counters_; }
+  [[nodiscard]] const std::string& last_error() const { return last_error_; }
+  // Time the last FRAMP request was written (its reply confirmed it).
+  [[nodiscard]] std::int64_t last_move_sent_us() const { return move_sent_us_; }
+
+ private:
+  enum class Pending : std::uint8_t { kNone, kRequest, kPoll, kState, kMove };
+  void enter(State s, std::int64_t now_us);
+  void request(const lasercam::powercube::Message& m, Pending what, std::int64_t now_us);
+  void handle(const lasercam::powercube::Message& m, std::int64_t now_us);
+  void handle_reply(const lasercam::powercube::Reply& r, std::int64_t now_us);
+  void fault(const std::string& why, std::int64_t now_us, bool count_error);
+
+  PowerCubeDriverConfig cfg_;
+  Link& link_;
+  TiltListener& listener_;
+  lasercam::powercube::Decoder decoder_;
+  State state_ = State::kClosed;
+  Pending pending_ = Pending::kNone;
+  std::int64_t sent_us_ = 0;
+  std::int64_t deadline_us_ = 0;
+  std::int64_t next_poll_us_ = 0;
+  std::int64_t home_deadline_us_ = 0;
+  std::int64_t move_sent_us_ = 0;
+  int consecutive_timeouts_ = 0;
+  bool recovering_ = false;
+  std::optional<float> move_target_;
+  std::uint32_t state_bits_ = 0;
+  bool have_last_ = false;
+  TiltReading last_;
+  PowerCubeCounters counters_;
+  std::string last_error_;
+};
+
+}  // namespace lasercamd

@@ -1,0 +1,158 @@
+// The sweep controller: pure logic between the drivers and the publisher. It
+//   - nods the tilt unit (positioning move to the first limit, then FRAMP from limit to
+//     limit; one move = one sweep, ids 0, 1, 2, ...), dwelling at each limit until a camera
+//     frame whose exposure starts after the arm arrived has been taken as the next sweep's
+//     image (or a timeout, or at once without a camera);
+//   - keeps the recent tilt readings and gives each scan the tilt at its mid-scan time,
+//     interpolated between the readings around it (a scan waits, briefly, for the reading
+//     after its middle), and the id of the sweep whose move contains that time (-1 otherwise);
+//   - closes each sweep with a sweep_t once every scan of it has been published.
+// Times in are CLOCK_MONOTONIC microseconds; messages out carry daemon-clock utimes.
+// No allocation per scan: the scan messages are a preallocated ring.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+
+#include "lasercam/clock.hpp"
+#include "lasercam/image_t.hpp"
+#include "lasercam/laser_scan_t.hpp"
+#include "lasercam/sick.hpp"
+#include "lasercam/sweep_t.hpp"
+#include "lasercam/tilt_state_t.hpp"
+#include "powercube_driver.hpp"
+#include "sick_driver.hpp"
+
+namespace lasercamd {
+
+struct SweepConfig {
+  float tilt_min_rad = -0.6f;
+  float tilt_max_rad = 0.3f;
+  bool start_at_min = true;             // the first sweep goes from min to max
+  std::int64_t dwell_us = 250'000;      // at least this long at each limit
+  std::int64_t image_timeout_us = 1'000'000;  // give up waiting for a frame
+  bool camera_enabled = true;
+  float arrive_tolerance_rad = 0.0052359877f;  // |position - target| for "arrived" (motion bit clear)
+  std::int64_t scan_hold_us = 150'000;  // longest a scan waits for the reading after its middle
+  std::int64_t sweep_close_us = 300'000;  // longest a SWEEP waits for late scans
+  std::uint8_t measuring_mode = 0x03;
+};
+
+// What the controller publishes (the LCM publisher in the daemon, a recorder in tests).
+class SweepSink {
+ public:
+  virtual ~SweepSink() = default;
+  virtual void publish_scan(const lasercam::laser_scan_t& m) = 0;
+  virtual void publish_tilt(const lasercam::tilt_state_t& m) = 0;
+  virtual void publish_sweep(const lasercam::sweep_t& m) = 0;
+};
+
+// The tilt unit as the controller commands it.
+class TiltCommand {
+ public:
+  virtual ~TiltCommand() = default;
+  [[nodiscard]] virtual bool tilt_ready() const = 0;
+  virtual void tilt_move_to(float target_rad) = 0;
+};
+
+struct FrameUse {
+  std::int32_t sweep_id = -1;
+  float tilt_rad = 0;
+};
+
+class SweepController {
+ public:
+  static constexpr std::size_t kScanQueue = 32;
+  static constexpr std::size_t kTiltHistory = 1024;
+
+  SweepController(SweepConfig config, lasercam::DaemonClock clock, SweepSink& sink,
+                  TiltCommand& tilt);
+
+  void on_scan(const lasercam::sick::Scan& scan, const ScanTiming& timing, std::int64_t now_us);
+  void on_tilt(const TiltReading& r, std::int64_t now_us);
+  void on_tilt_fault(std::int64_t now_us);
+  void tick(std::int64_t now_us);
+  // A camera frame arrived: should it be published, and as what? (Then call frame_used.)
+  std::optional<FrameUse> offer_frame(std::int64_t exposure_start_mono_us,
+                                      std::int32_t exposure_us);
+  void frame_used(lasercam::Utime image_utime);
+
+  // Tilt at a time, interpolated (clamped to the readings held) between the nearest trusted
+  // readings (round trip near the best seen) when they are at most 200 ms apart, else between
+  // the nearest readings; nullopt without readings.
+  [[nodiscard]] std::optional<float> tilt_at(std::int64_t mono_us) const;
+
+  enum class Phase : std::uint8_t { kWaitingTilt, kPositioning, kDwelling, kSweeping };
+  [[nodiscard]] Phase phase() const { return phase_; }
+  [[nodiscard]] std::int32_t current_sweep() const { return sweeping() ? sweep_.id : -1; }
+  [[nodiscard]] std::int64_t scans_published() const { return scan_seq_; }
+  [[nodiscard]] std::int64_t tilt_published() const { return tilt_seq_; }
+  [[nodiscard]] std::int64_t sweeps_closed() const { return sweeps_closed_; }
+  [[nodiscard]] std::int64_t scans_dropped() const { return scans_dropped_; }
+  [[nodiscard]] std::int64_t images_missed() const { return images_missed_; }
+
+ private:
+  struct Slot {
+    lasercam::laser_scan_t msg;
+    std::int64_t mid_mono_us = 0;
+    std::int64_t arrival_mono_us = 0;
+  };
+  struct Sweep {
+    std::int32_t id = -1;
+    std::int64_t start_us = 0;
+    std::int64_t end_us = INT64_MAX;  // open while moving
+    float start_tilt = 0;
+    float end_tilt = 0;
+    std::int32_t nscans = 0;
+    std::int64_t first_seq = -1;
+    std::int64_t image_utime = 0;
+    bool valid = false;
+  };
+  [[nodiscard]] bool sweeping() const { return phase_ == Phase::kSweeping; }
+  void process_scans(std::int64_t now_us, bool flush);
+  void publish_slot(Slot& s);
+  void maybe_close(std::int64_t now_us, std::int64_t processed_mid_us);
+  void end_sweep(std::int64_t t_us, float tilt);
+  void nod(std::int64_t now_us);
+  [[nodiscard]] std::int64_t last_reading_us() const;
+  [[nodiscard]] float target_after(float t) const;
+
+  SweepConfig cfg_;
+  lasercam::DaemonClock clock_;
+  SweepSink& sink_;
+  TiltCommand& tilt_;
+
+  std::array<Slot, kScanQueue> slots_;
+  std::size_t head_ = 0, count_ = 0;
+  struct Reading {
+    std::int64_t t_us;
+    float pos;
+    std::int32_t rt_us;
+  };
+  // Readings whose round trip is well above the recent best are stamped less surely (the
+  // module answered late): interpolation skips them when better ones are near.
+  std::int32_t rt_floor_us_ = 0;
+  [[nodiscard]] bool trusted(const Reading& r) const { return r.rt_us <= rt_floor_us_ + kRtSlackUs; }
+  static constexpr std::int32_t kRtSlackUs = 4'000;
+  std::array<Reading, kTiltHistory> hist_{};
+  std::size_t hist_head_ = 0, hist_count_ = 0;
+
+  Phase phase_ = Phase::kWaitingTilt;
+  float target_ = 0;
+  std::int64_t at_limit_us_ = 0;
+  bool image_taken_ = false;
+  std::int64_t next_image_utime_ = 0;
+  std::int32_t next_sweep_id_ = 0;
+  Sweep sweep_;     // in progress (phase kSweeping) or the last one
+  Sweep closing_;   // ended, its sweep_t not yet published
+  lasercam::tilt_state_t tilt_msg_;
+  lasercam::sweep_t sweep_msg_;
+  std::int64_t scan_seq_ = 0;
+  std::int64_t tilt_seq_ = 0;
+  std::int64_t sweeps_closed_ = 0;
+  std::int64_t scans_dropped_ = 0;
+  std::int64_t images_missed_ = 0;
+};
+
+}  // namespace lasercamd
