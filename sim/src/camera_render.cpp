@@ -78,20 +78,22 @@ Eigen::Vector2d CameraRenderer::project(const Eigen::Vector3d& p) const {
   return {c.fx * xd.x() + c.cx, c.fy * xd.y() + c.cy};
 }
 
-RgbImage CameraRenderer::render(const Isometry& T_world_camera, const SweepLight& light,
-                                std::uint64_t noise_seed) const {
+std::vector<float> CameraRenderer::trace(const Isometry& T_world_camera, int step) const {
   const CameraModel& c = scene_.camera;
-  RgbImage img;
-  img.width = c.width;
-  img.height = c.height;
-  img.rgb.resize(static_cast<std::size_t>(c.width) * static_cast<std::size_t>(c.height) * 3);
+  std::vector<float> out(static_cast<std::size_t>(c.width) * static_cast<std::size_t>(c.height) * 3);
   const Eigen::Matrix3d R = T_world_camera.linear();
   const Eigen::Vector3d o = T_world_camera.translation();
   const int W = c.width * ss_;
-  const Eigen::Vector3d gain = light.white_balance * light.gain;
   const double inv_n = 1.0 / (ss_ * ss_);
+  step = std::max(1, step);
   for (int y = 0; y < c.height; ++y) {
     for (int x = 0; x < c.width; ++x) {
+      if (step > 1 && (x % step != 0 || y % step != 0)) {
+        const std::size_t src = static_cast<std::size_t>((y - y % step) * c.width + (x - x % step));
+        const std::size_t dst = static_cast<std::size_t>(y * c.width + x);
+        for (std::size_t k = 0; k < 3; ++k) out[dst * 3 + k] = out[src * 3 + k];
+        continue;
+      }
       Eigen::Vector3d acc = Eigen::Vector3d::Zero();
       for (int sy = 0; sy < ss_; ++sy) {
         for (int sx = 0; sx < ss_; ++sx) {
@@ -111,16 +113,34 @@ RgbImage CameraRenderer::render(const Isometry& T_world_camera, const SweepLight
         }
       }
       const std::size_t pi = static_cast<std::size_t>(y * c.width + x);
-      const double vig = vignette_[pi];
-      for (int k = 0; k < 3; ++k) {
-        double val = 255.0 * std::clamp(acc[k] * inv_n * gain[k] * vig, 0.0, 1.0);
-        if (c.noise_sigma > 0) val += c.noise_sigma * noise_at(noise_seed, pi * 3 + static_cast<std::size_t>(k));
-        img.rgb[pi * 3 + static_cast<std::size_t>(k)] =
-            static_cast<std::uint8_t>(std::clamp(std::lround(val), 0L, 255L));
-      }
+      for (int k = 0; k < 3; ++k) out[pi * 3 + static_cast<std::size_t>(k)] = static_cast<float>(acc[k] * inv_n);
+    }
+  }
+  return out;
+}
+
+RgbImage CameraRenderer::finish(const std::vector<float>& traced, const SweepLight& light,
+                                std::uint64_t noise_seed) const {
+  const CameraModel& c = scene_.camera;
+  RgbImage img;
+  img.width = c.width;
+  img.height = c.height;
+  img.rgb.resize(static_cast<std::size_t>(c.width) * static_cast<std::size_t>(c.height) * 3);
+  const Eigen::Vector3d gain = light.white_balance * light.gain;
+  for (std::size_t pi = 0; pi < vignette_.size(); ++pi) {
+    const double vig = vignette_[pi];
+    for (std::size_t k = 0; k < 3; ++k) {
+      double val = 255.0 * std::clamp(traced[pi * 3 + k] * gain[static_cast<int>(k)] * vig, 0.0, 1.0);
+      if (c.noise_sigma > 0) val += c.noise_sigma * noise_at(noise_seed, pi * 3 + k);
+      img.rgb[pi * 3 + k] = static_cast<std::uint8_t>(std::clamp(std::lround(val), 0L, 255L));
     }
   }
   return img;
+}
+
+RgbImage CameraRenderer::render(const Isometry& T_world_camera, const SweepLight& light,
+                                std::uint64_t noise_seed) const {
+  return finish(trace(T_world_camera), light, noise_seed);
 }
 
 }  // namespace lasercam::sim

@@ -91,6 +91,7 @@ struct RenderJob {
   std::int32_t exposure_us = 0;
   Isometry T_world_camera = Isometry::Identity();
   SweepLight light;
+  bool moving = false;  // the arm moves during the exposure
 };
 
 class RenderWorker {
@@ -142,7 +143,15 @@ class RenderWorker {
         job_.reset();
         working_ = true;
       }
-      const RgbImage img = renderer_.render(j.T_world_camera, j.light, scene_.seed * 1000003u + j.seq);
+      // The arm at rest (waiting at a limit, between sweeps) sees the same scene: trace once.
+      // While it moves, frames are traced at half resolution (blurred, as a real camera's).
+      if (!cached_ || !cached_T_.isApprox(j.T_world_camera, 1e-12) || (cached_coarse_ && !j.moving)) {
+        traced_ = renderer_.trace(j.T_world_camera, j.moving ? 2 : 1);
+        cached_T_ = j.T_world_camera;
+        cached_ = true;
+        cached_coarse_ = j.moving;
+      }
+      const RgbImage img = renderer_.finish(traced_, j.light, scene_.seed * 1000003u + j.seq);
       auto jpeg = encode_jpeg(img, scene_.camera.jpeg_quality);
       std::vector<std::uint8_t> frame;
       if (jpeg) {
@@ -170,6 +179,10 @@ class RenderWorker {
   }
 
   CameraRenderer renderer_;
+  std::vector<float> traced_;
+  Isometry cached_T_ = Isometry::Identity();
+  bool cached_ = false;
+  bool cached_coarse_ = false;
   const Scene& scene_;
   std::string save_dir_;
   int efd_ = -1;
@@ -354,6 +367,7 @@ struct Simulator::Impl {
       j.exposure_us = scene.camera.exposure_us;
       j.T_world_camera = world.T_world_camera(mid);
       j.light = scene.pose(world.pose_index(mid)).light;
+      j.moving = world.tilt().moving(start) || world.tilt().moving(start + exp);
       worker->submit(j);
     }
   }

@@ -33,6 +33,14 @@ class CameraRenderer {
 
   [[nodiscard]] RgbImage render(const Isometry& T_world_camera, const SweepLight& light,
                                 std::uint64_t noise_seed) const;
+  // The two halves of render(): the shaded surface colours seen from a pose (the costly part,
+  // which a caller may keep while the camera does not move), then lighting, vignetting and
+  // noise.
+  // step > 1 traces every step-th pixel and repeats it (cheap frames while the arm moves,
+  // which a real camera blurs anyway).
+  [[nodiscard]] std::vector<float> trace(const Isometry& T_world_camera, int step = 1) const;
+  [[nodiscard]] RgbImage finish(const std::vector<float>& traced, const SweepLight& light,
+                                std::uint64_t noise_seed) const;
 
   // The unit ray (camera frame) of a distorted pixel position, and the projection of a
   // camera-frame point (with distortion), for tests.
