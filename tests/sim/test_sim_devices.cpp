@@ -9,12 +9,19 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <mutex>
 #include <thread>
 
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+
+#include "lasercam/camera_socket.hpp"
+#include "lasercam/clock.hpp"
 #include "lasercam/powercube.hpp"
 #include "lasercam/sick.hpp"
 #include "lasercam/sim/scene.hpp"
@@ -32,7 +39,7 @@ const std::string kScene = std::string(LASERCAM_SOURCE_DIR) + "/sim/scenes/calib
 
 class SimRunner {
  public:
-  explicit SimRunner(const std::string& tag) {
+  explicit SimRunner(const std::string& tag, const std::vector<std::string>& faults = {}) {
     dir_ = std::filesystem::temp_directory_path() / ("lasercam-simtest-" + tag + "-" + std::to_string(::getpid()));
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
@@ -49,6 +56,11 @@ class SimRunner {
     o.truth_dir = (dir_ / "truth").string();
     o.quiet = true;
     o.sick_boot_s = 0.5;
+    for (const auto& f : faults) {
+      auto parsed = lasercam::sim::parse_fault(f);
+      if (parsed) o.faults.push_back(*parsed);
+    }
+    started_ = mono();
     sim_ = std::make_unique<lasercam::sim::Simulator>(*scene_, o);
     sim_->on_scan = [this](const lasercam::sim::ScanTruth& t) {
       std::lock_guard<std::mutex> lk(mu);
@@ -73,6 +85,7 @@ class SimRunner {
     if (thread_.joinable()) thread_.join();
   }
   [[nodiscard]] bool ready() const { return ready_; }
+  [[nodiscard]] double since_start() const { return mono() - started_; }
   [[nodiscard]] const std::string& error() const { return error_; }
   [[nodiscard]] std::filesystem::path path(const std::string& n) const { return dir_ / n; }
   const lasercam::sim::Scene& scene() const { return *scene_; }
@@ -87,6 +100,7 @@ class SimRunner {
   std::thread thread_;
   std::atomic<bool> stop_{false}, ready_{false}, done_{false};
   std::string error_;
+  double started_ = 0;
 };
 
 // The host side of the SICK: one framer over the whole session.
@@ -444,4 +458,72 @@ TEST(SimDevices, ClientSessionAgainstTheEmulators) {
   EXPECT_EQ(rows, 2);
   EXPECT_TRUE(std::filesystem::exists(sim.path("truth/rig.yaml")));
   EXPECT_FALSE(std::filesystem::exists(sim.path("sick"))) << "links are removed on exit";
+}
+
+TEST(SimDevices, CameraFramesStallAndVanishingSick) {
+  SimRunner sim("faults", {"camera-stall:0.6:1.0", "vanish:sick:1.0:1.0"});
+  ASSERT_TRUE(sim.ready()) << sim.error();
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+  sockaddr_un a{};
+  a.sun_family = AF_UNIX;
+  const std::string cam = sim.path("camera.sock").string();
+  std::memcpy(a.sun_path, cam.c_str(), cam.size());
+  ASSERT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  lasercam::camsock::FrameReader reader;
+  std::vector<lasercam::camsock::FrameHeader> frames;
+  bool jpeg_ok = true;
+  bool link_gone = false, link_back = false;
+  std::vector<std::uint8_t> power_on;
+  while (sim.since_start() < 3.0) {
+    pollfd p{fd, POLLIN, 0};
+    ::poll(&p, 1, 5);
+    if (p.revents & POLLIN) {
+      std::uint8_t buf[65536];
+      const ssize_t n = ::read(fd, buf, sizeof buf);
+      ASSERT_GT(n, 0);
+      reader.feed(std::span<const std::uint8_t>(buf, static_cast<std::size_t>(n)));
+      for (;;) {
+        auto f = reader.next();
+        ASSERT_TRUE(f) << f.error().message;
+        if (!*f) break;
+        const auto& pl = (*f)->payload;
+        jpeg_ok = jpeg_ok && pl.size() > 4 && pl[0] == 0xFF && pl[1] == 0xD8 &&
+                  pl[pl.size() - 2] == 0xFF && pl.back() == 0xD9;
+        frames.push_back((*f)->header);
+      }
+    }
+    const bool exists = std::filesystem::exists(std::filesystem::symlink_status(sim.path("sick")));
+    const double t = sim.since_start();
+    if (t > 1.2 && t < 1.8 && !exists) link_gone = true;
+    if (t > 2.3 && exists && !link_back) {
+      link_back = true;
+      SerialClient c(sim.path("sick").string());
+      c.read_for(0.3, power_on, [](const std::vector<std::uint8_t>& b) { return b.size() >= 5; });
+    }
+  }
+  ::close(fd);
+  EXPECT_TRUE(jpeg_ok);
+  ASSERT_GE(frames.size(), 10u);
+  const std::int64_t now = lasercam::monotonic_us();
+  double max_gap = 0;
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    EXPECT_EQ(frames[k].width, 640u);
+    EXPECT_EQ(frames[k].height, 480u);
+    EXPECT_EQ(frames[k].fourcc, lasercam::camsock::kFourccMjpg);
+    EXPECT_EQ(frames[k].exposure_us, 8000);
+    EXPECT_LT(now - frames[k].exposure_start_mono_us, 4000000);
+    if (k > 0) {
+      EXPECT_GT(frames[k].sequence, frames[k - 1].sequence);
+      const double gap = static_cast<double>(frames[k].exposure_start_mono_us - frames[k - 1].exposure_start_mono_us) * 1e-6;
+      // Exposures start on the 10 fps grid.
+      EXPECT_NEAR(std::fmod(gap + 0.05, 0.1) - 0.05, 0.0, 1e-5);
+      max_gap = std::max(max_gap, gap);
+    }
+  }
+  EXPECT_GE(max_gap, 0.9) << "the stall leaves a gap";
+  EXPECT_TRUE(link_gone) << "the SICK's link is removed while it is gone";
+  EXPECT_TRUE(link_back) << "and linked again";
+  ASSERT_GE(power_on.size(), 5u);
+  EXPECT_EQ(power_on[0], 0x02);
+  EXPECT_EQ(power_on[4], 0x90) << "the power-on telegram after the device came back";
 }
