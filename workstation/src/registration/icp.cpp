@@ -4,8 +4,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <unordered_map>
-#include <unordered_set>
 
 #include <Eigen/Cholesky>
 
@@ -15,12 +13,37 @@
 
 namespace lasercam::ws {
 
+// Cells in an open-addressing table (linear probing) from the packed cell key to the cell's
+// run of points; points are stored cell by cell.
 struct IcpTarget::Impl {
   float cell = 0.3f;
   std::vector<Eigen::Vector3f> pts;
   std::vector<Eigen::Vector3f> nrm;
-  std::unordered_map<detail::VoxelKey, std::pair<std::uint32_t, std::uint32_t>, detail::VoxelKeyHash>
-      cells;  // key -> (first, count) in pts
+  std::vector<std::uint64_t> keys;  // kEmpty or a packed cell
+  std::vector<std::uint32_t> first, count;
+  std::size_t mask = 0;
+
+  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
+  static std::uint64_t pack(const detail::VoxelKey& k) { return detail::pack_key(k); }
+  std::size_t slot(std::uint64_t key) const {
+    return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 24) & mask;
+  }
+  void insert(std::uint64_t key, std::uint32_t begin, std::uint32_t n) {
+    std::size_t s = slot(key);
+    while (keys[s] != kEmpty) s = (s + 1) & mask;
+    keys[s] = key;
+    first[s] = begin;
+    count[s] = n;
+  }
+  // The run of cell key, or count 0.
+  std::pair<std::uint32_t, std::uint32_t> find(std::uint64_t key) const {
+    std::size_t s = slot(key);
+    while (keys[s] != kEmpty) {
+      if (keys[s] == key) return {first[s], count[s]};
+      s = (s + 1) & mask;
+    }
+    return {0, 0};
+  }
 };
 
 IcpTarget::IcpTarget(const Cloud& cloud, const std::vector<Eigen::Vector3f>& normals, double cell_m,
@@ -30,11 +53,11 @@ IcpTarget::IcpTarget(const Cloud& cloud, const std::vector<Eigen::Vector3f>& nor
   const double spacing = spacing_m < 0.0 ? cell_m / 4.0 : spacing_m;
   std::vector<std::uint32_t> keep;
   keep.reserve(cloud.size());
-  std::unordered_set<detail::VoxelKey, detail::VoxelKeyHash> seen;
-  if (spacing > 0.0) seen.reserve(cloud.size() / 2 + 16);
+  detail::VoxelSet seen(spacing > 0.0 ? cloud.size() : 0);
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     if (!normals.empty() && (i >= normals.size() || normals[i].squaredNorm() < 0.5)) continue;
-    if (spacing > 0.0 && !seen.insert(detail::voxel_key(cloud.xyz[i], static_cast<float>(spacing))).second)
+    if (spacing > 0.0 &&
+        !seen.insert(detail::pack_key(detail::voxel_key(cloud.xyz[i], static_cast<float>(spacing)))))
       continue;
     keep.push_back(static_cast<std::uint32_t>(i));
   }
@@ -46,13 +69,22 @@ IcpTarget::IcpTarget(const Cloud& cloud, const std::vector<Eigen::Vector3f>& nor
   });
   impl_->pts.reserve(keyed.size());
   impl_->nrm.reserve(keyed.size());
-  impl_->cells.reserve(keyed.size() / 4 + 16);
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> runs;  // (key, first)
   for (std::size_t k = 0; k < keyed.size(); ++k) {
-    const auto idx = static_cast<std::uint32_t>(impl_->pts.size());
+    if (k == 0 || !(keyed[k].first == keyed[k - 1].first))
+      runs.emplace_back(Impl::pack(keyed[k].first), static_cast<std::uint32_t>(k));
     impl_->pts.push_back(cloud.xyz[keyed[k].second]);
     impl_->nrm.push_back(normals.empty() ? Eigen::Vector3f::Zero() : normals[keyed[k].second]);
-    auto [it, inserted] = impl_->cells.try_emplace(keyed[k].first, idx, 0u);
-    ++it->second.second;
+  }
+  std::size_t cap = 64;
+  while (cap < 2 * runs.size()) cap <<= 1;
+  impl_->keys.assign(cap, Impl::kEmpty);
+  impl_->first.assign(cap, 0);
+  impl_->count.assign(cap, 0);
+  impl_->mask = cap - 1;
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    const std::uint32_t end = r + 1 < runs.size() ? runs[r + 1].second : static_cast<std::uint32_t>(keyed.size());
+    impl_->insert(runs[r].first, runs[r].second, end - runs[r].second);
   }
 }
 
@@ -93,10 +125,9 @@ int IcpTarget::nearest(const Eigen::Vector3f& q, float max_m, float* dist2) cons
   for (int dx = lo[0]; dx <= hi[0]; ++dx)
     for (int dy = lo[1]; dy <= hi[1]; ++dy)
       for (int dz = lo[2]; dz <= hi[2]; ++dz) {
-        auto it = m.cells.find({k.x + dx, k.y + dy, k.z + dz});
-        if (it == m.cells.end()) continue;
-        const std::uint32_t e = it->second.first + it->second.second;
-        for (std::uint32_t i = it->second.first; i < e; ++i) {
+        const auto [b, n] = m.find(Impl::pack({k.x + dx, k.y + dy, k.z + dz}));
+        const std::uint32_t e = b + n;
+        for (std::uint32_t i = b; i < e; ++i) {
           const float d2 = (m.pts[i] - q).squaredNorm();
           if (d2 < best) {
             best = d2;
@@ -113,11 +144,10 @@ namespace {
 // One point per voxel (the first), then an even stride down to max_points.
 std::vector<Eigen::Vector3f> downsample(const Cloud& c, double voxel_m, std::size_t max_points) {
   std::vector<Eigen::Vector3f> out;
-  std::unordered_set<detail::VoxelKey, detail::VoxelKeyHash> seen;
-  seen.reserve(c.size() / 2 + 16);
+  detail::VoxelSet seen(c.size());
   for (const auto& p : c.xyz) {
     if (!p.allFinite()) continue;
-    if (voxel_m > 0.0 && !seen.insert(detail::voxel_key(p, static_cast<float>(voxel_m))).second)
+    if (voxel_m > 0.0 && !seen.insert(detail::pack_key(detail::voxel_key(p, static_cast<float>(voxel_m)))))
       continue;
     out.push_back(p);
   }

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <random>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
@@ -212,16 +213,17 @@ RegistrationResult register_planes(const std::vector<PlanePatch>& source,
 
   if (!res.used_prior) {
     // The largest planes (by area) make the hypotheses; every plane scores them.
-    auto top = [&](const std::vector<PlanePatch>& v) {
+    auto top = [&](const std::vector<PlanePatch>& v, std::size_t count) {
       std::vector<int> idx(v.size());
       for (std::size_t i = 0; i < v.size(); ++i) idx[i] = static_cast<int>(i);
       std::stable_sort(idx.begin(), idx.end(),
                        [&](int x, int y) { return v[x].area_m2() > v[y].area_m2(); });
-      if (idx.size() > opt.max_planes) idx.resize(opt.max_planes);
+      if (idx.size() > count) idx.resize(count);
       return idx;
     };
-    const std::vector<int> ts = top(source);
-    const std::vector<int> tt = top(target);
+    const std::vector<int> ts = top(source, opt.max_planes);
+    const std::vector<int> tt = top(target, opt.max_planes);
+    const std::vector<int> scorers = top(source, opt.score_planes);
     const std::size_t ms = ts.size();
     const std::size_t mt = tt.size();
     const double tol = deg(opt.triplet_angle_tol_deg);
@@ -289,21 +291,27 @@ RegistrationResult register_planes(const std::vector<PlanePatch>& source,
 
     // 3. Per rotation: triplets (pairs, in a corridor) of the largest planes give
     // translations; each is scored by the area it matches among all planes.
+    // The rotation score bounds the score of any hypothesis with that rotation: rotations
+    // are tried best first, and the search stops when no later one can win (branch and
+    // bound), or when a hypothesis matches nearly all its rotation allows.
     for (const auto& rc : rots) {
+      if (best.score >= rc.score) break;
+      const double good_enough = 0.97 * rc.score;
       std::vector<std::vector<int>> cand(source.size());
       for (std::size_t i = 0; i < source.size(); ++i) {
         const Eigen::Vector3d n = rc.R * source[i].normal;
         for (std::size_t a = 0; a < target.size(); ++a)
           if (n.dot(target[a].normal) >= cmax) cand[i].push_back(static_cast<int>(a));
       }
+      auto done = [&] { return res.hypotheses >= opt.max_hypotheses || best.score >= good_enough; };
       auto consider = [&](const std::vector<PlaneMatch>& m) {
-        if (res.hypotheses >= opt.max_hypotheses) return;
+        if (done()) return;
         ++res.hypotheses;
         const PlaneMotion pm = solve_plane_motion(source, target, m, t_prior, opt.degenerate_ratio);
         const Eigen::Isometry3d& T = pm.T_target_source;
         if (!within_bounds(T, opt)) return;
         double score = 0.0;
-        for (std::size_t i = 0; i < source.size(); ++i) {
+        for (int i : scorers) {
           if (cand[i].empty()) continue;
           const PlanePatch s = transform_patch(source[i], T.linear(), T.translation());
           double bs = 0.0;
@@ -315,7 +323,14 @@ RegistrationResult register_planes(const std::vector<PlanePatch>& source,
         score *= small_motion_bias(T.linear());
         if (score > best.score) best = {T, score};
       };
-      bool any_triplet = false;
+      // Valid triplets of the largest planes: pairwise non-parallel, the third off the first
+      // two's span. All their candidate combinations when few; RANSAC-style random draws
+      // (a fixed seed: deterministic) when many.
+      struct Triplet {
+        int i, j, k;
+      };
+      std::vector<Triplet> triplets;
+      double combos = 0.0;
       for (std::size_t i = 0; i < ms; ++i) {
         const int si = ts[i];
         if (cand[si].empty()) continue;
@@ -327,11 +342,25 @@ RegistrationResult register_planes(const std::vector<PlanePatch>& source,
             const int sk = ts[k];
             if (cand[sk].empty() || std::abs(source[sk].normal.dot(axis)) < std::sin(min_pair))
               continue;
-            any_triplet = true;
-            for (int a : cand[si])
-              for (int b : cand[sj])
-                for (int c : cand[sk]) consider({{si, a, 1.0}, {sj, b, 1.0}, {sk, c, 1.0}});
+            triplets.push_back({si, sj, sk});
+            combos += static_cast<double>(cand[si].size() * cand[sj].size() * cand[sk].size());
           }
+        }
+      }
+      const bool any_triplet = !triplets.empty();
+      if (combos <= static_cast<double>(opt.hypotheses_per_rotation)) {
+        for (const Triplet& tr : triplets)
+          for (int a : cand[tr.i])
+            for (int b : cand[tr.j])
+              for (int c : cand[tr.k]) consider({{tr.i, a, 1.0}, {tr.j, b, 1.0}, {tr.k, c, 1.0}});
+      } else {
+        std::mt19937 rng(12345);
+        for (std::size_t h = 0; h < opt.hypotheses_per_rotation && !done(); ++h) {
+          const Triplet& tr = triplets[rng() % triplets.size()];
+          const int a = cand[tr.i][rng() % cand[tr.i].size()];
+          const int b = cand[tr.j][rng() % cand[tr.j].size()];
+          const int c = cand[tr.k][rng() % cand[tr.k].size()];
+          consider({{tr.i, a, 1.0}, {tr.j, b, 1.0}, {tr.k, c, 1.0}});
         }
       }
       if (!any_triplet) {

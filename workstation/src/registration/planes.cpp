@@ -277,7 +277,7 @@ std::vector<Eigen::Vector3d> to_double(const std::vector<Eigen::Vector3f>& v) {
   return out;
 }
 
-PlaneExtraction extract_organised(const Cloud& cloud, const PlaneOptions& opt) {
+PlaneExtraction extract_organised_full(const Cloud& cloud, const PlaneOptions& opt) {
   PlaneExtraction ex;
   ex.organised = true;
   std::vector<float> curv;
@@ -310,6 +310,61 @@ PlaneExtraction extract_organised(const Cloud& cloud, const PlaneOptions& opt) {
                                 out.push_back(static_cast<std::uint32_t>(j));
                               }
                           });
+  ex.patches = patches_from_labels(cloud, ex.label, opt);
+  return ex;
+}
+
+// Normals and region growing on every stride-th row and column (a quarter of the points at
+// stride 2, the window keeping its span), then every point joins the patch of a neighbouring
+// sub-grid point when it lies on that patch's plane, and the patches are refitted on all
+// their points.
+PlaneExtraction extract_organised(const Cloud& cloud, const PlaneOptions& opt) {
+  const int s = std::max(1, opt.grid_stride);
+  if (s == 1) return extract_organised_full(cloud, opt);
+  Cloud sub;
+  sub.grid_rows = (cloud.grid_rows + s - 1) / s;
+  sub.grid_cols = (cloud.grid_cols + s - 1) / s;
+  std::vector<std::int32_t> sub_at(static_cast<std::size_t>(sub.grid_rows) * sub.grid_cols, -1);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (cloud.row[i] % s != 0 || cloud.col[i] % s != 0 || cloud.row[i] >= cloud.grid_rows ||
+        cloud.col[i] >= cloud.grid_cols)
+      continue;
+    const int r = cloud.row[i] / s, c = cloud.col[i] / s;
+    sub_at[static_cast<std::size_t>(r) * sub.grid_cols + c] = static_cast<std::int32_t>(sub.size());
+    sub.xyz.push_back(cloud.xyz[i]);
+    sub.row.push_back(static_cast<std::uint16_t>(r));
+    sub.col.push_back(static_cast<std::uint16_t>(c));
+  }
+  PlaneOptions so = opt;
+  so.grid_window = std::max(1, opt.grid_window / s);
+  so.max_neighbour_jump = opt.max_neighbour_jump * s;
+  so.min_points = std::max<std::size_t>(8, opt.min_points / static_cast<std::size_t>(s * s));
+  const PlaneExtraction se = extract_organised_full(sub, so);
+
+  PlaneExtraction ex;
+  ex.organised = true;
+  ex.normals.assign(cloud.size(), Eigen::Vector3f::Zero());
+  ex.label.assign(cloud.size(), -1);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const int r0 = cloud.row[i] / s, c0 = cloud.col[i] / s;
+    const Eigen::Vector3f& p = cloud.xyz[i];
+    bool have_normal = false;
+    for (int dr = 0; dr <= 1 && ex.label[i] < 0; ++dr)
+      for (int dc = 0; dc <= 1 && ex.label[i] < 0; ++dc) {
+        const int r = r0 + dr, c = c0 + dc;
+        if (r >= sub.grid_rows || c >= sub.grid_cols) continue;
+        const std::int32_t j = sub_at[static_cast<std::size_t>(r) * sub.grid_cols + c];
+        if (j < 0) continue;
+        if (!have_normal && se.normals[j].squaredNorm() > 0.5f) {
+          ex.normals[i] = se.normals[j].dot(p) > 0.0f ? Eigen::Vector3f(-se.normals[j]) : se.normals[j];
+          have_normal = true;
+        }
+        const std::int32_t l = se.label[j];
+        if (l < 0) continue;
+        const PlanePatch& pp = se.patches[l];
+        if (std::abs(pp.signed_distance(p.cast<double>())) <= opt.max_plane_distance_m) ex.label[i] = l;
+      }
+  }
   ex.patches = patches_from_labels(cloud, ex.label, opt);
   return ex;
 }
@@ -422,6 +477,7 @@ std::vector<Eigen::Vector3f> estimate_normals(const Cloud& cloud, const PlaneOpt
     grid_normals(cloud, opt, normals, curv);
     return normals;
   }
+  // (Grid normals at every point: the ICP wants them where extract_planes' stride skips.)
   const VoxelCells cells = build_cells(cloud, choose_voxel(cloud, opt.voxel_m));
   std::vector<PlaneFit> fits;
   cell_normals(cells, fits);

@@ -111,7 +111,7 @@ RegistrationResult register_prepared(Prepared& src, Prepared& tgt,
     r.message = use_planes ? (r.message + "; icp: " + rf.message) : rf.message;
     r.seconds_icp = since(t0);
   }
-  measure_alignment(src.cloud(), tgt.exact(), r.T_target_source, opt.inlier_distance_m, r);
+  if (opt.measure) measure_alignment(src.cloud(), tgt.exact(), r.T_target_source, opt.inlier_distance_m, r);
   return r;
 }
 

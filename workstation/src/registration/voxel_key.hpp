@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -28,5 +29,40 @@ struct VoxelKeyHash {
           static_cast<std::int32_t>(std::floor(p.y() / size)),
           static_cast<std::int32_t>(std::floor(p.z() / size))};
 }
+
+// 21 bits per axis (cells within +-2^20 of the origin), for flat open-addressing tables.
+[[nodiscard]] inline std::uint64_t pack_key(const VoxelKey& k) {
+  auto f = [](std::int32_t v) {
+    const std::int64_t u = std::int64_t{v} + (1 << 20);
+    return static_cast<std::uint64_t>(u < 0 ? 0 : (u > (1 << 21) - 1 ? (1 << 21) - 1 : u));
+  };
+  return (f(k.x) << 42) | (f(k.y) << 21) | f(k.z);
+}
+
+// A set of occupied voxels (open addressing, linear probing): one point per voxel thinning.
+class VoxelSet {
+ public:
+  explicit VoxelSet(std::size_t expected) {
+    std::size_t cap = 64;
+    while (cap < 2 * expected) cap <<= 1;
+    keys_.assign(cap, kEmpty);
+    mask_ = cap - 1;
+  }
+  // True when the voxel was not in the set (and is now).
+  bool insert(std::uint64_t key) {
+    std::size_t s = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 24) & mask_;
+    while (keys_[s] != kEmpty) {
+      if (keys_[s] == key) return false;
+      s = (s + 1) & mask_;
+    }
+    keys_[s] = key;
+    return true;
+  }
+
+ private:
+  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
+  std::vector<std::uint64_t> keys_;
+  std::size_t mask_ = 0;
+};
 
 }  // namespace lasercam::ws::detail

@@ -40,6 +40,7 @@ struct PlanePatch {
 struct PlaneOptions {
   // Normals.
   int grid_window = 2;             // organised: half-size of the grid window (5x5)
+  int grid_stride = 2;             // organised: normals and growing on every stride-th row/col
   double voxel_m = 0.0;            // unorganised: voxel size; 0 = chosen from the density
   double max_curvature = 0.02;     // lambda_min / sum(lambda): above it a point is not planar
   double max_neighbour_jump = 0.15;  // organised: relative range jump between grid neighbours

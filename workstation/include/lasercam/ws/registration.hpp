@@ -39,7 +39,9 @@ struct PlaneMatchOptions {
   double max_rotation_deg = 180.0;     // hypotheses rotating more are discarded
   double max_translation_m = 1e9;      // hypotheses translating more are discarded
   std::size_t max_planes = 12;         // largest planes used to make hypotheses
-  std::size_t max_hypotheses = 50000;
+  std::size_t max_hypotheses = 50000;  // in all
+  std::size_t hypotheses_per_rotation = 1500;  // exhaustive below, random draws above
+  std::size_t score_planes = 32;       // largest source planes that score a hypothesis
   double degenerate_ratio = 0.02;      // eigenvalue / largest below it: unconstrained
   int refine_rounds = 4;               // re-match and re-solve with the best hypothesis
 };
@@ -63,6 +65,7 @@ struct RegistrationOptions {
   IcpOptions icp;              // the fine stage (after planes, or after the coarse stage)
   double coarse_cell_m = 1.0;  // icp alone, or planes left a direction free: a coarse stage
   double inlier_distance_m = 0.1;  // for the reported inlier RMSE and overlap
+  bool measure = true;             // compute them (a full nearest-neighbour pass)
 };
 
 struct PlaneMatch {
