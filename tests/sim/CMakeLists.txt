@@ -8,6 +8,11 @@ if(TARGET lasercam::sim)
   lasercam_add_gtest(test_sim_devices
     SOURCES test_sim_devices.cpp
     LIBS lasercam::sim)
+  lasercam_add_gtest(test_sim_cli
+    SOURCES test_sim_cli.cpp
+    LIBS lasercam::common)
+  target_compile_definitions(test_sim_cli PRIVATE LASERCAM_SIM_EXE="$<TARGET_FILE:lasercam-sim>")
+  add_dependencies(test_sim_cli lasercam-sim)
 endif()
 if(TARGET lasercam::sim AND OpenCV_FOUND)
   lasercam_add_gtest(test_sim_chessboard

@@ -1,0 +1,86 @@
+// lasercam-sim as a process: the ready line, the links, a clean exit; errors and exit codes.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace {
+const std::string kSim = LASERCAM_SIM_EXE;
+const std::string kScenes = std::string(LASERCAM_SOURCE_DIR) + "/sim/scenes";
+
+struct Outcome {
+  int code = -1;
+  std::string out;
+};
+Outcome run(const std::string& args) {
+  Outcome r;
+  FILE* p = ::popen((kSim + " " + args + " 2>&1").c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf{};
+  std::size_t n = 0;
+  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int st = ::pclose(p);
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+}  // namespace
+
+TEST(SimCli, ReadyLinksAndCleanExit) {
+  const auto dir = std::filesystem::temp_directory_path() / ("lasercam-simcli-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string d = dir.string();
+  const Outcome r = run("--scene " + kScenes + "/calibration-room.toml --sick " + d + "/sick --powercube " + d +
+                    "/pc --camera " + d + "/cam.sock --truth " + d + "/truth --duration 1 --quiet");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("ready"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(std::filesystem::symlink_status(dir / "sick")));
+  EXPECT_FALSE(std::filesystem::exists(std::filesystem::symlink_status(dir / "pc")));
+  EXPECT_FALSE(std::filesystem::exists(dir / "cam.sock"));
+  for (const char* f : {"rig.yaml", "poses.tum", "scans.csv", "sweeps.csv"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / "truth" / f)) << f;
+  }
+  std::ifstream rig(dir / "truth" / "rig.yaml");
+  const std::string text((std::istreambuf_iterator<char>(rig)), std::istreambuf_iterator<char>());
+  for (const char* key : {"camera_matrix", "distortion_coefficients", "image_width", "image_height",
+                          "T_camera_arm", "T_arm_laser", "tilt_axis"}) {
+    EXPECT_NE(text.find(key), std::string::npos) << key;
+  }
+  // A regular file where a link should go is never replaced.
+  std::ofstream(dir / "taken") << "x";
+  const Outcome taken = run("--scene " + kScenes + "/calibration-room.toml --sick " + d + "/taken --powercube " + d +
+                        "/pc --camera " + d + "/cam.sock --duration 1 --quiet");
+  EXPECT_EQ(taken.code, 1) << taken.out;
+  EXPECT_NE(taken.out.find("not a symlink"), std::string::npos) << taken.out;
+  std::filesystem::remove_all(dir);
+}
+
+TEST(SimCli, ErrorsAndExitCodes) {
+  const auto dir = std::filesystem::temp_directory_path() / ("lasercam-simcli-bad-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::filesystem::copy_file(kScenes + "/robot.toml", dir / "robot.toml",
+                             std::filesystem::copy_options::overwrite_existing);
+  std::ofstream(dir / "bad.toml") << "rig = \"robot.toml\"\n[[pose]]\ntranslation = [0, 0]\n";
+  const std::string d = dir.string();
+  Outcome r = run("--scene " + d + "/bad.toml --sick " + d + "/s --powercube " + d + "/p --camera " + d + "/c");
+  EXPECT_EQ(r.code, 3) << r.out;
+  EXPECT_NE(r.out.find("bad.toml:3"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("translation"), std::string::npos) << r.out;
+  r = run("--scene x.toml --sick a --powercube b --camera c --fault melt:sick:1");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("melt"), std::string::npos) << r.out;
+  r = run("--scene x.toml");
+  EXPECT_EQ(r.code, 2) << r.out;
+  r = run("render --scene " + kScenes + "/occlusion.toml --out " + d + "/frames --supersample 1 --tilt 5");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_TRUE(std::filesystem::exists(dir / "frames" / "pose000_tilt+005.0.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "frames" / "pose001_tilt+005.0.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "frames" / "rig.yaml"));
+  std::filesystem::remove_all(dir);
+}
