@@ -3,3 +3,11 @@ lasercam_add_gtest(test_colour
   LIBS lasercam::ws_colour
   LABELS colour)
 target_include_directories(test_colour SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS})
+
+# Colour accuracy against the simulator's true surface colours (corridor-loop scene).
+if(TARGET lasercam_sim)
+  lasercam_add_gtest(test_colour_sim
+    SOURCES test_colour_sim.cpp
+    LIBS lasercam::ws_colour lasercam::sim
+    LABELS colour)
+endif()

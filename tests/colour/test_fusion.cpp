@@ -254,11 +254,11 @@ TEST(Fusion, GainCompensationRecoversKnownGains) {
       EXPECT_NEAR(g.gain[k][ch] * light[k][ch] / ref, 1.0f, 0.02f) << "capture " << k << " ch " << ch;
     }
   }
-  // The prior keeps the gains' common scale near 1.
+  // The common scale: the gains' geometric mean is 1 (the captures overlap equally).
   for (int ch = 0; ch < 3; ++ch) {
-    float mean = 0.0f;
-    for (const auto& gk : g.gain) mean += gk[ch] / static_cast<float>(g.gain.size());
-    EXPECT_NEAR(mean, 1.0f, 0.1f);
+    double log_sum = 0.0;
+    for (const auto& gk : g.gain) log_sum += std::log(gk[ch]);
+    EXPECT_NEAR(std::exp(log_sum / static_cast<double>(g.gain.size())), 1.0, 0.03);
   }
   // Corrected colours are nearer the albedo (at the common scale), before and after fusion.
   const Cloud corrected = apply_gains(s.cloud, g);

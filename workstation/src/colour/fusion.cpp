@@ -375,8 +375,6 @@ CaptureGains estimate_gains(const Cloud& cloud, const GainOptions& opt) {
     }
   });
 
-  const double sn2 = static_cast<double>(opt.sigma_n) * opt.sigma_n;
-  const double sg2 = static_cast<double>(opt.sigma_g) * opt.sigma_g;
   for (int a = 0; a < n_cap; ++a) {
     for (int b = 0; b < n_cap; ++b) {
       const double nab = N[static_cast<std::size_t>(a) * n_cap + b];
@@ -384,26 +382,32 @@ CaptureGains estimate_gains(const Cloud& cloud, const GainOptions& opt) {
       if (a < b && (nab > 0 || N[static_cast<std::size_t>(b) * n_cap + a] > 0)) ++res.n_pairs;
     }
   }
+  // Log gains x_k = log g_k: each ordered pair (a, b) asks x_a - x_b = log(Jbar / Ibar), with
+  // weight N_ab. A weak prior towards 0 fixes the common scale: the (overlap-weighted)
+  // geometric mean of each connected group's gains is 1, and a capture alone keeps gain 1.
+  double n_total = 0.0;
+  for (const double v : N) n_total += v;
+  const double prior = opt.prior_weight * std::max(1.0, n_total) / n_cap;
   for (int ch = 0; ch < 3; ++ch) {
-    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n_cap, n_cap);
-    Eigen::VectorXd rhs = Eigen::VectorXd::Constant(n_cap, 1.0 / sg2);
-    A.diagonal().setConstant(1.0 / sg2);
+    Eigen::MatrixXd A = Eigen::MatrixXd::Identity(n_cap, n_cap) * prior;
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n_cap);
     for (int a = 0; a < n_cap; ++a) {
       for (int b = 0; b < n_cap; ++b) {
         const std::size_t k = static_cast<std::size_t>(a) * n_cap + b;
-        if (N[k] <= 0.0) continue;
-        // Term N (g_a Ibar - g_b Jbar)^2 / sigma_n^2, with the means Ibar = I/N, Jbar = J/N.
-        const double ib = I[k][ch] / N[k];
-        const double jb = J[k][ch] / N[k];
-        const double wgt = N[k] / sn2;
-        A(a, a) += wgt * ib * ib;
-        A(b, b) += wgt * jb * jb;
-        A(a, b) -= wgt * ib * jb;
-        A(b, a) -= wgt * ib * jb;
+        if (N[k] <= 0.0 || I[k][ch] <= 0.0 || J[k][ch] <= 0.0) continue;
+        const double l = std::log(J[k][ch] / I[k][ch]);
+        A(a, a) += N[k];
+        A(b, b) += N[k];
+        A(a, b) -= N[k];
+        A(b, a) -= N[k];
+        rhs[a] += N[k] * l;
+        rhs[b] -= N[k] * l;
       }
     }
-    const Eigen::VectorXd g = A.ldlt().solve(rhs);
-    for (int k = 0; k < n_cap; ++k) res.gain[static_cast<std::size_t>(k)][ch] = static_cast<float>(g[k]);
+    const Eigen::VectorXd x = A.ldlt().solve(rhs);
+    for (int k = 0; k < n_cap; ++k) {
+      res.gain[static_cast<std::size_t>(k)][ch] = static_cast<float>(std::exp(x[k]));
+    }
   }
   return res;
 }

@@ -60,15 +60,18 @@ struct VoxelFusion {
 // Voxel index = floor(p / voxel_m) per axis; output ordered by voxel index (x, then y, then z).
 [[nodiscard]] VoxelFusion fuse_voxels(const Cloud& cloud, float voxel_m, int threads = 0);
 
-// Gain compensation (Brown & Lowe's, per capture and per colour channel): for points that
-// several captures see, the colour of capture a's point and the mean colour of capture b's
-// points around it (within radius_m) should agree once corrected:
-//   minimise sum_ab N_ab (g_a I_ab - g_b I_ba)^2 / sigma_n^2 + sum_k (1 - g_k)^2 / sigma_g^2
-// Corrected colour = g_k * colour.
+// Gain compensation, per capture and per colour channel (in the spirit of Brown & Lowe's
+// gain compensation for panoramas): observed colour = L_k * surface colour under capture
+// k's lighting, so where captures a and b see the same surface, the mean colour Ibar_ab of
+// a's points there and the mean Jbar_ab of b's points around them (within radius_m) give
+// L_b / L_a = Jbar_ab / Ibar_ab. The log gains solve, by weighted least squares,
+//   minimise sum_ab N_ab (log g_a - log g_b - log(Jbar_ab / Ibar_ab))^2 + prior sum_k (log g_k)^2
+// so that g_a L_a = g_b L_b; the weak prior fixes the common scale (the gains' weighted
+// geometric mean is 1; a capture that overlaps no other keeps gain 1).
+// Corrected colour = g_k * colour (saturated and black points take no part in the estimate).
 struct GainOptions {
   float radius_m = 0.05f;
-  float sigma_n = 10.0f;  // colour noise, 0..255 units
-  float sigma_g = 0.1f;   // prior spread of the gains around 1
+  double prior_weight = 1e-6;  // relative to the mean overlap per capture
   int threads = 0;
 };
 
