@@ -77,7 +77,7 @@ int render_main(int argc, char** argv) {
   }
   if (tilts.empty()) tilts.push_back(0.0);
   const lasercam::sim::RayCaster caster(*scene);
-  const lasercam::sim::CameraRenderer renderer(*scene, caster, ss);
+  const lasercam::sim::CameraRenderer renderer(*scene, caster, ss, 2);
   int n = 0;
   for (int k : poses) {
     if (k < 0 || k >= static_cast<int>(scene->poses.size())) return usage("--pose out of range");

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <thread>
 
 namespace lasercam::sim {
 namespace {
@@ -32,8 +33,9 @@ float noise_at(std::uint64_t seed, std::uint64_t i) {
 
 }  // namespace
 
-CameraRenderer::CameraRenderer(const Scene& scene, const RayCaster& caster, int supersample)
-    : scene_(scene), caster_(caster), ss_(std::max(1, supersample)) {
+CameraRenderer::CameraRenderer(const Scene& scene, const RayCaster& caster, int supersample,
+                               int threads)
+    : scene_(scene), caster_(caster), ss_(std::max(1, supersample)), threads_(std::clamp(threads, 1, 16)) {
   const CameraModel& c = scene_.camera;
   const int W = c.width * ss_, H = c.height * ss_;
   rays_.resize(static_cast<std::size_t>(W) * static_cast<std::size_t>(H));
@@ -81,12 +83,26 @@ Eigen::Vector2d CameraRenderer::project(const Eigen::Vector3d& p) const {
 std::vector<float> CameraRenderer::trace(const Isometry& T_world_camera, int step) const {
   const CameraModel& c = scene_.camera;
   std::vector<float> out(static_cast<std::size_t>(c.width) * static_cast<std::size_t>(c.height) * 3);
+  step = std::max(1, step);
+  // Bands of rows, each a multiple of the step so repeated pixels stay in one band.
+  const int band = ((c.height + threads_ - 1) / threads_ + step - 1) / step * step;
+  std::vector<std::thread> pool;
+  for (int y0 = band; y0 < c.height; y0 += band) {
+    pool.emplace_back([&, y0] { trace_rows(T_world_camera, step, y0, std::min(c.height, y0 + band), out); });
+  }
+  trace_rows(T_world_camera, step, 0, std::min(c.height, band), out);
+  for (auto& t : pool) t.join();
+  return out;
+}
+
+void CameraRenderer::trace_rows(const Isometry& T_world_camera, int step, int y0, int y1,
+                                std::vector<float>& out) const {
+  const CameraModel& c = scene_.camera;
   const Eigen::Matrix3d R = T_world_camera.linear();
   const Eigen::Vector3d o = T_world_camera.translation();
   const int W = c.width * ss_;
   const double inv_n = 1.0 / (ss_ * ss_);
-  step = std::max(1, step);
-  for (int y = 0; y < c.height; ++y) {
+  for (int y = y0; y < y1; ++y) {
     for (int x = 0; x < c.width; ++x) {
       if (step > 1 && (x % step != 0 || y % step != 0)) {
         const std::size_t src = static_cast<std::size_t>((y - y % step) * c.width + (x - x % step));
@@ -116,7 +132,6 @@ std::vector<float> CameraRenderer::trace(const Isometry& T_world_camera, int ste
       for (int k = 0; k < 3; ++k) out[pi * 3 + static_cast<std::size_t>(k)] = static_cast<float>(acc[k] * inv_n);
     }
   }
-  return out;
 }
 
 RgbImage CameraRenderer::finish(const std::vector<float>& traced, const SweepLight& light,

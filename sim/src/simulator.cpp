@@ -97,7 +97,7 @@ struct RenderJob {
 class RenderWorker {
  public:
   RenderWorker(const Scene& scene, const RayCaster& caster, std::string save_dir)
-      : renderer_(scene, caster, 1), scene_(scene), save_dir_(std::move(save_dir)) {
+      : renderer_(scene, caster, 1, 2), scene_(scene), save_dir_(std::move(save_dir)) {
     efd_ = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
     thread_ = std::thread([this] { loop(); });
   }

@@ -184,4 +184,12 @@ TEST(CameraRenderer, RaysInvertTheDistortedProjection) {
   const auto px = [&](int x, int y, int k) { return img.rgb[static_cast<std::size_t>((y * 64 + x) * 3 + k)]; };
   EXPECT_GT(px(32, 24, 2), px(32, 24, 0));  // blue-ish wall
   EXPECT_GE(px(32, 24, 2), px(63, 0, 2));
+  // Threads split rows without changing a pixel; step 2 repeats each traced pixel.
+  const CameraRenderer r3(s, rc, 1, 3);
+  EXPECT_EQ(r2.trace(T), r3.trace(T));
+  EXPECT_EQ(r2.trace(T, 2), r3.trace(T, 2));
+  const auto coarse = r3.trace(T, 2);
+  const auto fine = r3.trace(T);
+  EXPECT_EQ(coarse[(5 * 64 + 7) * 3], coarse[(4 * 64 + 6) * 3]);
+  EXPECT_EQ(coarse[(4 * 64 + 6) * 3], fine[(4 * 64 + 6) * 3]);
 }

@@ -28,8 +28,9 @@ struct RgbImage {
 
 class CameraRenderer {
  public:
-  // supersample: n x n rays a pixel (anti-aliasing; 1 for live frames).
-  CameraRenderer(const Scene& scene, const RayCaster& caster, int supersample = 1);
+  // supersample: n x n rays a pixel (anti-aliasing; 1 for live frames); threads: rows are
+  // split between this many threads.
+  CameraRenderer(const Scene& scene, const RayCaster& caster, int supersample = 1, int threads = 1);
 
   [[nodiscard]] RgbImage render(const Isometry& T_world_camera, const SweepLight& light,
                                 std::uint64_t noise_seed) const;
@@ -50,7 +51,9 @@ class CameraRenderer {
  private:
   const Scene& scene_;
   const RayCaster& caster_;
+  void trace_rows(const Isometry& T, int step, int y0, int y1, std::vector<float>& out) const;
   int ss_ = 1;
+  int threads_ = 1;
   std::vector<Eigen::Vector3f> rays_;  // width*ss x height*ss
   std::vector<float> vignette_;        // per pixel
 };
