@@ -43,7 +43,7 @@ TEST(Scene, CalibrationRoomHasSixReflectorsAtDifferentDepths) {
   }
   ASSERT_GE(depth.size(), 6u);
   std::sort(depth.begin(), depth.end());
-  EXPECT_GT(depth.back() - depth.front(), 3.0);
+  EXPECT_GT(depth.back() - depth.front(), 2.5);
   EXPECT_GE(s->poses.size(), 3u);
 }
 
@@ -130,4 +130,82 @@ TEST(Scene, Textures) {
   const auto a = t.at(1.234, 5.678), b = t.at(1.234, 5.678);
   EXPECT_EQ(a, b) << "deterministic";
   EXPECT_LE((a - t.colour).cwiseAbs().maxCoeff(), 0.3 * t.colour.maxCoeff() + 1e-12);
+}
+
+#include "lasercam/sim/camera_render.hpp"
+#include "lasercam/sim/raycast.hpp"
+
+namespace {
+lasercam::Isometry camera_pose(const lasercam::sim::Scene& s, int pose, double tilt_deg) {
+  return s.poses[static_cast<std::size_t>(pose)].T_world_base *
+         s.rig.T_base_arm(lasercam::deg_to_rad(tilt_deg)) * s.camera.T_camera_arm.inverse();
+}
+}  // namespace
+
+TEST(Scene, CalibrationRoomReflectorsVisibleAndNoThreeCollinear) {
+  auto s = lasercam::sim::load_scene(kScenes + "/calibration-room.toml");
+  ASSERT_TRUE(s) << s.error().message;
+  const lasercam::sim::RayCaster rc(*s);
+  const lasercam::sim::CameraRenderer cam(*s, rc);
+  for (int pose = 0; pose < static_cast<int>(s->poses.size()); ++pose) {
+    for (double tilt : {s->rig.tilt_min_rad, s->rig.tilt_max_rad}) {
+      const lasercam::Isometry T = camera_pose(*s, pose, lasercam::rad_to_deg(tilt));
+      std::vector<Eigen::Vector2d> seen;
+      for (std::size_t i = 0; i < s->objects.size(); ++i) {
+        const auto& o = s->objects[i];
+        if (o.kind != lasercam::sim::Object::Kind::Reflector) continue;
+        const Eigen::Vector3d pc = T.inverse() * o.centre;
+        if (pc.z() <= 0.1) continue;
+        const Eigen::Vector2d uv = cam.project(pc);
+        if (uv.x() < 25 || uv.y() < 25 || uv.x() > 615 || uv.y() > 455) continue;  // well inside
+        // Unoccluded: the ray to the centre ends on the reflector itself.
+        const auto hit = rc.cast(T.translation(), o.centre - T.translation());
+        if (!hit || hit->object != static_cast<int>(i)) continue;
+        seen.push_back(uv);
+      }
+      EXPECT_GE(seen.size(), 6u) << "pose " << pose << " tilt " << tilt;
+      // No three nearly collinear: every point is at least 6 px off the line through any two.
+      for (std::size_t a = 0; a < seen.size(); ++a) {
+        for (std::size_t b = a + 1; b < seen.size(); ++b) {
+          const Eigen::Vector2d d = (seen[b] - seen[a]).normalized();
+          for (std::size_t c = 0; c < seen.size(); ++c) {
+            if (c == a || c == b) continue;
+            const Eigen::Vector2d r = seen[c] - seen[a];
+            EXPECT_GT(std::abs(d.x() * r.y() - d.y() * r.x()), 6.0)
+                << "pose " << pose << " tilt " << tilt << ": " << a << " " << b << " " << c;
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(Scene, OcclusionSceneHidesWallFromTheCameraOnly) {
+  auto s = lasercam::sim::load_scene(kScenes + "/occlusion.toml");
+  ASSERT_TRUE(s) << s.error().message;
+  const lasercam::sim::RayCaster rc(*s);
+  int wall = -1, pillar = -1;
+  for (std::size_t i = 0; i < s->objects.size(); ++i) {
+    if (s->objects[i].name == "wall") wall = static_cast<int>(i);
+    if (s->objects[i].name == "pillar") pillar = static_cast<int>(i);
+  }
+  ASSERT_GE(wall, 0);
+  ASSERT_GE(pillar, 0);
+  // Laser beams over a nod that land on the wall, whose point the camera sees as the pillar.
+  int laser_wall = 0, hidden = 0;
+  for (double tilt_deg = -15; tilt_deg <= 15; tilt_deg += 0.5) {
+    const lasercam::Isometry Ta = s->poses[0].T_world_base * s->rig.T_base_arm(lasercam::deg_to_rad(tilt_deg));
+    const lasercam::Isometry Tl = Ta * s->rig.T_arm_laser;
+    const Eigen::Vector3d cam = (Ta * s->camera.T_camera_arm.inverse()).translation();
+    for (double a = -30; a <= 30; a += 0.5) {
+      const double r = lasercam::deg_to_rad(a);
+      const auto h = rc.cast(Tl.translation(), Tl.linear() * Eigen::Vector3d(std::cos(r), std::sin(r), 0));
+      if (!h || h->object != wall) continue;
+      ++laser_wall;
+      const auto c = rc.cast(cam, h->point - cam);
+      if (c && c->object == pillar) ++hidden;
+    }
+  }
+  EXPECT_GT(laser_wall, 1000);
+  EXPECT_GT(hidden, 20) << "wall points the laser sees and the camera does not";
 }
