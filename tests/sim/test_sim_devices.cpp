@@ -195,6 +195,9 @@ struct CubeLink {
 
 TEST(SimDevices, ClientSessionAgainstTheEmulators) {
   SimRunner sim("session");
+  if (!sim.ready() && sim.error().find("posix_openpt") != std::string::npos) {
+    GTEST_SKIP() << "no pseudo-terminals here: " << sim.error();
+  }
   ASSERT_TRUE(sim.ready()) << sim.error();
   const auto& scene = sim.scene();
   SickLink lms(sim.path("sick").string());
@@ -462,6 +465,9 @@ TEST(SimDevices, ClientSessionAgainstTheEmulators) {
 
 TEST(SimDevices, CameraFramesStallAndVanishingSick) {
   SimRunner sim("faults", {"camera-stall:0.6:1.0", "vanish:sick:1.0:1.0"});
+  if (!sim.ready() && sim.error().find("posix_openpt") != std::string::npos) {
+    GTEST_SKIP() << "no pseudo-terminals here: " << sim.error();
+  }
   ASSERT_TRUE(sim.ready()) << sim.error();
   const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
   sockaddr_un a{};
