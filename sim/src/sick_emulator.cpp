@@ -181,7 +181,6 @@ sick::Telegram SickEmulator::build_scan(std::int64_t i) {
   const bool mm = config_.units_mm();
   const double unit = mm ? 0.001 : 0.01;
   const double max_range = sick::max_range_m(mode, mm);
-  const int bits = sick::range_bits(mode);
   const std::uint16_t first_code = sick::special_range(sick::BeamCode::kAboveMaximum, mode);
   const double t0 = scan_start(i);
   ScanTruth truth;
@@ -197,7 +196,6 @@ sick::Telegram SickEmulator::build_scan(std::int64_t i) {
   truth.measuring_mode = mode;
   truth.units_mm = mm;
   std::vector<std::uint16_t> values(static_cast<std::size_t>(g.nbeams));
-  (void)bits;
   for (int j = 0; j < g.nbeams; ++j) {
     const double tj = t0 + g.beam_time_s(j);
     const BeamSample b = world_.cast_beam(tj, g.angle_rad(j), max_range, rng_);
