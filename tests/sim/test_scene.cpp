@@ -3,6 +3,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "lasercam/config.hpp"
+#include "lasercam/rig.hpp"
 #include "lasercam/sim/scene.hpp"
 
 using lasercam::sim::parse_scene;
@@ -208,4 +210,26 @@ TEST(Scene, OcclusionSceneHidesWallFromTheCameraOnly) {
   }
   EXPECT_GT(laser_wall, 1000);
   EXPECT_GT(hidden, 20) << "wall points the laser sees and the camera does not";
+}
+
+TEST(Scene, DaemonSimConfigRigAgreesWithTheRobot) {
+  const std::string daemon_cfg = std::string(LASERCAM_SOURCE_DIR) + "/sim/lasercamd-sim.toml";
+  if (!std::filesystem::exists(daemon_cfg)) GTEST_SKIP() << daemon_cfg << " not there yet";
+  auto doc = lasercam::config::Document::parse_file(daemon_cfg);
+  ASSERT_TRUE(doc) << doc.error().to_string();
+  auto root = doc->root();
+  auto t = root.table("rig");
+  const lasercam::Rig d = lasercam::parse_rig(t);
+  ASSERT_FALSE(doc->error()) << doc->error()->to_string();
+  auto s = lasercam::sim::load_scene(kScenes + "/calibration-room.toml");
+  ASSERT_TRUE(s) << s.error().message;
+  const lasercam::Rig& r = s->rig;
+  EXPECT_TRUE(d.T_arm_laser.isApprox(r.T_arm_laser, 1e-12));
+  EXPECT_TRUE(d.tilt_axis.isApprox(r.tilt_axis, 1e-12));
+  EXPECT_EQ(d.fov_deg, r.fov_deg);
+  EXPECT_EQ(d.resolution_cdeg, r.resolution_cdeg);
+  EXPECT_EQ(d.measuring_mode, r.measuring_mode);
+  EXPECT_EQ(d.units_mm, r.units_mm);
+  EXPECT_DOUBLE_EQ(d.tilt_min_rad, r.tilt_min_rad);
+  EXPECT_DOUBLE_EQ(d.tilt_max_rad, r.tilt_max_rad);
 }
