@@ -11,3 +11,12 @@ if(TARGET lasercam_sim)
     LIBS lasercam::ws_colour lasercam::sim
     LABELS colour)
 endif()
+
+# The commands on files (needs the lasercam tool).
+lasercam_add_gtest(test_colour_cli
+  SOURCES test_colour_cli.cpp
+  LIBS lasercam::ws_colour
+  LABELS colour)
+target_include_directories(test_colour_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS})
+target_compile_definitions(test_colour_cli PRIVATE LASERCAM_TOOL="$<TARGET_FILE:lasercam>")
+add_dependencies(test_colour_cli lasercam)
