@@ -225,6 +225,10 @@ class Daemon final : public SickListener, public TiltListener, public SweepSink,
     if (sick_dev_.port().is_open()) sick_.send_stop_stream();
     if (pc_dev_.port().is_open()) pc_.send_halt();
     publish_status(lasercam::monotonic_us());
+    log::notice("stopped: ", std::to_string(sweeps_.scans_published()), " scans, ",
+                std::to_string(sweeps_.tilt_published()), " tilt readings, ",
+                std::to_string(images_published_), " images, ",
+                std::to_string(sweeps_.sweeps_closed()), " sweeps published");
   }
 
   int sick_fd() { return sick_dev_.port().is_open() ? sick_dev_.port().fd() : -1; }

@@ -110,6 +110,10 @@ DaemonConfig parse(Table& root) {
   c.sweep.tilt_max_rad = static_cast<float>(c.rig.tilt_max_rad);
   c.sweep.measuring_mode = c.sick.measuring_mode;
   c.sweep.camera_enabled = !c.camera.device.empty();
+  c.sweep.ramp_velocity_rad_s = c.powercube.ramp_velocity_rad_s;
+  c.sweep.ramp_acceleration_rad_s2 = c.powercube.ramp_acceleration_rad_s2;
+  // A get-extended request is 7 bytes (10 bits each) on the wire.
+  c.sweep.request_tx_us = static_cast<std::int64_t>(std::llround(7 * 10 * 1e6 / c.powercube_baud));
   return c;
 }
 

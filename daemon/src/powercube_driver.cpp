@@ -27,6 +27,8 @@ const char* PowerCubeDriver::state_name() const {
 
 void PowerCubeDriver::start(std::int64_t now_us) {
   decoder_.reset();
+  retry_ = false;
+  quiet_until_us_ = 0;
   consecutive_timeouts_ = 0;
   enter(State::kFinding, now_us);
 }
@@ -126,6 +128,7 @@ void PowerCubeDriver::on_bytes(std::span<const std::uint8_t> bytes, std::int64_t
 
 void PowerCubeDriver::handle(const pc::Message& m, std::int64_t now_us) {
   if (m.module_id != cfg_.module_id || pending_ == Pending::kNone) return;
+  if (now_us < quiet_until_us_) return;
   const auto r = pc::decode_reply(m);
   if (!r) return;
   consecutive_timeouts_ = 0;
@@ -224,7 +227,10 @@ void PowerCubeDriver::tick(std::int64_t now_us) {
   if (pending_ != Pending::kNone) {
     if (now_us < deadline_us_) return;
     ++counters_.timeouts;
+    if (pending_ == Pending::kMove) move_target_ = last_move_target_;  // send it again
     pending_ = Pending::kNone;
+    quiet_until_us_ = now_us + cfg_.reply_timeout_us;
+    next_poll_us_ = std::max(next_poll_us_, quiet_until_us_);
     if (++consecutive_timeouts_ >= cfg_.max_timeouts) {
       consecutive_timeouts_ = 0;
       last_error_ = "tilt module not answering";
@@ -233,11 +239,16 @@ void PowerCubeDriver::tick(std::int64_t now_us) {
         have_last_ = false;
         listener_.on_tilt_fault();
       }
-      enter(State::kFinding, now_us);
-      return;
+      state_ = State::kFinding;
     }
-    // Retry the step (poll states simply poll again).
-    if (state_ != State::kReady && state_ != State::kWaitingHome) enter(state_, now_us);
+    // The step is retried (poll states simply poll again) once the line is quiet.
+    retry_ = state_ != State::kReady && state_ != State::kWaitingHome;
+    return;
+  }
+  if (now_us < quiet_until_us_) return;
+  if (retry_) {
+    retry_ = false;
+    enter(state_, now_us);
     return;
   }
   const std::uint8_t id = cfg_.module_id;
@@ -252,6 +263,7 @@ void PowerCubeDriver::tick(std::int64_t now_us) {
   if (state_ != State::kReady) return;
   if (move_target_) {
     request(pc::set_motion_framp(id, *move_target_), Pending::kMove, now_us);
+    last_move_target_ = *move_target_;
     move_sent_us_ = now_us;
     move_target_.reset();
     return;

@@ -101,8 +101,13 @@ class PowerCubeDriver {
   std::int64_t home_deadline_us_ = 0;
   std::int64_t move_sent_us_ = 0;
   int consecutive_timeouts_ = 0;
+  // After a timeout, replies are ignored for a while: a late reply to the old request must not
+  // pass for the reply to a new one (a stale position with a fresh stamp).
+  std::int64_t quiet_until_us_ = 0;
+  bool retry_ = false;
   bool recovering_ = false;
   std::optional<float> move_target_;
+  float last_move_target_ = 0;
   std::uint32_t state_bits_ = 0;
   bool have_last_ = false;
   TiltReading last_;

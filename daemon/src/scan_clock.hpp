@@ -24,7 +24,20 @@ class ScanClock {
     have_ = false;
     n_ = 0;
     head_ = 0;
+    have_index_ = false;
   }
+  // The stream restarted (a reconnect, a re-initialisation): the mirror kept turning, so the
+  // phase is kept, but scan indices start afresh. A scanner that was power-cycled has a new
+  // phase: the first telegram earlier than the old grid allows re-locks (see correct()).
+  // A scanner restarted later than the old grid shows as 16 telegrams all late by more than
+  // 1 ms: then the grid is dropped and locked afresh.
+  void restart() {
+    have_index_ = false;
+    restarted_ = true;
+    probe_left_ = 16;
+    probe_min_us_ = 1e18;
+  }
+  [[nodiscard]] bool locked() const { return have_ && n_ >= 16; }
 
   // raw_us: the arrival-based first-beam estimate. Returns the first beam on the grid.
   // index: the telegram's real-time index (LMS availability bit 0x02), when it has one: the
@@ -40,7 +53,18 @@ class ScanClock {
       k_ = 0;
     }
     if (n_ == 0) k_ = -1;
-    const double rel = static_cast<double>(raw_us) - phase_us_;
+    double rel = static_cast<double>(raw_us) - phase_us_;
+    if (restarted_) {
+      restarted_ = false;
+      // Index afresh from the grid; earlier than the grid by more than the slack is
+      // impossible with the old phase: start over.
+      const double r = rel - std::floor((rel + slack_us) / period_us_) * period_us_;
+      if (r < -slack_us) {
+        reset();
+        return correct(raw_us, period_us, index, slack_us);
+      }
+      k_ = static_cast<std::int64_t>(std::floor((rel + slack_us) / period_us_)) - 1;
+    }
     // Telegrams are distinct scans in order: the index only goes up.
     std::int64_t k = 0;
     if (index && n_ > 0 && have_index_) {
@@ -52,6 +76,13 @@ class ScanClock {
     have_index_ = index.has_value();
     if (index) last_index_ = *index;
     const double residual = rel - static_cast<double>(k) * period_us_;
+    if (probe_left_ > 0) {
+      probe_min_us_ = std::min(probe_min_us_, residual);
+      if (--probe_left_ == 0 && probe_min_us_ > 1000.0) {
+        reset();
+        return correct(raw_us, period_us, index, slack_us);
+      }
+    }
     res_[head_] = residual;
     head_ = (head_ + 1) % kWindow;
     if (n_ < kWindow) ++n_;
@@ -72,6 +103,9 @@ class ScanClock {
  private:
   bool have_ = false;
   bool have_index_ = false;
+  bool restarted_ = false;
+  int probe_left_ = 0;
+  double probe_min_us_ = 0;
   std::uint16_t last_index_ = 0;
   double phase_us_ = 0;
   double period_us_ = 0;

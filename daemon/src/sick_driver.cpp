@@ -89,7 +89,10 @@ void SickDriver::enter(State s, std::int64_t now_us) {
       link_.set_baud(probe_order_[probe_index_]);
       baud_ = probe_order_[probe_index_];
       framer_.reset();
-      send(sick::request_status(), sick::cmd::kStatus | 0x80, cfg_.reply_timeout_us, now_us);
+      // A scanner at this rate answers a status request within ~60 ms plus the reply's
+      // transmission; no need to wait the full reply timeout before trying the next rate.
+      send(sick::request_status(), sick::cmd::kStatus | 0x80,
+           std::min<std::int64_t>(cfg_.reply_timeout_us, 150'000), now_us);
       tries_left_ = 1;
       break;
     case State::kStopping:
@@ -125,8 +128,10 @@ void SickDriver::enter(State s, std::int64_t now_us) {
     case State::kStreaming:
       last_valid_scan_us_ = now_us;
       stream_started_us_ = now_us;
-      scan_clock_.reset();
-      warmup_left_ = cfg_.grid_timing ? cfg_.warmup_scans : 0;
+      // Keep the mirror's phase across a restart; lock it (and publish nothing) only when
+      // there is none yet.
+      warmup_left_ = cfg_.grid_timing && !scan_clock_.locked() ? cfg_.warmup_scans : 0;
+      scan_clock_.restart();
       break;
   }
 }

@@ -42,7 +42,7 @@ struct SickDriverConfig {
   int retries = 3;
   int stall_periods = 10;               // scan periods without a valid scan -> re-initialise
   bool grid_timing = true;              // put scans on the mirror's grid (ScanClock)
-  int warmup_scans = 8;                 // after (re)starting a stream: lock the grid, publish none
+  int warmup_scans = 16;                // after (re)starting a stream: lock the grid, publish none
   bool realtime_index = true;           // ask for the real-time index in scans (config byte 4)
   std::int64_t baud_settle_us = 100'000;  // after switching the port's rate
 };

@@ -23,7 +23,53 @@ std::int64_t SweepController::last_reading_us() const {
   return hist_[(hist_head_ + kTiltHistory - 1) % kTiltHistory].t_us;
 }
 
+const SweepController::Move* SweepController::model_for(std::int64_t t) const {
+  for (const Move& m : moves_) {
+    if (m.usable(cfg_.model_spread_us) && static_cast<double>(t) >= static_cast<double>(m.t_cmd_us) &&
+        static_cast<double>(t) <= m.end_us()) {
+      return &m;
+    }
+  }
+  return nullptr;
+}
+
+void SweepController::start_move(float target, std::int64_t now_us) {
+  if (cfg_.ramp_velocity_rad_s > 0 && cfg_.ramp_acceleration_rad_s2 > 0) {
+    move_idx_ = (move_idx_ + 1) % moves_.size();
+    Move& m = moves_[move_idx_];
+    m = Move{};
+    m.valid = true;
+    m.t_cmd_us = now_us;
+    const auto from = tilt_at(now_us);
+    m.traj = Trapezoid{from ? *from : target_, target, cfg_.ramp_velocity_rad_s,
+                       cfg_.ramp_acceleration_rad_s2};
+  }
+  tilt_.tilt_move_to(target);
+}
+
+void SweepController::fit_move(const TiltReading& r) {
+  Move& m = moves_[move_idx_];
+  if (!m.valid || r.mono_us < m.t_cmd_us) return;
+  const double margin = 0.002;  // positions at the ends say nothing about time
+  const double x = m.traj.sign() * (r.position_rad - m.traj.p0);
+  if (x < margin || x > m.traj.distance() - margin) return;
+  const double sampled = static_cast<double>(r.mono_us - r.round_trip_us / 2 + cfg_.request_tx_us);
+  const double d = sampled - static_cast<double>(m.t_cmd_us) - m.traj.time_at(r.position_rad) * 1e6;
+  const bool was_usable = m.usable(cfg_.model_spread_us);
+  // Only readings answered about as fast as ever: the others were delayed somewhere.
+  if (r.round_trip_us <= rt_floor_us_ + kRtSlackUs) {
+    m.trusted_min_us = std::min(m.trusted_min_us, d);
+    m.trusted_max_us = std::max(m.trusted_max_us, d);
+    m.delay_us = m.trusted_max_us;
+    ++m.trusted;
+  }
+  if (!was_usable && m.usable(cfg_.model_spread_us)) ++models_used_;
+}
+
 std::optional<float> SweepController::tilt_at(std::int64_t t) const {
+  if (const Move* m = model_for(t)) {
+    return static_cast<float>(m->traj.position((static_cast<double>(t) - m->start_us()) / 1e6));
+  }
   if (hist_count_ == 0) return std::nullopt;
   for (const bool only_trusted : {true, false}) {
     // Newest first: scans ask about the recent past.
@@ -111,7 +157,12 @@ void SweepController::process_scans(std::int64_t now_us, bool flush) {
   const std::int64_t last = last_reading_us();
   while (count_ > 0) {
     Slot& s = slots_[head_];
-    const bool ready = flush || last >= s.mid_mono_us || now_us - s.arrival_mono_us >= cfg_.scan_hold_us;
+    const Move& m = moves_[move_idx_];
+    const bool in_unfitted_move = m.valid && !m.usable(cfg_.model_spread_us) &&
+                                  s.mid_mono_us >= m.t_cmd_us && phase_ != Phase::kDwelling;
+    const std::int64_t age = now_us - s.arrival_mono_us;
+    const bool ready = flush || age >= (in_unfitted_move ? cfg_.model_hold_us : cfg_.scan_hold_us) ||
+                       (last >= s.mid_mono_us && !in_unfitted_move);
     if (!ready) break;
     publish_slot(s);
     const std::int64_t mid = s.mid_mono_us;
@@ -153,6 +204,7 @@ void SweepController::on_tilt(const TiltReading& r, std::int64_t now_us) {
   if (hist_count_ < kTiltHistory) ++hist_count_;
   rt_floor_us_ = r.round_trip_us;
   for (std::size_t k = 0; k < hist_count_; ++k) rt_floor_us_ = std::min(rt_floor_us_, hist_[k].rt_us);
+  fit_move(r);
 
   tilt_msg_.utime = clock_.from_monotonic_us(r.mono_us);
   tilt_msg_.seq = tilt_seq_++;
@@ -166,7 +218,13 @@ void SweepController::on_tilt(const TiltReading& r, std::int64_t now_us) {
   if (phase_ == Phase::kPositioning || phase_ == Phase::kSweeping) {
     const bool still = (r.state & lasercam::powercube::state::kMotion) == 0;
     if (still && std::fabs(r.position_rad - target_) < cfg_.arrive_tolerance_rad) {
-      if (phase_ == Phase::kSweeping) end_sweep(r.mono_us, r.position_rad);
+      if (phase_ == Phase::kSweeping) {
+        // The move's end from its model when it has one, else this reading.
+        const Move& m = moves_[move_idx_];
+        std::int64_t end = r.mono_us;
+        if (m.usable(cfg_.model_spread_us)) end = std::min<std::int64_t>(end, std::llround(m.end_us()));
+        end_sweep(end, r.position_rad);
+      }
       phase_ = Phase::kDwelling;
       at_limit_us_ = r.mono_us;
       image_taken_ = false;
@@ -189,7 +247,7 @@ void SweepController::nod(std::int64_t now_us) {
     case Phase::kWaitingTilt:
       if (tilt_.tilt_ready()) {
         target_ = cfg_.start_at_min ? cfg_.tilt_min_rad : cfg_.tilt_max_rad;
-        tilt_.tilt_move_to(target_);
+        start_move(target_, now_us);
         phase_ = Phase::kPositioning;
       }
       break;
@@ -207,7 +265,7 @@ void SweepController::nod(std::int64_t now_us) {
       sweep_.start_tilt = t ? *t : target_;
       sweep_.image_utime = image_taken_ ? next_image_utime_ : 0;
       target_ = target_after(target_);
-      tilt_.tilt_move_to(target_);
+      start_move(target_, now_us);
       phase_ = Phase::kSweeping;
       break;
     }

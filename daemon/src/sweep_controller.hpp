@@ -23,6 +23,7 @@
 #include "lasercam/tilt_state_t.hpp"
 #include "powercube_driver.hpp"
 #include "sick_driver.hpp"
+#include "trapezoid.hpp"
 
 namespace lasercamd {
 
@@ -35,8 +36,17 @@ struct SweepConfig {
   bool camera_enabled = true;
   float arrive_tolerance_rad = 0.0052359877f;  // |position - target| for "arrived" (motion bit clear)
   std::int64_t scan_hold_us = 150'000;  // longest a scan waits for the reading after its middle
+  std::int64_t model_hold_us = 500'000;  // ... or, early in a move, for the move's model
   std::int64_t sweep_close_us = 300'000;  // longest a SWEEP waits for late scans
   std::uint8_t measuring_mode = 0x03;
+  // The FRAMP profile the module was given (0: no model, tilt by interpolation only). With
+  // it, the tilt during a move is the trapezoid, started at the FRAMP request plus a delay
+  // fitted to the readings (the upper envelope of what each reading allows: a reading is
+  // sampled no earlier than its request has arrived, request_tx_us after it was sent).
+  double ramp_velocity_rad_s = 0;
+  double ramp_acceleration_rad_s2 = 0;
+  std::int64_t request_tx_us = 1823;   // a 7-byte PowerCube request at 38400 baud
+  std::int64_t model_spread_us = 6000;  // trusted readings disagreeing more: model rejected
 };
 
 // What the controller publishes (the LCM publisher in the daemon, a recorder in tests).
@@ -91,6 +101,8 @@ class SweepController {
   [[nodiscard]] std::int64_t sweeps_closed() const { return sweeps_closed_; }
   [[nodiscard]] std::int64_t scans_dropped() const { return scans_dropped_; }
   [[nodiscard]] std::int64_t images_missed() const { return images_missed_; }
+  // Moves whose trapezoid model was used / rejected (diagnostics).
+  [[nodiscard]] std::int64_t models_used() const { return models_used_; }
 
  private:
   struct Slot {
@@ -117,6 +129,26 @@ class SweepController {
   void nod(std::int64_t now_us);
   [[nodiscard]] std::int64_t last_reading_us() const;
   [[nodiscard]] float target_after(float t) const;
+
+  struct Move {
+    bool valid = false;
+    std::int64_t t_cmd_us = 0;
+    Trapezoid traj;
+    double delay_us = -1e18;  // fitted start delay after t_cmd
+    double trusted_min_us = 1e18, trusted_max_us = -1e18;
+    int trusted = 0;
+    [[nodiscard]] bool usable(std::int64_t spread_us) const {
+      return valid && trusted >= 5 && trusted_max_us - trusted_min_us <= static_cast<double>(spread_us);
+    }
+    [[nodiscard]] double start_us() const { return static_cast<double>(t_cmd_us) + delay_us; }
+    [[nodiscard]] double end_us() const { return start_us() + traj.duration() * 1e6; }
+  };
+  void start_move(float target, std::int64_t now_us);
+  void fit_move(const TiltReading& r);
+  [[nodiscard]] const Move* model_for(std::int64_t t_us) const;
+  std::array<Move, 2> moves_{};
+  std::size_t move_idx_ = 0;
+  std::int64_t models_used_ = 0;
 
   SweepConfig cfg_;
   lasercam::DaemonClock clock_;

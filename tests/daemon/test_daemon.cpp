@@ -531,3 +531,20 @@ TEST(Publisher, MemqRoundTrip) {
   EXPECT_EQ(h.got[0].range_m[2], 3.f);
   EXPECT_EQ(h.got[0].code[2], int8_t(lasercam::laser_scan_t::CODE_DAZZLE));
 }
+
+TEST(ScanClock, RestartKeepsThePhaseOrRelocks) {
+  const double P = 26'666.667;
+  for (const double shift : {0.0, 9'000.0, -9'000.0}) {
+    ScanClock c;
+    for (int i = 0; i < 100; ++i) c.correct(static_cast<std::int64_t>(1e6 + i * P + (i % 5) * 700), P);
+    ASSERT_TRUE(c.locked());
+    c.restart();  // 3 s later, the scanner's phase moved by `shift`
+    double worst = 0;
+    for (int i = 0; i < 100; ++i) {
+      const double truth = 1e6 + (212 + i) * P + shift;
+      const auto got = c.correct(static_cast<std::int64_t>(truth + (i % 5) * 700), P);
+      if (i >= 20) worst = std::max(worst, std::abs(got - truth));
+    }
+    EXPECT_LT(worst, 2.0) << "shift " << shift;
+  }
+}

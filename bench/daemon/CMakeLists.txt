@@ -1,0 +1,10 @@
+# lasercamd's CPU per 1000 scans and peak RSS while streaming at 500000 baud against the
+# simulator, beside its idle loop (same run). `ninja bench_daemon` (needs root for ip netns);
+# not a ctest test: figures, never assertions.
+if(TARGET lasercamd AND TARGET lasercam-sim)
+  add_custom_target(bench_daemon
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/run_bench.sh" "${PROJECT_SOURCE_DIR}"
+            "$<TARGET_FILE:lasercam-sim>" "$<TARGET_FILE:lasercamd>" 30
+    DEPENDS lasercamd lasercam-sim USES_TERMINAL
+    COMMENT "lasercamd streaming benchmark (30 s + baseline)")
+endif()

@@ -1,0 +1,71 @@
+#!/bin/bash
+# The real chain, end to end, in a private network namespace (LCM multicast stays inside):
+# lasercam-sim (a scene, optional faults) + lasercamd (sim/lasercamd-sim.toml, device paths
+# moved to a private run dir) + lcm-logger, for DURATION seconds. Writes into OUT:
+#   lasercam.lcmlog  truth/  lasercamd.log  sim.log  logger.log  daemon_stop (exit status,
+#   stop time in ms)
+# Everything is stopped by pid and the namespace deleted on exit, also on failure.
+# Exit 77 (ctest SKIP) when something needed is missing (root for ip netns, the scene, ...).
+#   run_chain.sh SOURCE_DIR SIM_BIN DAEMON_BIN SCENE DURATION_S OUT [--fault SPEC]...
+set -u
+src=$1 sim=$2 daemon=$3 scene=$4 duration=$5 out=$6
+shift 6
+skip() { echo "SKIPPED: $*"; exit 77; }
+[ -x "$sim" ] || skip "lasercam-sim not built ($sim)"
+[ -x "$daemon" ] || skip "lasercamd not built ($daemon)"
+scene_file="$src/sim/scenes/$scene.toml"
+[ -f "$scene_file" ] || skip "scene $scene_file not there yet"
+command -v ip >/dev/null || skip "no ip(8)"
+command -v lcm-logger >/dev/null || skip "no lcm-logger"
+
+ns="lasercam-e2e-$$"
+run=$(mktemp -d /tmp/lasercam-e2e.XXXXXX)
+pids=()
+cleanup() {
+  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null; done
+  for p in "${pids[@]}"; do
+    for _ in $(seq 50); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
+    kill -KILL "$p" 2>/dev/null
+  done
+  ip netns del "$ns" 2>/dev/null
+  rm -rf "$run"
+}
+trap cleanup EXIT
+trap 'exit 1' INT TERM
+
+ip netns add "$ns" 2>/dev/null || skip "cannot create a network namespace (needs root)"
+ip netns exec "$ns" ip link set lo up || exit 1
+ip netns exec "$ns" ip route add 224.0.0.0/4 dev lo || exit 1
+
+rm -rf "$out"
+mkdir -p "$out/truth"
+sed -e "s|/run/lasercam-sim|$run|g" "$src/sim/lasercamd-sim.toml" > "$run/lasercamd.toml"
+
+ip netns exec "$ns" "$sim" --scene "$scene_file" --sick "$run/sick" --powercube "$run/powercube" \
+  --camera "$run/camera.sock" --truth "$out/truth" --duration $((duration + 10)) "$@" \
+  > "$out/sim.out" 2> "$out/sim.log" &
+pids+=($!)
+for _ in $(seq 100); do grep -q ready "$out/sim.out" 2>/dev/null && break; sleep 0.1; done
+grep -q ready "$out/sim.out" || { echo "lasercam-sim did not get ready"; cat "$out/sim.log"; exit 1; }
+
+ip netns exec "$ns" lcm-logger -f "$out/lasercam.lcmlog" > "$out/logger.log" 2>&1 &
+logger=$!
+pids+=($logger)
+sleep 0.5
+ip netns exec "$ns" "$daemon" --config "$run/lasercamd.toml" > "$out/lasercamd.out" 2> "$out/lasercamd.log" &
+daemon_pid=$!
+pids+=($daemon_pid)
+
+sleep "$duration"
+kill -0 "$daemon_pid" 2>/dev/null || { echo "lasercamd died early"; tail -20 "$out/lasercamd.log"; exit 1; }
+t0=$(date +%s%N)
+kill -TERM "$daemon_pid"
+wait "$daemon_pid"
+rc=$?
+t1=$(date +%s%N)
+echo "$rc $(( (t1 - t0) / 1000000 ))" > "$out/daemon_stop"
+sleep 0.3
+kill -INT "$logger"
+wait "$logger" 2>/dev/null
+echo "chain done: $(cat "$out/daemon_stop") (exit status, stop ms); log $(stat -c %s "$out/lasercam.lcmlog") bytes"
+exit 0
