@@ -14,3 +14,23 @@ lasercam_add_gtest(test_ws_log SOURCES test_log.cpp
                    LIBS lasercam::ws_core lasercam_ws_synthetic LABELS ws_core)
 lasercam_add_gtest(test_ws_sweeps SOURCES test_sweeps.cpp
                    LIBS lasercam::ws_core lasercam_ws_synthetic LABELS ws_core)
+
+# Against the simulator's truth: the real chain's log (fixture log_calibration_room, from
+# tests/e2e) and scans cast in-process at a fast tilt. Skipped without the simulator library.
+if(TARGET lasercam_sim)
+  add_executable(test_ws_sweeps_sim test_sweeps_sim.cpp)
+  target_link_libraries(test_ws_sweeps_sim PRIVATE lasercam::ws_core lasercam::sim
+                        lasercam_ws_synthetic GTest::gtest_main lasercam::warnings)
+  target_compile_definitions(test_ws_sweeps_sim PRIVATE
+    LASERCAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" LASERCAM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(test_ws_sweeps_sim DISCOVERY_TIMEOUT 60
+                       PROPERTIES FIXTURES_REQUIRED log_calibration_room LABELS "ws_core;e2e")
+endif()
+
+# The commands as a user runs them (exit codes, outputs).
+if(TARGET lasercam)
+  lasercam_add_gtest(test_ws_cli SOURCES test_cli.cpp
+                     LIBS lasercam::ws_core lasercam_ws_synthetic LABELS ws_core)
+  target_compile_definitions(test_ws_cli PRIVATE LASERCAM_TOOL="$<TARGET_FILE:lasercam>")
+  add_dependencies(test_ws_cli lasercam)
+endif()

@@ -104,9 +104,11 @@ TEST(Sweeps, EveryPointLandsWhereItMust) {
     for (std::size_t i = 0; i < sw.cloud.size(); i += 101) {
       const auto& scan = s.scans[static_cast<std::size_t>(first_seq + sw.cloud.row[i])];
       const int j = sw.cloud.col[i];
-      const double bt = static_cast<double>(scan.utime) + 1e6 * ((j % 2) * static_cast<double>(scan.revolution_s) +
-                                                                (j / 2) * static_cast<double>(scan.beam_dt_s));
-      ASSERT_NEAR(sw.cloud.time_s[i], 1e-6 * (bt - static_cast<double>(sw.time_origin_utime)), 1e-9);
+      // (utimes near 1.7e15 us: subtract before adding the beam's offset, for precision)
+      const double bt_rel = static_cast<double>(scan.utime - sw.time_origin_utime) +
+                            1e6 * ((j % 2) * static_cast<double>(scan.revolution_s) +
+                                   (j / 2) * static_cast<double>(scan.beam_dt_s));
+      ASSERT_NEAR(sw.cloud.time_s[i], 1e-6 * bt_rel, 1e-9);
     }
     EXPECT_LT(worst, 2e-5) << "metres";
     // And on the surfaces.

@@ -108,6 +108,23 @@ Result<Rig> rig_from_message(const lasercam::rig_t& m) {
   return r;
 }
 
+Result<Rig> load_rig(const std::string& path) {
+  auto doc = config::Document::parse_file(path);
+  if (!doc) return fail(doc.error().to_string());
+  config::Table root = doc->root();
+  Rig rig;
+  if (root.has("rig")) {
+    config::Table t = root.table("rig");
+    rig = parse_rig(t);
+    t.reject_unknown_keys();
+  } else {
+    rig = parse_rig(root);
+    root.reject_unknown_keys();
+  }
+  if (auto err = doc->error()) return fail(err->to_string());
+  return rig;
+}
+
 // ---- tilt --------------------------------------------------------------------------------
 
 TiltTrack::TiltTrack(const std::vector<lasercam::tilt_state_t>& readings) {
@@ -320,11 +337,18 @@ Result<Sweep> assemble_sweep(int id, const std::vector<const lasercam::laser_sca
   cloud.grid_cols = cols;
   std::size_t kept = 0;
   for (std::size_t i = 0; i < cells; ++i) kept += (range[i] > 0.0f && mixed[i] == 0) ? 1 : 0;
-  cloud.xyz.reserve(kept);
-  cloud.intensity.reserve(kept);
-  cloud.row.reserve(kept);
-  cloud.col.reserve(kept);
-  cloud.time_s.reserve(kept);
+  // Sized once and written by index (this loop is the hot one: see bench/sweeps).
+  cloud.xyz.resize(kept);
+  cloud.intensity.resize(kept);
+  cloud.row.resize(kept);
+  cloud.col.resize(kept);
+  cloud.time_s.resize(kept);
+  Eigen::Vector3f* out_xyz = cloud.xyz.data();
+  float* out_int = cloud.intensity.data();
+  std::uint16_t* out_row = cloud.row.data();
+  std::uint16_t* out_col = cloud.col.data();
+  double* out_t = cloud.time_s.data();
+  std::size_t w = 0;
 
   const Eigen::Matrix3d R_al = rig.T_arm_laser.linear();
   const Eigen::Vector3d t_al = rig.T_arm_laser.translation();
@@ -372,6 +396,7 @@ Result<Sweep> assemble_sweep(int id, const std::vector<const lasercam::laser_sca
     }
     const double d_mid = std::isfinite(phi_mid) ? phi_mid - out.reference_tilt_rad : 0.0;
     const double c_mid = std::cos(d_mid), s_mid = std::sin(d_mid);
+    const double t_rel = t0 - static_cast<double>(out.time_origin_utime);
 
     for (int j = 0; j < n; ++j) {
       const float r = Rr[j];
@@ -389,15 +414,22 @@ Result<Sweep> assemble_sweep(int id, const std::vector<const lasercam::laser_sca
       const Eigen::Vector3d v = static_cast<double>(r) * table.dir[static_cast<std::size_t>(j)] + t_al;
       const Eigen::Vector3d kv = axis.cross(v);
       const double kd = axis.dot(v) * (1.0 - c);
-      cloud.xyz.emplace_back(static_cast<float>(v.x() * c + kv.x() * sn + axis.x() * kd),
-                             static_cast<float>(v.y() * c + kv.y() * sn + axis.y() * kd),
-                             static_cast<float>(v.z() * c + kv.z() * sn + axis.z() * kd));
-      cloud.intensity.push_back(static_cast<float>(s.reflectivity[static_cast<std::size_t>(j)]));
-      cloud.row.push_back(static_cast<std::uint16_t>(row));
-      cloud.col.push_back(static_cast<std::uint16_t>(j));
-      cloud.time_s.push_back(1e-6 * (t0 + table.dt_us[static_cast<std::size_t>(j)] -
-                                     static_cast<double>(out.time_origin_utime)));
+      out_xyz[w] = Eigen::Vector3f(static_cast<float>(v.x() * c + kv.x() * sn + axis.x() * kd),
+                                   static_cast<float>(v.y() * c + kv.y() * sn + axis.y() * kd),
+                                   static_cast<float>(v.z() * c + kv.z() * sn + axis.z() * kd));
+      out_int[w] = static_cast<float>(s.reflectivity[static_cast<std::size_t>(j)]);
+      out_row[w] = static_cast<std::uint16_t>(row);
+      out_col[w] = static_cast<std::uint16_t>(j);
+      out_t[w] = 1e-6 * (t_rel + table.dt_us[static_cast<std::size_t>(j)]);
+      ++w;
     }
+  }
+  if (w != kept) {  // beams dropped for want of tilt
+    cloud.xyz.resize(w);
+    cloud.intensity.resize(w);
+    cloud.row.resize(w);
+    cloud.col.resize(w);
+    cloud.time_s.resize(w);
   }
   out.stats.points = cloud.size();
   out.stats.tilt_min_rad = std::isfinite(phi_min) ? phi_min : out.start_tilt_rad;
@@ -445,7 +477,9 @@ Result<SweepSet> assemble_sweeps(const Log& log, const SweepOptions& opt) {
   }
 
   const TiltTrack tilt(log.tilts);
+  std::size_t done = 0;
   for (const auto& [id, scans] : by_sweep) {
+    if (opt.progress) opt.progress(done++, by_sweep.size());
     const auto it = closing.find(id);
     const lasercam::sweep_t* msg = it == closing.end() ? nullptr : it->second;
     // The sweep's image: the one the SWEEP message names, else any with its sweep id.
@@ -459,14 +493,20 @@ Result<SweepSet> assemble_sweeps(const Log& log, const SweepOptions& opt) {
       set.problems.push_back(sweep.error().message + "; skipped");
       continue;
     }
-    if (!msg)
-      set.problems.push_back("sweep " + std::to_string(id) +
-                             ": no SWEEP message closes it (log ended or damaged); assembled from its scans");
+    if (!msg) {
+      // The log's last sweep is normally cut by the end of the recording; an earlier one
+      // without its SWEEP message means lost messages.
+      const bool last = id == by_sweep.rbegin()->first;
+      (last ? set.notes : set.problems)
+          .push_back("sweep " + std::to_string(id) + ": no SWEEP message closes it (" +
+                     (last ? "the log ends during it" : "lost") + "); assembled from its scans");
+    }
     if (sweep->stats.max_tilt_gap_s > 0.25)
       set.problems.push_back("sweep " + std::to_string(id) + ": tilt readings " +
                              std::to_string(sweep->stats.max_tilt_gap_s) + " s apart; tilt interpolated across the gap");
     set.sweeps.push_back(std::move(*sweep));
   }
+  if (opt.progress) opt.progress(by_sweep.size(), by_sweep.size());
   if (set.sweeps.empty()) {
     std::string why;
     for (const auto& p : set.problems) why += "\n  " + p;

@@ -18,6 +18,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -87,17 +88,25 @@ struct SweepOptions {
   double max_tilt_extrapolation_s = 0.05;  // beams this far outside the readings keep the
                                            // nearest reading; further: dropped (no tilt)
   bool keep_image_data = true;
+  // Called after each sweep with (sweeps done, sweeps in the log).
+  std::function<void(std::size_t, std::size_t)> progress;
 };
 
 struct SweepSet {
   std::vector<Sweep> sweeps;
   Rig rig;
   std::string rig_source;             // "log (LASERCAM_RIG)" or the override's description
-  std::vector<std::string> problems;  // sweeps skipped or partial, and why (one line each)
+  std::vector<std::string> problems;  // sweeps skipped or damaged, and why (one line each)
+  std::vector<std::string> notes;     // worth knowing, not damage (a last sweep the log's end cut)
 };
 
 // The rig a rig_t message describes; errors name the field.
 Result<Rig> rig_from_message(const lasercam::rig_t& m);
+
+// A rig TOML (--rig): its [rig] table when it has one (a scene's robot.toml, the daemon's
+// config; other tables are left alone), else the whole file as the rig table (parse_rig's
+// keys). Errors name the file, line and key.
+Result<Rig> load_rig(const std::string& path);
 
 // Piecewise-linear tilt from TILT_STATE readings (sorted by time, duplicates dropped).
 class TiltTrack {
