@@ -10,6 +10,14 @@ if(TARGET lasercam_sim)
     SOURCES test_colour_sim.cpp
     LIBS lasercam::ws_colour lasercam::sim
     LABELS colour)
+  # The same on the real chain's log (tests/e2e fixture log_corridor_loop); skips without it.
+  add_executable(test_colour_e2e test_colour_e2e.cpp)
+  target_link_libraries(test_colour_e2e PRIVATE lasercam::ws_colour lasercam::ws_calib lasercam::sim
+                                                GTest::gtest_main lasercam::warnings)
+  target_compile_definitions(test_colour_e2e PRIVATE
+    LASERCAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" LASERCAM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(test_colour_e2e DISCOVERY_TIMEOUT 60
+                       PROPERTIES FIXTURES_REQUIRED log_corridor_loop LABELS "colour;e2e")
 endif()
 
 # The commands on files (needs the lasercam tool).

@@ -18,56 +18,14 @@
 #include "lasercam/sim/scene.hpp"
 #include "lasercam/ws/colour.hpp"
 #include "lasercam/ws/fusion.hpp"
+#include "colour_metrics.hpp"
 
 namespace lasercam::ws {
 namespace {
 
-struct Truth {
-  Eigen::Vector3f rgb;  // 0..255
-  int primitive = -1;
-  bool uniform = false;  // a solid-textured ordinary surface
-};
-
-struct Metrics {
-  double error_rgb = 0.0;   // mean |observed - truth| (RGB distance, 0..255 units)
-  double error_de = 0.0;    // mean delta-E76 against the truth
-  double spread_de = 0.0;   // mean delta-E76 from each uniform surface's mean colour
-  std::size_t n = 0;
-  std::size_t surfaces = 0;
-};
-
-Metrics measure(const Cloud& c, const std::vector<Truth>& truth) {
-  Metrics m;
-  std::map<int, std::pair<Eigen::Vector3d, std::size_t>> mean_lab;
-  std::vector<Eigen::Vector3f> lab(c.size());
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    if (!c.coloured(i)) continue;
-    const Eigen::Vector3f o(c.rgb[i].r, c.rgb[i].g, c.rgb[i].b);
-    lab[i] = srgb_to_lab(o);
-    m.error_rgb += (o - truth[i].rgb).norm();
-    m.error_de += delta_e76(lab[i], srgb_to_lab(truth[i].rgb));
-    ++m.n;
-    if (truth[i].uniform) {
-      auto& e = mean_lab[truth[i].primitive];
-      if (e.second == 0) e.first.setZero();
-      e.first += lab[i].cast<double>();
-      ++e.second;
-    }
-  }
-  m.error_rgb /= static_cast<double>(m.n);
-  m.error_de /= static_cast<double>(m.n);
-  std::size_t ns = 0;
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    if (!c.coloured(i) || !truth[i].uniform) continue;
-    const auto& e = mean_lab[truth[i].primitive];
-    if (e.second < 200) continue;
-    m.spread_de += delta_e76(lab[i], (e.first / static_cast<double>(e.second)).cast<float>());
-    ++ns;
-  }
-  for (const auto& [p, e] : mean_lab) m.surfaces += e.second >= 200 ? 1 : 0;
-  m.spread_de /= static_cast<double>(std::max<std::size_t>(ns, 1));
-  return m;
-}
+using test::Metrics;
+using test::Truth;
+using test::measure;
 
 TEST(ColourSim, CorridorLoopErrorAndSpreadDropWithFusionAndGainCompensation) {
   auto scene = sim::load_scene(std::string(LASERCAM_SOURCE_DIR) + "/sim/scenes/corridor-loop.toml");
@@ -152,15 +110,7 @@ TEST(ColourSim, CorridorLoopErrorAndSpreadDropWithFusionAndGainCompensation) {
   std::printf("corridor-loop: %d captures, %zu points, %zu coloured, %zu hidden; %zu uniform "
               "surfaces; %zu overlapping capture pairs\n",
               n_cap, map.size(), raw.n, occluded, raw.surfaces, gains.n_pairs);
-  std::printf("| stage | colour error (RGB) | colour error (dE76) | dE76 spread on uniform surfaces |\n");
-  std::printf("| --- | --- | --- | --- |\n");
-  auto row = [](const char* name, const Metrics& m) {
-    std::printf("| %s | %.2f | %.2f | %.2f |\n", name, m.error_rgb, m.error_de, m.spread_de);
-  };
-  row("before fusion", raw);
-  row("fusion (r = 5 cm)", mf);
-  row("gain compensation only", mg);
-  row("gain compensation + fusion", mgf);
+  test::print_table(raw, mf, mg, mgf);
   for (std::size_t k = 0; k < gains.gain.size(); ++k) {
     const auto& L = scene->pose(static_cast<int>(k)).light;
     std::printf("capture %2zu: light gain %.2f wb %.2f %.2f %.2f -> estimated correction %.3f %.3f "

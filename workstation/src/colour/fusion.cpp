@@ -260,7 +260,7 @@ Cloud fuse(const Cloud& cloud, const FusionOptions& options, FusionStats* stats)
 VoxelFusion fuse_voxels(const Cloud& cloud, float voxel_m, int threads) {
   VoxelFusion out;
   if (cloud.empty() || !(voxel_m > 0.0f)) return out;
-  const detail::HashGrid grid(cloud.xyz, voxel_m, threads);
+  const detail::HashGrid grid(cloud.xyz, voxel_m, threads, /*with_table=*/false);
   const std::size_t nv = grid.cells();
   const auto& order = grid.order();
   Cloud& vc = out.cloud;

@@ -28,7 +28,9 @@ class HashGrid {
     std::uint32_t begin, end;  // in order()
   };
 
-  HashGrid(const std::vector<Eigen::Vector3f>& xyz, float cell, int threads = 0)
+  // with_table = false: no cell lookup table (find() and block() unusable; BlockCursor works).
+  HashGrid(const std::vector<Eigen::Vector3f>& xyz, float cell, int threads = 0,
+           bool with_table = true)
       : inv_cell_(1.0f / cell) {
     const std::size_t n = xyz.size();
     // Cell coordinates, and their bounds.
@@ -77,6 +79,7 @@ class HashGrid {
       }
     }
     cell_start_.push_back(static_cast<std::uint32_t>(keyed.size()));
+    if (!with_table) return;
     std::size_t cap = 64;
     while (cap < 2 * cell_key_.size()) cap <<= 1;
     keys_.assign(cap, kEmpty);
@@ -101,6 +104,7 @@ class HashGrid {
   [[nodiscard]] Eigen::Vector3i cell_coord(std::size_t c) const { return unpack(cell_key_[c]); }
   // Cell id of integer coordinates, or kNone.
   [[nodiscard]] std::uint32_t find(const Eigen::Vector3i& c) const {
+    if (keys_.empty()) return kNone;
     const std::uint64_t key = pack(c);
     std::size_t slot = hash(key);
     while (keys_[slot] != kEmpty) {
