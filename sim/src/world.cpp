@@ -99,8 +99,12 @@ BeamSample World::cast_beam_from(const Isometry& T, double angle, double max_ran
     for (const auto& o : offs) subs.push_back({caster_.cast(origin, dir(angle + o[0], o[1]), kCast)});
   }
   double near = 1e18;
+  int near_object = -1;
   for (const auto& s : subs) {
-    if (s.hit) near = std::min(near, s.hit->distance);
+    if (s.hit && s.hit->distance < near) {
+      near = s.hit->distance;
+      near_object = s.hit->object;
+    }
   }
   if (near > 1e17) return out;  // nothing at all: no return
   const double gap = std::max(0.05, 4.0 * L.range_noise_m);
@@ -112,7 +116,10 @@ BeamSample World::cast_beam_from(const Isometry& T, double angle, double max_ran
       continue;
     }
     if (s.hit->material == Material::Retro) ++n_retro;
-    if (s.hit->distance < near + gap) {
+    // One surface (the nearest object, or anything within the gap of it) or a second one
+    // behind a depth edge. A surface seen at grazing incidence spans a range of depths
+    // across the footprint but is still one surface.
+    if (s.hit->distance < near + gap || s.hit->object == near_object) {
       ++n_near;
       sum_near += s.hit->distance;
     } else {

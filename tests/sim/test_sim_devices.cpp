@@ -410,6 +410,10 @@ TEST(SimDevices, ClientSessionAgainstTheEmulators) {
       if (err <= 5 * sigma + 0.0006) ++within;
     }
   }
+  std::printf("scans %zu (38400: %zu at %.2f Hz host-side, expected %.2f; 500000: %zu at %.2f Hz, expected 37.5)\n"
+              "valid beams %zu, within 5 sigma %zu, worst |error| %.4f m, mixed %zu, reflective %zu\n",
+              lms.scans.size(), n38, r38, line_rate, n500 - first500, r500, valid, within, worst, mixed,
+              reflective);
   EXPECT_GT(valid, 20000u);
   EXPECT_EQ(within, valid) << "worst error " << worst << " m";
   EXPECT_GT(mixed, 0u) << "mixed pixels are on by default";
