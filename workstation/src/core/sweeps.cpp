@@ -306,7 +306,11 @@ Result<Sweep> assemble_sweep(int id, const std::vector<const lasercam::laser_sca
 
   // Pass 1: the range grid, with the beams' codes counted.
   const std::size_t cells = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
-  std::vector<float> range(cells, 0.0f);
+  // Scratch grids reused across calls on a thread: fresh pages for every sweep would cost
+  // more (page faults) than the arithmetic.
+  thread_local std::vector<float> range;
+  thread_local std::vector<std::uint8_t> mixed;
+  range.assign(cells, 0.0f);
   std::vector<int> row_of(scans.size());
   const auto valid = static_cast<std::int8_t>(lasercam::laser_scan_t::CODE_VALID);
   for (std::size_t k = 0; k < scans.size(); ++k) {
@@ -328,7 +332,6 @@ Result<Sweep> assemble_sweep(int id, const std::vector<const lasercam::laser_sca
   }
 
   // Pass 2: the mixed-pixel filter on the grid.
-  std::vector<std::uint8_t> mixed;
   out.stats.mixed_removed = mark_mixed_pixels(range, rows, cols, opt.mixed, mixed, scans.front()->interlace);
 
   // Pass 3: points.
@@ -362,7 +365,7 @@ Result<Sweep> assemble_sweep(int id, const std::vector<const lasercam::laser_sca
   double phi_min = std::numeric_limits<double>::infinity(), phi_max = -phi_min;
 
   BeamTable table;
-  std::vector<double> phi;  // per beam of the current scan; NaN: no tilt
+  thread_local std::vector<double> phi;  // per beam of the current scan; NaN: no tilt
   for (std::size_t k = 0; k < scans.size(); ++k) {
     const auto& s = *scans[k];
     if (!table.matches(s)) table.build(s, R_al);
