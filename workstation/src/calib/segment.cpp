@@ -86,10 +86,15 @@ VirtualImage render_virtual_image(const Cloud& cloud, const VirtualImageParams& 
   vi.model.focal_px = 1.0 / std::tan(p.angular_res_rad);
   const double f = vi.model.focal_px;
   const double lim = std::tan(p.max_half_angle_rad);
-  double umin = 0, umax = 0, vmin = 0, vmax = 0;
+  // A fixed frame (not the data's extent), so that every capture's virtual image shares one
+  // pinhole model and one homography serves them all.
+  const int half = static_cast<int>(std::ceil(f * lim));
+  vi.model.cx = half;
+  vi.model.cy = half;
+  vi.model.width = 2 * half + 1;
+  vi.model.height = 2 * half + 1;
   std::vector<Eigen::Vector2d> uv(cloud.size());
   std::vector<bool> in(cloud.size(), false);
-  bool any = false;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const Eigen::Vector3d v = vi.R_virtual_arm * (cloud.xyz[i].cast<double>() - p.origin_arm);
     if (v.z() <= 1e-3) continue;
@@ -98,21 +103,7 @@ VirtualImage render_virtual_image(const Cloud& cloud, const VirtualImageParams& 
     if (std::abs(x) > lim || std::abs(y) > lim) continue;
     uv[i] = {f * x, f * y};
     in[i] = true;
-    if (!any) {
-      umin = umax = uv[i].x();
-      vmin = vmax = uv[i].y();
-      any = true;
-    }
-    umin = std::min(umin, uv[i].x());
-    umax = std::max(umax, uv[i].x());
-    vmin = std::min(vmin, uv[i].y());
-    vmax = std::max(vmax, uv[i].y());
   }
-  if (!any) return vi;
-  vi.model.cx = std::ceil(-umin) + 1;
-  vi.model.cy = std::ceil(-vmin) + 1;
-  vi.model.width = static_cast<int>(std::ceil(umax) + vi.model.cx) + 2;
-  vi.model.height = static_cast<int>(std::ceil(vmax) + vi.model.cy) + 2;
   cv::Mat grey = cv::Mat::zeros(vi.model.height, vi.model.width, CV_8U);
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     if (!in[i]) continue;

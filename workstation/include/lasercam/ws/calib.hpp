@@ -202,6 +202,10 @@ struct IntrinsicsResult {
   std::vector<std::string> used;
   std::vector<std::pair<std::string, std::string>> rejected;  // image, why
 };
+// camera.yaml (OpenCV FileStorage: camera_matrix, distortion_coefficients, image_width,
+// image_height, rms_px). The reader also takes a calib.yaml or the simulator's rig.yaml.
+Result<CameraModel> read_camera_model(const std::string& path);
+Result<void> write_camera_model(const CameraModel& camera, double rms_px, const std::string& path);
 Result<IntrinsicsResult> calibrate_intrinsics(const std::vector<std::string>& image_paths,
                                               int cols, int rows, double square_m);
 
