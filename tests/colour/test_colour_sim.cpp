@@ -45,7 +45,23 @@ TEST(ColourSim, CorridorLoopErrorAndSpreadDropWithFusionAndGainCompensation) {
   std::mt19937 rng(99);
   std::normal_distribution<double> range_noise(0.0, scene->laser.range_noise_m);
   Cloud map;
+  Cloud map_h;  // the same captures through the paper's homography, for comparison
   std::vector<Truth> truth;
+  // The best homography the paper's method can give here (targets far away): camera pixel ~
+  // K R_camera_arm R_virtual_arm^T Kv^-1 virtual pixel; no lens distortion, no parallax.
+  HomographyModel hm;
+  hm.focal_px = 1.0 / std::tan(deg_to_rad(0.5));
+  hm.width = 361;
+  hm.height = 241;
+  hm.cx = 180.0;
+  hm.cy = 120.0;
+  {
+    Eigen::Matrix3d R_virtual_arm;
+    R_virtual_arm << 0, -1, 0, 0, 0, -1, 1, 0, 0;
+    Eigen::Matrix3d Kv;
+    Kv << hm.focal_px, 0, hm.cx, 0, hm.focal_px, hm.cy, 0, 0, 1;
+    hm.H = cam.K * sc.T_camera_arm.linear() * R_virtual_arm.transpose() * Kv.inverse();
+  }
   std::size_t occluded = 0;
   const double tilt_step = deg_to_rad(1.0);
   const int n_cap = static_cast<int>(scene->poses.size());
@@ -89,6 +105,10 @@ TEST(ColourSim, CorridorLoopErrorAndSpreadDropWithFusionAndGainCompensation) {
         colorize(sweep, RgbImageView{img.rgb.data(), img.width, img.height, 0}, cam, sc.T_camera_arm, opt);
     occluded += res.stats.n_occluded;
     map.append(res.cloud, T_world_armc.matrix().cast<float>());
+    const ColourResult res_h =
+        colorize_homography(sweep, RgbImageView{img.rgb.data(), img.width, img.height, 0}, hm, opt,
+                            rig.T_arm_laser.translation());
+    map_h.append(res_h.cloud, T_world_armc.matrix().cast<float>());
     truth.insert(truth.end(), sweep_truth.begin(), sweep_truth.end());
   }
   ASSERT_EQ(truth.size(), map.size());
@@ -111,6 +131,9 @@ TEST(ColourSim, CorridorLoopErrorAndSpreadDropWithFusionAndGainCompensation) {
               "surfaces; %zu overlapping capture pairs\n",
               n_cap, map.size(), raw.n, occluded, raw.surfaces, gains.n_pairs);
   test::print_table(raw, mf, mg, mgf);
+  const Metrics mh = measure(map_h, truth);
+  std::printf("| paper's homography, before fusion | %.2f | %.2f | %.2f |  (%zu coloured)\n",
+              mh.error_rgb, mh.error_de, mh.spread_de, mh.n);
   for (std::size_t k = 0; k < gains.gain.size(); ++k) {
     const auto& L = scene->pose(static_cast<int>(k)).light;
     std::printf("capture %2zu: light gain %.2f wb %.2f %.2f %.2f -> estimated correction %.3f %.3f "
@@ -125,6 +148,8 @@ TEST(ColourSim, CorridorLoopErrorAndSpreadDropWithFusionAndGainCompensation) {
   EXPECT_LT(mgf.error_de, mf.error_de);
   EXPECT_LT(mgf.spread_de, mf.spread_de);
   EXPECT_GT(raw.surfaces, 5u);
+  EXPECT_GT(mh.n, raw.n / 2);
+  EXPECT_GT(mh.error_de, raw.error_de);  // no lens model, no parallax
 }
 
 }  // namespace
