@@ -225,8 +225,38 @@ RgbImage render_cloud(const Cloud& cloud, const RenderOptions& opts, RenderStats
       px[2] = static_cast<std::uint8_t>(static_cast<float>(cbuf[k].b) * shade);
     }
   }
+  local.top_centre = proj.centre.head<2>();
+  local.top_scale = opts.view == ViewKind::kTop ? proj.scale : 0.0f;
   if (stats != nullptr) *stats = local;
   return img;
+}
+
+void draw_disc(RgbImage& img, Eigen::Vector2f c, float radius, Rgb colour) {
+  const int r = static_cast<int>(std::ceil(radius));
+  const int cx = static_cast<int>(std::lround(c.x()));
+  const int cy = static_cast<int>(std::lround(c.y()));
+  for (int dy = -r; dy <= r; ++dy) {
+    for (int dx = -r; dx <= r; ++dx) {
+      const int x = cx + dx;
+      const int y = cy + dy;
+      if (x < 0 || y < 0 || x >= img.width || y >= img.height) continue;
+      if (static_cast<float>(dx * dx + dy * dy) > radius * radius) continue;
+      std::uint8_t* px = img.at(x, y);
+      px[0] = colour.r;
+      px[1] = colour.g;
+      px[2] = colour.b;
+    }
+  }
+}
+
+void draw_line(RgbImage& img, Eigen::Vector2f a, Eigen::Vector2f b, Rgb colour, int thickness) {
+  const float len = (b - a).norm();
+  const int steps = std::max(1, static_cast<int>(std::ceil(len)));
+  const float radius = 0.5f * static_cast<float>(std::max(thickness, 1));
+  for (int i = 0; i <= steps; ++i) {
+    const Eigen::Vector2f p = a + (b - a) * (static_cast<float>(i) / static_cast<float>(steps));
+    draw_disc(img, p, radius, colour);
+  }
 }
 
 Result<RenderOptions> parse_view(const std::string& spec, RenderOptions base) {

@@ -54,7 +54,22 @@ struct RenderOptions {
 struct RenderStats {
   std::size_t points_drawn = 0;  // points that landed in the image
   std::size_t pixels_covered = 0;
+  // Top view: pixel = (cx + (x - centre_x) * scale, cy - (y - centre_y) * scale), for overlays.
+  Eigen::Vector2f top_centre = Eigen::Vector2f::Zero();
+  float top_scale = 0.0f;
 };
+
+// Maps a world point (x, y) to top-view pixels with the mapping a render used.
+[[nodiscard]] inline Eigen::Vector2f top_view_pixel(const RenderStats& s, const RgbImage& img,
+                                                    float x, float y) {
+  return {0.5f * static_cast<float>(img.width) + (x - s.top_centre.x()) * s.top_scale,
+          0.5f * static_cast<float>(img.height) - (y - s.top_centre.y()) * s.top_scale};
+}
+
+// Draws a line (a trajectory overlay), `thickness` pixels wide; clipped to the image.
+void draw_line(RgbImage& img, Eigen::Vector2f a, Eigen::Vector2f b, Rgb colour, int thickness = 2);
+// Draws a filled disc (a pose marker).
+void draw_disc(RgbImage& img, Eigen::Vector2f c, float radius, Rgb colour);
 
 RgbImage render_cloud(const Cloud& cloud, const RenderOptions& opts, RenderStats* stats = nullptr);
 

@@ -1,0 +1,51 @@
+// The HTML report: one page (report.html) with its images beside it in img/, from the
+// outputs of `lasercam calibrate` and `lasercam map` and, when given, the simulator's truth.
+// Every figure on the page is computed here from the files, never copied from elsewhere.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "lasercam/result.hpp"
+
+namespace lasercam::ws {
+
+struct ReportInputs {
+  std::string out_dir;                          // report.html, report.json, img/
+  std::string title = "lasercam report";
+  std::optional<std::string> calib;             // calib.yaml
+  std::optional<std::string> calib_report_dir;  // `calibrate --report DIR`
+  std::optional<std::string> calib_truth;       // simulator truth rig.yaml
+  std::optional<std::string> map_dir;           // `map --out DIR`
+  std::optional<std::string> poses_truth;       // simulator truth poses.tum
+  std::vector<std::string> logs;                // lcm-logger files, for message counts
+  int render_width = 1024;
+  int render_height = 768;
+};
+
+struct ReportFigures {
+  // Calibration.
+  std::optional<std::string> calib_method;
+  std::optional<double> rms_px, heldout_rms_px;
+  std::optional<int> n_correspondences;
+  std::optional<double> calib_translation_error_m;  // camera position in the arm frame
+  std::optional<double> calib_rotation_error_deg;
+  // Trajectory against the truth.
+  std::optional<int> poses_matched;
+  std::optional<double> ate_rmse_m, rpe_trans_max_m, rpe_rot_max_deg, rpe_trans_rmse_m,
+      rpe_rot_rmse_deg;
+  // Map.
+  std::optional<std::size_t> map_points, map_coloured_points;
+  // Logs: (path, messages).
+  std::vector<std::pair<std::string, std::uint64_t>> log_messages;
+  std::vector<std::string> images;  // written, relative to out_dir
+  std::vector<std::string> notes;   // inputs missing or unreadable, said on the page
+};
+
+Result<ReportFigures> write_report(const ReportInputs& in);
+
+// The figures as a short plain-text summary (the demo prints it).
+[[nodiscard]] std::string summary_text(const ReportFigures& f, const ReportInputs& in);
+
+}  // namespace lasercam::ws

@@ -1,0 +1,393 @@
+// The HTML report. Plain C++ string building: the page is small and fixed in shape.
+#include "lasercam/ws/report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "lasercam/ws/calibration.hpp"
+#include "lasercam/ws/cloud_io.hpp"
+#include "lasercam/ws/log.hpp"
+#include "lasercam/ws/render.hpp"
+#include "lasercam/ws/trajectory.hpp"
+
+namespace lasercam::ws {
+namespace fs = std::filesystem;
+namespace {
+
+std::string html_escape(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string fmt(double v, int decimals) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+struct Row {
+  std::string name, value, note;
+};
+
+std::string table(const std::vector<Row>& rows) {
+  std::string h = "<table><tr><th>figure</th><th>value</th><th>notes</th></tr>\n";
+  for (const auto& r : rows) {
+    h += "<tr><td>" + html_escape(r.name) + "</td><td class=\"num\">" + html_escape(r.value) +
+         "</td><td>" + html_escape(r.note) + "</td></tr>\n";
+  }
+  return h + "</table>\n";
+}
+
+std::string figure(const std::string& src, const std::string& caption) {
+  return "<figure><img src=\"" + html_escape(src) + "\" alt=\"" + html_escape(caption) +
+         "\"><figcaption>" + html_escape(caption) + "</figcaption></figure>\n";
+}
+
+// Renders a cloud in the three views; returns the image paths (relative to out_dir).
+std::vector<std::pair<std::string, std::string>> render_views(const Cloud& cloud,
+                                                              const std::string& stem,
+                                                              const std::string& label,
+                                                              const ReportInputs& in,
+                                                              std::vector<std::string>& notes) {
+  std::vector<std::pair<std::string, std::string>> out;
+  struct View {
+    std::string spec, name;
+  };
+  const std::vector<View> views = {{"top", "from above"},
+                                   {"persp:225:35", "perspective from the south-west"},
+                                   {"persp:45:35", "perspective from the north-east"}};
+  // Ceilings hide everything from above: clip at a height that keeps walls legible.
+  std::vector<float> zs;
+  zs.reserve(cloud.size());
+  for (const auto& p : cloud.xyz) zs.push_back(p.z());
+  double clip = std::numeric_limits<double>::quiet_NaN();
+  if (!zs.empty()) {
+    std::nth_element(zs.begin(), zs.begin() + static_cast<std::ptrdiff_t>(zs.size() * 5 / 100),
+                     zs.end());
+    const double floor_z = zs[zs.size() * 5 / 100];
+    clip = floor_z + 1.8;
+  }
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    RenderOptions base;
+    base.width = in.render_width;
+    base.height = in.render_height;
+    base.max_z = clip;
+    auto o = parse_view(views[i].spec, base);
+    if (!o) continue;
+    const RgbImage img = render_cloud(cloud, *o);
+    const std::string rel = "img/" + stem + "_" + std::to_string(i) + ".png";
+    if (auto w = write_png(img, (fs::path(in.out_dir) / rel).string()); !w) {
+      notes.push_back(w.error().message);
+      continue;
+    }
+    out.emplace_back(rel, label + ", " + views[i].name);
+  }
+  return out;
+}
+
+}  // namespace
+
+Result<ReportFigures> write_report(const ReportInputs& in) {
+  std::error_code ec;
+  fs::create_directories(fs::path(in.out_dir) / "img", ec);
+  if (ec) return fail(in.out_dir, ": cannot create: ", ec.message());
+  ReportFigures f;
+  std::string calib_html, map_html, traj_html, logs_html;
+
+  // Calibration, and its error against the truth.
+  std::optional<Calibration> calib;
+  if (in.calib) {
+    auto c = read_calibration(*in.calib);
+    if (!c) {
+      f.notes.push_back(c.error().message);
+    } else {
+      calib = *c;
+      f.calib_method = c->method;
+      f.rms_px = c->rms_px;
+      f.heldout_rms_px = c->heldout_rms_px;
+      f.n_correspondences = c->n_correspondences;
+    }
+  }
+  if (calib && in.calib_truth && calib->method != "homography") {
+    auto t = read_calibration(*in.calib_truth);
+    if (!t) {
+      f.notes.push_back(t.error().message);
+    } else {
+      const Isometry est = calib->T_camera_arm.inverse();  // camera pose in the arm frame
+      const Isometry tru = t->T_camera_arm.inverse();
+      f.calib_translation_error_m = translation_between(est, tru);
+      f.calib_rotation_error_deg = rad_to_deg(rotation_angle_between(est, tru));
+    }
+  }
+  if (in.calib_report_dir) {
+    std::vector<fs::path> pngs;
+    for (const auto& e : fs::directory_iterator(*in.calib_report_dir, ec)) {
+      if (e.path().extension() == ".png") pngs.push_back(e.path());
+    }
+    std::sort(pngs.begin(), pngs.end());
+    for (const auto& p : pngs) {
+      const std::string rel = "img/calib_" + p.filename().string();
+      fs::copy_file(p, fs::path(in.out_dir) / rel, fs::copy_options::overwrite_existing, ec);
+      if (ec) {
+        f.notes.push_back(p.string() + ": cannot copy: " + ec.message());
+        continue;
+      }
+      f.images.push_back(rel);
+      calib_html += figure(rel, p.stem().string());
+    }
+    for (const auto& e : fs::directory_iterator(*in.calib_report_dir, ec)) {
+      if (e.path().extension() == ".json") {
+        calib_html += "<details><summary>" + html_escape(e.path().filename().string()) +
+                      "</summary><pre>" + html_escape(read_text(e.path())) + "</pre></details>\n";
+      }
+    }
+  }
+
+  // The map: before and after fusion, and the trajectory over it.
+  Trajectory est;
+  if (in.map_dir) {
+    const fs::path dir(*in.map_dir);
+    auto fused = read_cloud((dir / "map.pcd").string());
+    if (!fused) {
+      f.notes.push_back(fused.error().message);
+    } else {
+      f.map_points = fused->size();
+      std::size_t coloured = 0;
+      for (std::size_t i = 0; i < fused->size(); ++i) coloured += fused->coloured(i) ? 1 : 0;
+      f.map_coloured_points = coloured;
+      for (const auto& [rel, cap] : render_views(*fused, "map_fused", "after fusion", in, f.notes)) {
+        f.images.push_back(rel);
+        map_html += figure(rel, "Coloured map " + cap);
+      }
+    }
+    for (const char* name : {"map_unfused.pcd", "map_raw.pcd"}) {
+      if (!fs::exists(dir / name)) continue;
+      auto raw = read_cloud((dir / name).string());
+      if (!raw) {
+        f.notes.push_back(raw.error().message);
+        break;
+      }
+      for (const auto& [rel, cap] : render_views(*raw, "map_unfused", "before fusion", in, f.notes)) {
+        f.images.push_back(rel);
+        map_html += figure(rel, "Coloured map " + cap);
+      }
+      break;
+    }
+    auto traj = read_tum((dir / "trajectory.tum").string());
+    if (!traj) {
+      f.notes.push_back(traj.error().message);
+    } else {
+      est = *traj;
+    }
+    for (const char* name : {"diagnostics.json", "registration.json", "map.json"}) {
+      if (fs::exists(dir / name)) {
+        map_html += "<details><summary>" + std::string(name) + "</summary><pre>" +
+                    html_escape(read_text(dir / name)) + "</pre></details>\n";
+      }
+    }
+    if (fused && !est.empty()) {
+      // The trajectory over the map seen from above: estimate in red, truth in blue.
+      RenderOptions o;
+      o.width = in.render_width;
+      o.height = in.render_height;
+      o.colour = ColourMode::kHeight;
+      RenderStats s;
+      RgbImage img = render_cloud(*fused, o, &s);
+      auto path_px = [&](const Trajectory& t, const Isometry& to_map, Rgb c) {
+        for (std::size_t i = 0; i < t.size(); ++i) {
+          const Eigen::Vector3d p = to_map * t[i].T.translation();
+          const Eigen::Vector2f px = top_view_pixel(s, img, static_cast<float>(p.x()),
+                                                    static_cast<float>(p.y()));
+          draw_disc(img, px, 5.0f, c);
+          if (i > 0) {
+            const Eigen::Vector3d q = to_map * t[i - 1].T.translation();
+            draw_line(img, top_view_pixel(s, img, static_cast<float>(q.x()),
+                                          static_cast<float>(q.y())),
+                      px, c, 3);
+          }
+        }
+      };
+      Trajectory truth;
+      if (in.poses_truth) {
+        auto t = read_tum(*in.poses_truth);
+        if (!t) {
+          f.notes.push_back(t.error().message);
+        } else {
+          truth = *t;
+        }
+      }
+      if (!truth.empty()) {
+        // Express the truth in the estimate's map frame through the first matched pose.
+        const StampedPose* first = &truth.front();
+        for (const auto& p : truth) {
+          if (std::abs(p.t_s - est.front().t_s) < std::abs(first->t_s - est.front().t_s)) first = &p;
+        }
+        path_px(truth, est.front().T * first->T.inverse(), Rgb{30, 90, 230});
+      }
+      path_px(est, Isometry::Identity(), Rgb{220, 30, 30});
+      const std::string rel = "img/trajectory.png";
+      if (auto w = write_png(img, (fs::path(in.out_dir) / rel).string()); w) {
+        f.images.push_back(rel);
+        traj_html += figure(rel, truth.empty()
+                                     ? "Estimated trajectory (red) over the map"
+                                     : "Estimated trajectory (red) and the truth (blue)");
+      }
+      if (!truth.empty()) {
+        auto e = compare_trajectories(est, truth);
+        if (!e) {
+          f.notes.push_back("trajectory vs truth: " + e.error().message);
+        } else {
+          f.poses_matched = e->matched;
+          f.ate_rmse_m = e->ate_rmse_m;
+          f.rpe_trans_max_m = e->rpe_trans_max_m;
+          f.rpe_rot_max_deg = e->rpe_rot_max_deg;
+          f.rpe_trans_rmse_m = e->rpe_trans_rmse_m;
+          f.rpe_rot_rmse_deg = e->rpe_rot_rmse_deg;
+          traj_html += "<table><tr><th>pair</th><th>translation error (cm)</th>"
+                       "<th>rotation error (deg)</th></tr>\n";
+          for (std::size_t i = 0; i < e->rpe.size(); ++i) {
+            traj_html += "<tr><td>" + std::to_string(i) + " &rarr; " + std::to_string(i + 1) +
+                         "</td><td class=\"num\">" + fmt(100.0 * e->rpe[i].translation_m, 2) +
+                         "</td><td class=\"num\">" + fmt(e->rpe[i].rotation_deg, 3) +
+                         "</td></tr>\n";
+          }
+          traj_html += "</table>\n";
+        }
+      }
+    }
+  }
+
+  // Logs.
+  for (const auto& path : in.logs) {
+    LogReadOptions o;
+    o.keep_image_data = false;
+    auto log = read_log(path, o);
+    if (!log) {
+      f.notes.push_back(log.error().message);
+      continue;
+    }
+    f.log_messages.emplace_back(path, log->events);
+    logs_html += "<h3>" + html_escape(fs::path(path).filename().string()) + "</h3><table>"
+                 "<tr><th>channel</th><th>messages</th></tr>\n";
+    for (const auto& [ch, st] : log->channels) {
+      logs_html += "<tr><td>" + html_escape(ch) + "</td><td class=\"num\">" +
+                   std::to_string(st.count) + "</td></tr>\n";
+    }
+    logs_html += "</table>\n";
+    for (const auto& p : log->problems) logs_html += "<p class=\"note\">" + html_escape(describe(p)) + "</p>\n";
+  }
+
+  // The figures table.
+  std::vector<Row> rows;
+  for (const auto& [path, n] : f.log_messages) {
+    rows.push_back({"messages recorded", std::to_string(n), fs::path(path).filename().string()});
+  }
+  if (f.calib_method) rows.push_back({"calibration method", *f.calib_method, ""});
+  if (f.n_correspondences) {
+    rows.push_back({"correspondences", std::to_string(*f.n_correspondences), "targets x captures"});
+  }
+  if (f.rms_px) rows.push_back({"reprojection RMS", fmt(*f.rms_px, 3) + " px", ""});
+  if (f.heldout_rms_px) {
+    rows.push_back({"held-out reprojection RMS", fmt(*f.heldout_rms_px, 3) + " px",
+                    "each target predicted without itself"});
+  }
+  if (f.calib_translation_error_m) {
+    rows.push_back({"calibration translation error", fmt(100.0 * *f.calib_translation_error_m, 2) +
+                    " cm", "camera position vs the simulator's truth"});
+    rows.push_back({"calibration rotation error", fmt(*f.calib_rotation_error_deg, 3) + " deg",
+                    "vs the simulator's truth"});
+  }
+  if (f.map_points) {
+    rows.push_back({"points in the map", std::to_string(*f.map_points), ""});
+    rows.push_back({"coloured points", std::to_string(*f.map_coloured_points), ""});
+  }
+  if (f.ate_rmse_m) {
+    rows.push_back({"trajectory ATE (RMSE)", fmt(100.0 * *f.ate_rmse_m, 2) + " cm",
+                    std::to_string(*f.poses_matched) + " poses matched to the truth"});
+    rows.push_back({"relative pose error, worst pair",
+                    fmt(100.0 * *f.rpe_trans_max_m, 2) + " cm, " + fmt(*f.rpe_rot_max_deg, 3) +
+                        " deg",
+                    "RMSE " + fmt(100.0 * *f.rpe_trans_rmse_m, 2) + " cm, " +
+                        fmt(*f.rpe_rot_rmse_deg, 3) + " deg"});
+  }
+
+  std::string page;
+  page += "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>" +
+          html_escape(in.title) + "</title>\n<style>\n"
+          "body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}\n"
+          "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:4px 10px}\n"
+          "th{background:#f0f0f0}td.num{text-align:right;font-family:monospace}\n"
+          "figure{display:inline-block;margin:0.5em;vertical-align:top}\n"
+          "figure img{max-width:520px;border:1px solid #ddd}figcaption{font-size:90%;color:#555}\n"
+          ".note{color:#a40}pre{background:#f7f7f7;padding:8px;overflow:auto;max-height:30em}\n"
+          "</style></head>\n<body>\n<h1>" +
+          html_escape(in.title) + "</h1>\n<h2>Figures</h2>\n" + table(rows);
+  for (const auto& n : f.notes) page += "<p class=\"note\">" + html_escape(n) + "</p>\n";
+  if (!calib_html.empty()) {
+    page += "<h2>Calibration</h2>\n<p>Detected targets, matches, reprojected 3D centroids and "
+            "their residuals; the laser intensity image.</p>\n" + calib_html;
+  }
+  if (!map_html.empty()) page += "<h2>Map</h2>\n" + map_html;
+  if (!traj_html.empty()) page += "<h2>Trajectory</h2>\n" + traj_html;
+  if (!logs_html.empty()) page += "<h2>Logs</h2>\n" + logs_html;
+  // Marks the page once every image has loaded (the browser test reads it).
+  page += "<script>\nwindow.addEventListener('load',function(){var im=document.images,ok=0;"
+          "for(var i=0;i<im.length;i++){if(im[i].complete&&im[i].naturalWidth>0)ok++;}"
+          "document.body.setAttribute('data-images',ok+'/'+im.length);});\n</script>\n";
+  page += "</body></html>\n";
+
+  const fs::path html = fs::path(in.out_dir) / "report.html";
+  std::ofstream out(html);
+  out << page;
+  if (!out) return fail(html.string(), ": cannot write");
+  return f;
+}
+
+std::string summary_text(const ReportFigures& f, const ReportInputs& in) {
+  std::ostringstream s;
+  for (const auto& [path, n] : f.log_messages) {
+    s << "  messages recorded:      " << n << " in " << path << "\n";
+  }
+  if (f.calib_translation_error_m) {
+    s << "  calibration error:      " << fmt(100.0 * *f.calib_translation_error_m, 2) << " cm, "
+      << fmt(*f.calib_rotation_error_deg, 3) << " deg (vs simulator truth)";
+    if (f.heldout_rms_px) s << ", held-out " << fmt(*f.heldout_rms_px, 2) << " px";
+    s << "\n";
+  }
+  if (f.ate_rmse_m) {
+    s << "  trajectory error:       ATE " << fmt(100.0 * *f.ate_rmse_m, 2)
+      << " cm, worst pair " << fmt(100.0 * *f.rpe_trans_max_m, 2) << " cm / "
+      << fmt(*f.rpe_rot_max_deg, 3) << " deg\n";
+  }
+  if (f.map_points) {
+    s << "  points in the map:      " << *f.map_points << " (" << *f.map_coloured_points
+      << " coloured)\n";
+  }
+  s << "  report:                 " << (fs::path(in.out_dir) / "report.html").string() << "\n";
+  for (const auto& n : f.notes) s << "  note: " << n << "\n";
+  return s.str();
+}
+
+}  // namespace lasercam::ws
