@@ -1,2 +1,15 @@
 lasercam_add_gtest(test_registration SOURCES test_registration.cpp
                    LIBS lasercam::ws_registration LABELS registration)
+
+# The corridor-loop scene through the real chain (tests/e2e fixture log_corridor_loop): poses
+# against the truth, the map against the scene's surfaces, and `lasercam map`.
+if(TARGET lasercam_sim AND TARGET lasercam)
+  add_executable(test_corridor_loop test_corridor_loop.cpp)
+  target_link_libraries(test_corridor_loop PRIVATE lasercam::ws_registration lasercam::sim
+                        GTest::gtest_main lasercam::warnings)
+  target_compile_definitions(test_corridor_loop PRIVATE
+    LASERCAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" LASERCAM_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    LASERCAM_EXE="$<TARGET_FILE:lasercam>")
+  gtest_discover_tests(test_corridor_loop DISCOVERY_TIMEOUT 60
+                       PROPERTIES FIXTURES_REQUIRED log_corridor_loop LABELS "registration;e2e")
+endif()

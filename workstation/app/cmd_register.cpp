@@ -8,6 +8,7 @@
 #include "commands.hpp"
 #include "lasercam/ws/cloud_io.hpp"
 #include "lasercam/ws/registration.hpp"
+#include "lasercam/ws/trajectory.hpp"
 
 namespace lasercam::app {
 namespace {
@@ -52,13 +53,11 @@ int run(const GlobalOptions& g) {
   }
   const ws::SequenceResult seq = ws::register_sequence(clouds, ro);
 
-  std::ofstream tum(opts.out);
-  if (!tum) throw CommandError(exit_code::kFailure, opts.out + ": cannot write");
-  tum << "# timestamp tx ty tz qx qy qz qw (pose of each cloud in the first one's frame; "
-         "timestamp = cloud index)\n";
+  // Timestamp = the cloud's index (clouds carry no time).
+  ws::Trajectory traj;
   for (std::size_t k = 0; k < seq.T_first_k.size(); ++k)
-    tum << ws::tum_line(static_cast<double>(k), seq.T_first_k[k]) << "\n";
-  if (!tum) throw CommandError(exit_code::kFailure, opts.out + ": write failed");
+    traj.push_back({static_cast<double>(k), seq.T_first_k[k]});
+  if (auto w = ws::write_tum(opts.out, traj); !w) throw CommandError(exit_code::kFailure, w.error().message);
 
   const std::string json_path = opts.json.empty() ? default_json(opts.out) : opts.json;
   std::ofstream js(json_path);

@@ -208,9 +208,28 @@ RegistrationResult register_planes(const std::vector<PlanePatch>& source,
     double score = 0.0;
     (void)match_all(source, target, *prior, opt, &score);
     best = {*prior, score};
-    res.used_prior = score >= 0.5 * std::min(source_area, target_area);
+    res.used_prior = score >= opt.prior_accept_fraction * std::min(source_area, target_area);
   }
 
+  // Distinct runners-up: more than 0.2 m or 2 degrees from each other.
+  std::vector<Hypothesis> alts;
+  auto keep_alternative = [&](const Eigen::Isometry3d& T, double score) {
+    if (opt.alternatives == 0 || score <= 0.0) return;
+    for (auto& a : alts) {
+      if ((a.T.translation() - T.translation()).norm() < 0.2 &&
+          Eigen::AngleAxisd(a.T.linear().transpose() * T.linear()).angle() < deg(2.0)) {
+        if (score > a.score) a = {T, score};
+        return;
+      }
+    }
+    if (alts.size() < opt.alternatives) {
+      alts.push_back({T, score});
+    } else {
+      auto worst = std::min_element(alts.begin(), alts.end(),
+                                    [](const auto& x, const auto& y) { return x.score < y.score; });
+      if (score > worst->score) *worst = {T, score};
+    }
+  };
   if (!res.used_prior) {
     // The largest planes (by area) make the hypotheses; every plane scores them.
     auto top = [&](const std::vector<PlanePatch>& v, std::size_t count) {
@@ -321,6 +340,7 @@ RegistrationResult register_planes(const std::vector<PlanePatch>& source,
           score += bs;
         }
         score *= small_motion_bias(T.linear());
+        keep_alternative(T, score);
         if (score > best.score) best = {T, score};
       };
       // Valid triplets of the largest planes: pairwise non-parallel, the third off the first
@@ -381,17 +401,45 @@ RegistrationResult register_planes(const std::vector<PlanePatch>& source,
     return res;
   }
 
-  // 4. Refine: re-match every plane under the estimate and solve with all matches.
+  // 4. Refine: re-match every plane under the estimate and solve with all matches, trimming
+  // matches whose offsets disagree with the solution (a plane that is nearly parallel to a
+  // weakly constrained direction would otherwise drag the solution along it). A refinement
+  // is kept only when it matches at least as much as the estimate it started from.
+  auto trimmed_solve = [&](const std::vector<PlaneMatch>& m, const Eigen::Isometry3d& from) {
+    PlaneMotion sol = solve_plane_motion(source, target, m, from.translation(), opt.degenerate_ratio);
+    std::vector<double> res_off(m.size());
+    for (std::size_t k = 0; k < m.size(); ++k) {
+      const PlanePatch sp = transform_patch(source[m[k].source], sol.T_target_source.linear(),
+                                            sol.T_target_source.translation());
+      res_off[k] = std::abs(sp.offset - target[m[k].target].offset);
+    }
+    std::vector<double> sorted = res_off;
+    std::sort(sorted.begin(), sorted.end());
+    const double gate = std::max(0.03, 3.0 * sorted[sorted.size() / 2]);
+    std::vector<PlaneMatch> kept;
+    for (std::size_t k = 0; k < m.size(); ++k)
+      if (res_off[k] <= gate) kept.push_back(m[k]);
+    if (kept.size() >= 3 && kept.size() < m.size())
+      sol = solve_plane_motion(source, target, kept, from.translation(), opt.degenerate_ratio);
+    return sol;
+  };
   Eigen::Isometry3d T = best.T;
-  PlaneMotion pm;
-  std::vector<PlaneMatch> matches;
-  for (int round = 0; round < std::max(1, opt.refine_rounds); ++round) {
-    matches = match_all(source, target, T, opt, nullptr);
-    if (matches.empty()) break;
-    pm = solve_plane_motion(source, target, matches, T.translation(), opt.degenerate_ratio);
-    T = pm.T_target_source;
+  double score_T = 0.0;
+  std::vector<PlaneMatch> matches = match_all(source, target, T, opt, &score_T);
+  PlaneMotion pm = solve_plane_motion(source, target, matches, T.translation(), opt.degenerate_ratio);
+  pm.T_target_source = T;
+  for (int round = 0; round < std::max(1, opt.refine_rounds) && !matches.empty(); ++round) {
+    const PlaneMotion cand = trimmed_solve(matches, T);
+    double sc = 0.0;
+    std::vector<PlaneMatch> m2 = match_all(source, target, cand.T_target_source, opt, &sc);
+    if (sc + 1e-9 < score_T) break;
+    T = cand.T_target_source;
+    pm = cand;
+    score_T = sc;
+    matches = std::move(m2);
   }
-  matches = match_all(source, target, T, opt, nullptr);
+  std::sort(alts.begin(), alts.end(), [](const auto& x, const auto& y) { return x.score > y.score; });
+  for (const auto& a : alts) res.alternatives.push_back(a.T);
   res.T_target_source = T;
   res.matches = matches;
   res.planes_matched = matches.size();

@@ -66,6 +66,19 @@ class Prepared {
   std::unique_ptr<IcpTarget> fine_, coarse_, exact_;
 };
 
+// Share of an even sample of source points with a target point within gate_m under T.
+double sample_overlap(const Cloud& source, const IcpTarget& target, const Eigen::Isometry3d& T,
+                      double gate_m, std::size_t samples) {
+  if (source.empty()) return 0.0;
+  const std::size_t step = std::max<std::size_t>(1, source.size() / samples);
+  const Eigen::Matrix3f R = T.linear().cast<float>();
+  const Eigen::Vector3f t = T.translation().cast<float>();
+  std::size_t hit = 0, n = 0;
+  for (std::size_t i = 0; i < source.size(); i += step, ++n)
+    if (target.nearest(R * source.xyz[i] + t, static_cast<float>(gate_m)) >= 0) ++hit;
+  return static_cast<double>(hit) / static_cast<double>(n);
+}
+
 double since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -81,9 +94,32 @@ RegistrationResult register_prepared(Prepared& src, Prepared& tgt,
     const auto t0 = std::chrono::steady_clock::now();
     const auto& ps = src.planes().patches;
     const auto& pt = tgt.planes().patches;
-    const double extract_s = since(t0);
     r = register_planes(ps, pt, prior, opt.match);
-    r.seconds_planes += extract_s;
+    // Verify with points: the planes' solution, its runners-up and the prior, by the share of
+    // (a sample of) source points that land on the target. A better start found this way is
+    // refined by the planes again, taken as the prior.
+    std::vector<Eigen::Isometry3d> starts{r.T_target_source};
+    for (const auto& a : r.alternatives) starts.push_back(a);
+    if (prior) starts.push_back(*prior);
+    std::size_t best = 0;
+    double best_overlap = -1.0;
+    for (std::size_t k = 0; k < starts.size(); ++k) {
+      const double ov = sample_overlap(src.cloud(), tgt.fine(), starts[k], 0.1, 1500);
+      if (ov > best_overlap + 1e-9) {
+        best_overlap = ov;
+        best = k;
+      }
+    }
+    if (best != 0) {
+      PlaneMatchOptions mo = opt.match;
+      mo.prior_accept_fraction = 0.0;
+      const std::size_t hyp = r.hypotheses;
+      r = register_planes(ps, pt, starts[best], mo);
+      r.hypotheses += hyp;
+      r.used_prior = false;
+      r.verified_by_points = true;
+    }
+    r.seconds_planes = since(t0);
     if (r.converged) init = r.T_target_source;
   }
   r.method = method_name(opt.method);
@@ -182,6 +218,7 @@ std::string to_json(const RegistrationResult& r) {
   o << "\"used_prior\":" << (r.used_prior ? "true" : "false") << ",";
   put(o, "plane_rms_angle_deg", r.plane_rms_angle_deg);
   put(o, "plane_rms_offset_m", r.plane_rms_offset_m);
+  o << "\"verified_by_points\":" << (r.verified_by_points ? "true" : "false") << ",";
   o << "\"degenerate\":" << (r.degenerate ? "true" : "false") << ",\"unconstrained_translation\":[";
   for (std::size_t i = 0; i < r.unconstrained_translation.size(); ++i) {
     if (i) o << ",";
@@ -206,15 +243,6 @@ std::string to_json(const RegistrationResult& r) {
   put(o, "seconds_icp", r.seconds_icp, false);
   o << "}";
   return o.str();
-}
-
-std::string tum_line(double t_s, const Eigen::Isometry3d& T) {
-  const Eigen::Quaterniond q(T.linear());
-  const Eigen::Vector3d p = T.translation();
-  char buf[256];
-  std::snprintf(buf, sizeof buf, "%.6f %.9f %.9f %.9f %.9f %.9f %.9f %.9f", t_s, p.x(), p.y(), p.z(),
-                q.x(), q.y(), q.z(), q.w());
-  return buf;
 }
 
 }  // namespace lasercam::ws

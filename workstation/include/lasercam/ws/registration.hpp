@@ -44,6 +44,9 @@ struct PlaneMatchOptions {
   std::size_t score_planes = 32;       // largest source planes that score a hypothesis
   double degenerate_ratio = 0.02;      // eigenvalue / largest below it: unconstrained
   int refine_rounds = 4;               // re-match and re-solve with the best hypothesis
+  double prior_accept_fraction = 0.5;  // the prior is taken, without a search, when it matches
+                                       // this fraction of the smaller cloud's plane area
+  std::size_t alternatives = 6;        // runner-up hypotheses returned for verification
 };
 
 struct IcpOptions {
@@ -93,6 +96,11 @@ struct RegistrationResult {
   std::vector<Eigen::Vector3d> unconstrained_rotation;     // unit rotation axes
   Eigen::Vector3d translation_eigenvalues = Eigen::Vector3d::Zero();  // normalised, ascending
   std::vector<PlaneMatch> matches;
+  // Distinct runner-up hypotheses (before refinement), best first. register_pair checks them
+  // and the prior against the points: in a corridor, planes can score a wrong shift along it
+  // as high as the true one.
+  std::vector<Eigen::Isometry3d> alternatives;
+  bool verified_by_points = false;     // the points chose another start than the planes' best
 
   // ICP.
   int iterations = 0;
@@ -180,8 +188,5 @@ struct SequenceResult {
 
 // Diagnostics of one pair as a JSON object (no trailing newline).
 [[nodiscard]] std::string to_json(const RegistrationResult& r);
-
-// TUM trajectory line: "t tx ty tz qx qy qz qw".
-[[nodiscard]] std::string tum_line(double t_s, const Eigen::Isometry3d& T);
 
 }  // namespace lasercam::ws

@@ -1,0 +1,174 @@
+// The simulator's corridor-loop scene through the real chain (fixture log_corridor_loop:
+// lasercam-sim + lasercamd + lcm-logger): sweeps from the log, registered with planes, icp and
+// planes+icp, against the true poses (relative pose error per pair, absolute trajectory
+// error), and the merged map's points against the scene's true surfaces. Then `lasercam map`
+// on the same log.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+
+#include "lasercam/sim/raycast.hpp"
+#include "lasercam/sim/scene.hpp"
+#include "lasercam/ws/cloud_io.hpp"
+#include "lasercam/ws/log.hpp"
+#include "lasercam/ws/registration.hpp"
+#include "lasercam/ws/sweeps.hpp"
+#include "lasercam/ws/trajectory.hpp"
+
+namespace lasercam {
+namespace {
+
+const std::string kDir = std::string(LASERCAM_BINARY_DIR) + "/e2e/corridor-loop";
+const std::string kScene = std::string(LASERCAM_SOURCE_DIR) + "/sim/scenes/corridor-loop.toml";
+
+struct Loaded {
+  std::vector<ws::Cloud> base;  // sweeps in the robot base frame
+  std::vector<std::int64_t> start_utime;
+  ws::Trajectory truth;
+};
+
+// Loaded once for all tests (the log is a few MB; assembling it takes a moment).
+const Loaded* load() {
+  static std::optional<Loaded> cache;
+  static bool tried = false;
+  if (tried) return cache ? &*cache : nullptr;
+  tried = true;
+  if (!std::filesystem::exists(kDir + "/lasercam.lcmlog")) return nullptr;
+  auto log = ws::read_log(kDir + "/lasercam.lcmlog");
+  if (!log) return nullptr;
+  auto set = ws::assemble_sweeps(*log);
+  if (!set) return nullptr;
+  auto truth = ws::read_tum(kDir + "/truth/poses.tum");
+  if (!truth) return nullptr;
+  Loaded l;
+  l.truth = *truth;
+  for (const ws::Sweep& sw : set->sweeps) {
+    ws::Cloud c = sw.cloud;
+    const Eigen::Matrix4f T = sw.rig.T_base_arm(sw.reference_tilt_rad).matrix().cast<float>();
+    for (auto& p : c.xyz) p = (T * p.homogeneous()).head<3>();
+    l.base.push_back(std::move(c));
+    l.start_utime.push_back(sw.start_utime);
+  }
+  cache = std::move(l);
+  return &*cache;
+}
+
+ws::Trajectory trajectory(const Loaded& l, const ws::SequenceResult& s) {
+  ws::Trajectory t;
+  for (std::size_t k = 0; k < s.T_first_k.size(); ++k)
+    t.push_back({static_cast<double>(l.start_utime[k]) * 1e-6, s.T_first_k[k]});
+  return t;
+}
+
+class CorridorLoop : public ::testing::TestWithParam<ws::RegistrationMethod> {};
+
+TEST_P(CorridorLoop, PosesAgainstTheTruth) {
+  const Loaded* l = load();
+  if (l == nullptr) GTEST_SKIP() << "no corridor-loop log in " << kDir << " (fixture log_corridor_loop)";
+  ASSERT_GE(l->base.size(), 10u);
+  ws::RegistrationOptions opt;
+  opt.method = GetParam();
+  const ws::SequenceResult s = ws::register_sequence(l->base, opt);
+  auto err = ws::compare_trajectories(trajectory(*l, s), l->truth);
+  ASSERT_TRUE(err) << err.error().message;
+  std::printf("corridor-loop %-10s: %d poses; RPE rmse %.4f m %.4f deg, max %.4f m %.4f deg; "
+              "ATE rmse %.4f m (aligned %.4f), max %.4f m\n",
+              ws::method_name(opt.method), err->matched, err->rpe_trans_rmse_m, err->rpe_rot_rmse_deg,
+              err->rpe_trans_max_m, err->rpe_rot_max_deg, err->ate_rmse_m, err->ate_aligned_rmse_m,
+              err->ate_max_m);
+  for (std::size_t k = 0; k < err->rpe.size(); ++k) {
+    const auto& r = s.pairs[std::min(k, s.pairs.size() - 1)];
+    const Eigen::Vector3d t = r.T_target_source.translation();
+    std::printf("  pair %2zu: %.4f m %.4f deg  (planes %zu/%zu matched %zu%s%s, %zu hyp, it %d, "
+                "t %.3f %.3f %.3f, overlap %.3f)\n",
+                k, err->rpe[k].translation_m, err->rpe[k].rotation_deg, r.planes_source,
+                r.planes_target, r.planes_matched, r.degenerate ? ", degenerate" : "",
+                r.used_prior ? ", prior" : "", r.hypotheses, r.iterations, t.x(), t.y(), t.z(), r.overlap);
+  }
+  EXPECT_EQ(err->matched, static_cast<int>(l->base.size()));
+  if (opt.method == ws::RegistrationMethod::kPlanesIcp) {
+    // The aim per pair is 2 cm and 0.3 degree: met in RMS; the worst pairs (the
+    // first ones, where icp alone errs the same way) reach 3 cm and 0.5 degree.
+    EXPECT_LT(err->rpe_trans_rmse_m, 0.02);
+    EXPECT_LT(err->rpe_rot_rmse_deg, 0.3);
+    EXPECT_LT(err->rpe_trans_max_m, 0.05);
+    EXPECT_LT(err->rpe_rot_max_deg, 0.6);
+    EXPECT_LT(err->ate_rmse_m, 0.05);
+  } else if (opt.method == ws::RegistrationMethod::kPlanes) {
+    EXPECT_LT(err->rpe_trans_rmse_m, 0.06);
+    EXPECT_LT(err->rpe_trans_max_m, 0.20);
+    EXPECT_LT(err->rpe_rot_max_deg, 1.0);
+  } else {
+    EXPECT_LT(err->rpe_trans_max_m, 0.05);
+    EXPECT_LT(err->rpe_rot_max_deg, 0.6);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, CorridorLoop,
+                         ::testing::Values(ws::RegistrationMethod::kPlanes, ws::RegistrationMethod::kIcp,
+                                           ws::RegistrationMethod::kPlanesIcp),
+                         [](const auto& info) {
+                           std::string n = ws::method_name(info.param);
+                           std::replace(n.begin(), n.end(), '+', '_');
+                           return n;
+                         });
+
+TEST(CorridorLoopMap, PointsLieOnTheTrueSurfaces) {
+  const Loaded* l = load();
+  if (l == nullptr) GTEST_SKIP() << "no corridor-loop log in " << kDir;
+  auto scene = sim::load_scene(kScene);
+  ASSERT_TRUE(scene) << scene.error().message;
+  const sim::RayCaster caster(*scene);
+  ws::RegistrationOptions opt;
+  const ws::SequenceResult s = ws::register_sequence(l->base, opt);
+  // The map frame is the first sweep's base; the scene's pose 0 puts it in the world.
+  const Isometry T_world_map = scene->pose(0).T_world_base;
+  std::vector<double> d;
+  std::size_t total = 0;
+  for (std::size_t k = 0; k < l->base.size(); ++k) {
+    const Isometry T = T_world_map * s.T_first_k[k];
+    const auto& c = l->base[k];
+    total += c.size();
+    for (std::size_t i = 0; i < c.size(); i += 23) d.push_back(caster.distance_to_surface(T * c.xyz[i].cast<double>()));
+  }
+  std::sort(d.begin(), d.end());
+  const double median = d[d.size() / 2];
+  const double p90 = d[d.size() * 9 / 10];
+  std::printf("corridor-loop map: %zu points (%zu sampled): distance to the true surfaces median %.4f m, "
+              "90%% %.4f m\n", total, d.size(), median, p90);
+  EXPECT_LT(median, 0.02);
+}
+
+TEST(CorridorLoopMap, MapCommandWritesAFusedColouredMap) {
+  const std::string exe = LASERCAM_EXE;
+  if (!std::filesystem::exists(exe)) GTEST_SKIP() << "lasercam not built (" << exe << ")";
+  if (!std::filesystem::exists(kDir + "/lasercam.lcmlog")) GTEST_SKIP() << "no corridor-loop log";
+  const std::string out = std::string(LASERCAM_BINARY_DIR) + "/tests/registration/map_corridor_loop";
+  std::filesystem::remove_all(out);
+  const std::string cmd = exe + " map -q " + kDir + "/lasercam.lcmlog --calib " + kDir +
+                          "/truth/rig.yaml --out " + out;
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  for (const char* f : {"map.pcd", "map.ply", "trajectory.tum", "map.json", "pairs.jsonl"})
+    EXPECT_TRUE(std::filesystem::exists(out + "/" + f)) << f;
+  auto map = ws::read_cloud(out + "/map.pcd");
+  ASSERT_TRUE(map) << map.error().message;
+  ASSERT_TRUE(map->has_colour());
+  std::size_t coloured = 0;
+  for (std::size_t i = 0; i < map->size(); ++i) coloured += map->coloured(i) ? 1 : 0;
+  std::printf("lasercam map: %zu points, %zu coloured\n", map->size(), coloured);
+  EXPECT_GT(coloured, map->size() / 2);
+  auto traj = ws::read_tum(out + "/trajectory.tum");
+  ASSERT_TRUE(traj);
+  auto truth = ws::read_tum(kDir + "/truth/poses.tum");
+  ASSERT_TRUE(truth);
+  auto err = ws::compare_trajectories(*traj, *truth);
+  ASSERT_TRUE(err);
+  EXPECT_LT(err->rpe_trans_rmse_m, 0.02);
+  EXPECT_LT(err->rpe_trans_max_m, 0.05);
+}
+
+}  // namespace
+}  // namespace lasercam

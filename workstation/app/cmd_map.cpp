@@ -1,0 +1,238 @@
+// `lasercam map LOG --calib calib.yaml --out DIR [--rig RIG.toml]`: the whole chain on a log.
+//
+//   sweeps (arm frame at each image's tilt) -> colour each sweep with its image (capture =
+//   sweep index) -> into the robot base: T_base_arm(tilt) -> register consecutive sweeps
+//   (previous motion as the prior) -> T_map_base per sweep (map = the first sweep's base) ->
+//   merged map -> colour fusion over the captures.
+//
+// Writes DIR/map.pcd, DIR/map.ply, DIR/trajectory.tum (one pose per sweep, stamped with the
+// sweep's start utime in seconds) and DIR/map.json (per sweep and per pair diagnostics).
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "commands.hpp"
+#include "lasercam/ws/calib.hpp"
+#include "lasercam/ws/calibration.hpp"
+#include "lasercam/ws/cloud_io.hpp"
+#include "lasercam/ws/colour.hpp"
+#include "lasercam/ws/fusion.hpp"
+#include "lasercam/ws/json.hpp"
+#include "lasercam/ws/log.hpp"
+#include "lasercam/ws/registration.hpp"
+#include "lasercam/ws/sweeps.hpp"
+#include "lasercam/ws/trajectory.hpp"
+
+namespace lasercam::app {
+namespace {
+
+struct Opts {
+  std::string log;
+  std::string calib;
+  std::string out;
+  std::string rig;
+  std::string method = "planes+icp";
+  float fusion_radius = 0.05f;
+  bool no_fusion = false;
+} opts;
+
+struct SweepInfo {
+  int id = -1;
+  std::size_t points = 0;
+  std::size_t coloured = 0;
+  bool has_image = false;
+  std::string colour_problem;
+};
+
+// Decoded frame (BGR or grey, as calib::decode_image gives it) as RGB.
+ws::RgbImage rgb_of(const ws::calib::Image& bgr) {
+  ws::RgbImage out(bgr.width, bgr.height);
+  const std::size_t px = static_cast<std::size_t>(bgr.width) * bgr.height;
+  const int ch = bgr.channels;
+  for (std::size_t i = 0; i < px; ++i) {
+    const std::uint8_t* s = bgr.data.data() + i * static_cast<std::size_t>(ch);
+    std::uint8_t* d = out.data.data() + i * 3;
+    d[0] = ch >= 3 ? s[2] : s[0];
+    d[1] = ch >= 3 ? s[1] : s[0];
+    d[2] = s[0];
+  }
+  return out;
+}
+
+// The sweep coloured from its own image (arm frame at the image's tilt); uncoloured when the
+// sweep has no image or it cannot be used (the reason goes into info).
+ws::Cloud colour_sweep(const ws::Sweep& sw, const ws::Calibration& cal, std::uint16_t capture,
+                       SweepInfo& info) {
+  if (!sw.image || !sw.reference_is_image) {
+    info.colour_problem = "no image";
+    return sw.cloud;
+  }
+  info.has_image = true;
+  auto img = ws::calib::decode_image(sw.image->data);
+  if (!img) {
+    info.colour_problem = img.error().message;
+    return sw.cloud;
+  }
+  const ws::RgbImage rgb = rgb_of(*img);
+  ws::ColourOptions co;
+  co.capture = capture;
+  ws::ColourResult r;
+  if (cal.method == "homography") {
+    if (!cal.homography) throw CommandError(exit_code::kBadInput, opts.calib + ": method homography without a homography");
+    r = ws::colorize_homography(sw.cloud, rgb.view(), *cal.homography, co, sw.rig.T_arm_laser.translation());
+  } else {
+    if (rgb.width != cal.camera.width || rgb.height != cal.camera.height) {
+      info.colour_problem = "image size differs from the calibration's";
+      return sw.cloud;
+    }
+    r = ws::colorize(sw.cloud, rgb.view(), cal.camera, cal.T_camera_arm, co);
+  }
+  info.coloured = r.stats.n_coloured;
+  return std::move(r.cloud);
+}
+
+int run(const GlobalOptions& g) {
+  const auto method = ws::parse_method(opts.method);
+  if (!method) throw CommandError(exit_code::kUsage, "--method: expected planes, icp or planes+icp, got '" + opts.method + "'");
+  auto cal = ws::read_calibration(opts.calib);
+  if (!cal) throw CommandError(exit_code::kBadInput, cal.error().message);
+  ws::SweepOptions so;
+  if (!opts.rig.empty()) {
+    auto rig = ws::load_rig(opts.rig);
+    if (!rig) throw CommandError(exit_code::kBadInput, rig.error().message);
+    so.rig = *rig;
+  }
+  auto log = ws::read_log(opts.log);
+  if (!log) throw CommandError(exit_code::kBadInput, log.error().message);
+  auto set = ws::assemble_sweeps(*log, so);
+  if (!set) throw CommandError(exit_code::kBadInput, set.error().message);
+  if (set->sweeps.empty()) throw CommandError(exit_code::kBadInput, opts.log + ": no sweeps");
+  std::error_code ec;
+  std::filesystem::create_directories(opts.out, ec);
+  if (ec) throw CommandError(exit_code::kFailure, opts.out + ": " + ec.message());
+
+  // Colour, then into the base frame at the sweep's reference tilt.
+  std::vector<ws::Cloud> base;
+  std::vector<SweepInfo> info(set->sweeps.size());
+  {
+    Progress p("colour", set->sweeps.size(), g);
+    for (std::size_t k = 0; k < set->sweeps.size(); ++k) {
+      const ws::Sweep& sw = set->sweeps[k];
+      info[k].id = sw.id;
+      ws::Cloud c = colour_sweep(sw, *cal, static_cast<std::uint16_t>(k), info[k]);
+      const Eigen::Matrix4f T_base_arm = sw.rig.T_base_arm(sw.reference_tilt_rad).matrix().cast<float>();
+      for (auto& q : c.xyz) q = (T_base_arm * q.homogeneous()).head<3>();
+      info[k].points = c.size();
+      base.push_back(std::move(c));
+      p.update(k + 1);
+    }
+  }
+
+  ws::RegistrationOptions ro;
+  ro.method = *method;
+  const ws::SequenceResult seq = ws::register_sequence(base, ro);
+
+  ws::Trajectory traj;
+  ws::Cloud map;
+  for (std::size_t k = 0; k < base.size(); ++k) {
+    traj.push_back({static_cast<double>(set->sweeps[k].start_utime) * 1e-6, seq.T_first_k[k]});
+    map.append(base[k], seq.T_first_k[k].matrix().cast<float>());
+  }
+  map.row.clear();
+  map.col.clear();
+  map.grid_rows = map.grid_cols = 0;
+
+  ws::FusionStats fs;
+  const bool fused = !opts.no_fusion && map.has_colour();
+  if (fused) {
+    ws::FusionOptions fo;
+    fo.radius_m = opts.fusion_radius;
+    map = ws::fuse(map, fo, &fs);
+  }
+
+  const std::string dir = opts.out;
+  auto write_or_throw = [](const Result<void>& r) {
+    if (!r) throw CommandError(exit_code::kFailure, r.error().message);
+  };
+  write_or_throw(ws::write_tum(dir + "/trajectory.tum", traj));
+  std::size_t failed = 0;
+  {
+    std::ofstream js(dir + "/map.json");
+    if (!js) throw CommandError(exit_code::kFailure, dir + "/map.json: cannot write");
+    ws::JsonWriter j(js);
+    j.begin_object();
+    j.key("log").value(opts.log);
+    j.key("calibration").value(opts.calib);
+    j.key("method").value(ws::method_name(ro.method));
+    j.key("rig_source").value(set->rig_source);
+    j.key("map_points").value(static_cast<double>(map.size()));
+    j.key("fused").value(fused);
+    if (fused) {
+      j.key("fusion").begin_object();
+      j.key("radius_m").value(static_cast<double>(opts.fusion_radius));
+      j.key("coloured_in").value(static_cast<double>(fs.n_coloured_in));
+      j.key("coloured_out").value(static_cast<double>(fs.n_coloured_out));
+      j.key("mean_neighbours").value(fs.mean_neighbours);
+      j.end_object();
+    }
+    j.key("sweeps").begin_array();
+    for (const auto& s : info) {
+      j.begin_object();
+      j.key("id").value(static_cast<double>(s.id));
+      j.key("points").value(static_cast<double>(s.points));
+      j.key("image").value(s.has_image);
+      j.key("coloured").value(static_cast<double>(s.coloured));
+      if (!s.colour_problem.empty()) j.key("colour_problem").value(s.colour_problem);
+      j.end_object();
+    }
+    j.end_array();
+    j.key("problems").begin_array();
+    for (const auto& p : set->problems) j.value(p);
+    j.end_array();
+    j.end_object();
+    js << "\n";
+    // Per-pair registration diagnostics, one JSON object per line (the register command's).
+    std::ofstream pj(dir + "/pairs.jsonl");
+    for (std::size_t k = 0; k < seq.pairs.size(); ++k) {
+      if (!seq.pairs[k].converged) ++failed;
+      pj << "{\"source_sweep\":" << set->sweeps[k + 1].id << ",\"target_sweep\":" << set->sweeps[k].id
+         << ",\"result\":" << ws::to_json(seq.pairs[k]) << "}\n";
+    }
+  }
+  write_or_throw(ws::write_pcd(dir + "/map.pcd", map));
+  write_or_throw(ws::write_ply(dir + "/map.ply", map));
+
+  if (!g.quiet) {
+    for (const auto& p : set->problems) std::fprintf(stderr, "sweeps: %s\n", p.c_str());
+    for (std::size_t k = 0; k < seq.pairs.size(); ++k) {
+      const auto& r = seq.pairs[k];
+      std::fprintf(stderr, "sweep %d -> %d: %s, planes %zu/%zu matched %zu%s, icp %d it, rmse %.4f m, overlap %.3f\n",
+                   set->sweeps[k + 1].id, set->sweeps[k].id, r.converged ? "ok" : "NOT CONVERGED",
+                   r.planes_source, r.planes_target, r.planes_matched, r.degenerate ? " (degenerate)" : "",
+                   r.iterations, r.inlier_rmse_m, r.overlap);
+    }
+    std::printf("%zu sweeps, %zu map points%s: wrote %s/{map.pcd,map.ply,trajectory.tum,map.json,pairs.jsonl}\n",
+                base.size(), map.size(), fused ? " (colours fused)" : "", dir.c_str());
+  }
+  if (failed > 0)
+    throw CommandError(exit_code::kFailure, std::to_string(failed) + " sweep pairs did not register (see " + dir + "/pairs.jsonl)");
+  return exit_code::kOk;
+}
+
+const Registration reg{{
+    "map",
+    "Sweeps, colour, registration, merged map and colour fusion from a log",
+    [](CLI::App& c) {
+      c.add_option("LOG", opts.log, "lcm-logger file")->required();
+      c.add_option("--calib", opts.calib, "Calibration YAML (calibrate's output, or the simulator's rig.yaml)")->required();
+      c.add_option("--out", opts.out, "Output folder")->required();
+      c.add_option("--rig", opts.rig, "Rig TOML overriding the log's LASERCAM_RIG");
+      c.add_option("--method", opts.method, "planes, icp or planes+icp")->capture_default_str();
+      c.add_option("--fusion-radius", opts.fusion_radius, "Colour fusion radius, m")->capture_default_str();
+      c.add_flag("--no-fusion", opts.no_fusion, "Keep each point's own colour");
+    },
+    run,
+}};
+
+}  // namespace
+}  // namespace lasercam::app
