@@ -203,6 +203,20 @@ TEST(LogReader, HostileLengthsInsideMessagesDoNotCrash) {
   for (const auto& p : log.problems) EXPECT_EQ(p.kind, LogProblem::Kind::kUndecodable) << describe(p);
 }
 
+TEST(LogReader, DamageInsideAMessageIsCaughtByItsContent) {
+  const Fixture& f = fixture();
+  std::size_t k = f.index.offset.size() / 2;
+  while (f.index.channel[k] != "LASER_SCAN") ++k;
+  std::vector<std::uint8_t> b = f.bytes;
+  const std::size_t data = f.index.offset[k] + 28 + f.index.channel[k].size();
+  b[data + 57 + 5 * 361 + 10] = 0x55;  // beam 10's code: 85, no CODE_*
+  const Log log = parse_log(b, "inside.lcmlog");
+  ASSERT_EQ(log.problems.size(), 1u);
+  EXPECT_EQ(log.problems[0].kind, LogProblem::Kind::kImplausible);
+  EXPECT_NE(log.problems[0].message.find("beam 10 has code 85"), std::string::npos) << describe(log.problems[0]);
+  EXPECT_EQ(log.scans.size(), f.synth.scans.size() - 1);
+}
+
 TEST(LogReader, FilesThatAreNoLog) {
   const fs::path d = temp_dir();
   EXPECT_FALSE(read_log((d / "does-not-exist.lcmlog").string()).has_value());

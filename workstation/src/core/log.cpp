@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <exception>
 #include <initializer_list>
@@ -130,14 +131,48 @@ bool precheck(const std::string& channel, const std::uint8_t* d, std::int64_t le
   return true;
 }
 
+// Content checks after decoding: LCM has no checksum, so bytes damaged inside a message
+// decode into nonsense. Returns what is wrong, or "" when plausible.
+std::string implausible(const lasercam::laser_scan_t& s) {
+  const auto valid = static_cast<std::int8_t>(lasercam::laser_scan_t::CODE_VALID);
+  const auto last = static_cast<std::int8_t>(lasercam::laser_scan_t::CODE_NO_RETURN);
+  if (s.interlace != 1 && s.interlace != 2 && s.interlace != 4)
+    return "interlace " + std::to_string(s.interlace);
+  if (!std::isfinite(s.start_angle_rad) || !std::isfinite(s.angle_step_rad) ||
+      !std::isfinite(s.beam_dt_s) || !std::isfinite(s.revolution_s))
+    return "scan geometry not finite";
+  for (std::size_t j = 0; j < s.code.size(); ++j) {
+    if (s.code[j] < valid || s.code[j] > last)
+      return "beam " + std::to_string(j) + " has code " + std::to_string(s.code[j]);
+    const float r = s.range_m[j];
+    if (s.code[j] == valid && !(std::isfinite(r) && r >= 0.0f && r < 1000.0f))
+      return "beam " + std::to_string(j) + " is valid with range " + std::to_string(r);
+  }
+  return "";
+}
+std::string implausible(const lasercam::tilt_state_t& t) {
+  return std::isfinite(t.position_rad) && std::abs(t.position_rad) < 10.0f ? "" : "tilt position not finite or beyond 10 rad";
+}
+std::string implausible(const lasercam::image_t& m) {
+  if (m.size != static_cast<std::int32_t>(m.data.size())) return "size disagrees with data";
+  if (m.width <= 0 || m.height <= 0 || m.width > 100000 || m.height > 100000) return "image size impossible";
+  return "";
+}
 template <typename T>
-bool decode_into(const std::uint8_t* d, std::int32_t len, std::vector<T>& out) {
+std::string implausible(const T&) {
+  return "";
+}
+
+template <typename T>
+bool decode_into(const std::uint8_t* d, std::int32_t len, std::vector<T>& out, std::string& why) {
   T msg;
   try {
     if (msg.decode(d, 0, len) != len) return false;
   } catch (const std::exception&) {
     return false;
   }
+  why = implausible(msg);
+  if (!why.empty()) return false;
   out.push_back(std::move(msg));
   return true;
 }
@@ -265,39 +300,41 @@ class Parser {
 
     bool ok = true;
     bool known = true;
+    std::string why;
     const std::int32_t n = h.data_len;
     if (!precheck(h.channel, data, n)) {
       ok = false;
     } else if (h.channel == channel::kScan) {
-      ok = decode_into(data, n, log_.scans);
+      ok = decode_into(data, n, log_.scans, why);
     } else if (h.channel == channel::kTilt) {
-      ok = decode_into(data, n, log_.tilts);
+      ok = decode_into(data, n, log_.tilts, why);
     } else if (h.channel == channel::kImage) {
-      ok = decode_into(data, n, log_.images);
+      ok = decode_into(data, n, log_.images, why);
       if (ok && !opt_.keep_image_data) {
         log_.images.back().data.clear();
         log_.images.back().data.shrink_to_fit();
       }
     } else if (h.channel == channel::kSweep) {
-      ok = decode_into(data, n, log_.sweeps);
+      ok = decode_into(data, n, log_.sweeps, why);
     } else if (h.channel == channel::kStatus) {
-      ok = decode_into(data, n, log_.statuses);
+      ok = decode_into(data, n, log_.statuses, why);
     } else if (h.channel == channel::kRig) {
-      ok = decode_into(data, n, log_.rigs);
+      ok = decode_into(data, n, log_.rigs, why);
     } else {
       known = false;
     }
     if (known && !ok) {
       ++s.undecodable;
       LogProblem p;
-      p.kind = LogProblem::Kind::kUndecodable;
+      p.kind = why.empty() ? LogProblem::Kind::kUndecodable : LogProblem::Kind::kImplausible;
       p.offset = pos;
       p.bytes = h.total();
       p.events_lost = 1;
       p.channel = h.channel;
-      p.message = "event #" + std::to_string(h.event_number) + " (" + std::to_string(n) +
-                  " bytes) does not decode as " + type_of(h.channel) +
-                  " (wrong fingerprint or malformed); skipped";
+      p.message = "event #" + std::to_string(h.event_number) + " (" + std::to_string(n) + " bytes) " +
+                  (why.empty() ? "does not decode as " + type_of(h.channel) + " (wrong fingerprint or malformed)"
+                               : "decodes as " + type_of(h.channel) + " but is damaged: " + why) +
+                  "; skipped";
       log_.problems.push_back(std::move(p));
     }
   }
@@ -324,6 +361,7 @@ const char* LogProblem::kind_name() const {
     case Kind::kTruncated: return "truncated";
     case Kind::kResync: return "resync";
     case Kind::kUndecodable: return "undecodable";
+    case Kind::kImplausible: return "implausible";
   }
   return "?";
 }

@@ -8,8 +8,10 @@
 // log is cut short or damaged in the middle it records where (byte offset), what was lost
 // (bytes, events by their numbers, the channel when the header was readable), finds the next
 // event by its sync word and a plausible header, and goes on. A message that does not decode
-// (wrong fingerprint, malformed) is recorded as a problem and skipped; messages on channels
-// that are not lasercam's are counted and ignored.
+// (wrong fingerprint, malformed) or whose content is impossible (a beam code outside CODE_*,
+// a valid beam without a finite range, a tilt that is not finite, an image whose size
+// disagrees with its data) is recorded as a problem and skipped; messages on channels that
+// are not lasercam's are counted and ignored.
 #pragma once
 
 #include <cstdint>
@@ -47,6 +49,8 @@ struct LogProblem {
     kTruncated,    // the log ends inside an event
     kResync,       // bytes that are no event (damage): skipped up to the next sync word
     kUndecodable,  // an intact event whose message does not decode as its channel's type
+    kImplausible,  // decodes, but its content cannot be (bytes damaged inside the message:
+                   // LCM carries no checksum), e.g. a beam code outside CODE_*
   };
   Kind kind = Kind::kResync;
   std::uint64_t offset = 0;      // bytes from the start of the log where the damage starts
@@ -61,7 +65,7 @@ struct LogProblem {
 struct ChannelStats {
   std::uint64_t count = 0;        // intact events
   std::uint64_t bytes = 0;        // message bytes
-  std::uint64_t undecodable = 0;  // of `count`, those that did not decode
+  std::uint64_t undecodable = 0;  // of `count`, those that did not decode or were implausible
   std::int64_t first_timestamp = 0;  // event timestamps (logger receive time), microseconds
   std::int64_t last_timestamp = 0;
 };
