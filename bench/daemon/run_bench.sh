@@ -42,8 +42,8 @@ measure() {  # name config -> "cpu_s hwm_kb scans"
   kill -TERM $pid
   wait $pid
   local scans
-  scans=$(grep -o 'status.*' /dev/null; awk '/stopped:/ {print $3}' "$run/$name.log" | tr -d ,)
-  echo "$(echo "$c1 - $c0" | bc -l) $hwm ${scans:-0} $(( (n1 - n0) / 1000000 ))"
+  scans=$(awk '/stopped:/ {print $2}' "$run/$name.log" | tr -d ,)
+  echo "$(awk -v a="$c0" -v b="$c1" 'BEGIN {print b - a}') $hwm ${scans:-0} $(( (n1 - n0) / 1000000 ))"
 }
 
 sed -e "s|/run/lasercam-sim|$run|g" "$src/sim/lasercamd-sim.toml" > "$run/stream.toml"

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <cstdio>
+#include <cstdlib>
+#include <ctime>
 #include <string>
 #include <string_view>
 
@@ -19,6 +21,15 @@ template <typename... Parts>
 void write(Level level, const Parts&... parts) {
   if (static_cast<int>(level) > static_cast<int>(threshold())) return;
   std::string line = "<" + std::to_string(static_cast<int>(level)) + ">";
+  // LASERCAMD_LOG_TIME=1 (tests, benchmarks): prefix CLOCK_MONOTONIC seconds.
+  static const bool with_time = std::getenv("LASERCAMD_LOG_TIME") != nullptr;
+  if (with_time) {
+    timespec ts{};
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "[%ld.%03ld] ", static_cast<long>(ts.tv_sec), ts.tv_nsec / 1'000'000);
+    line += buf;
+  }
   (line.append(std::string_view(parts)), ...);
   line.push_back('\n');
   std::fwrite(line.data(), 1, line.size(), stderr);

@@ -30,11 +30,12 @@ class ScanClock {
   // phase is kept, but scan indices start afresh. A scanner that was power-cycled has a new
   // phase: the first telegram earlier than the old grid allows re-locks (see correct()).
   // A scanner restarted later than the old grid shows as 16 telegrams all late by more than
-  // 1 ms: then the grid is dropped and locked afresh.
+  // 1 ms: then the grid is dropped and locked afresh on those 16 (the driver publishes none
+  // of them: its warm-up).
   void restart() {
     have_index_ = false;
     restarted_ = true;
-    probe_left_ = 16;
+    probe_left_ = static_cast<int>(kProbe);
     probe_min_us_ = 1e18;
   }
   [[nodiscard]] bool locked() const { return have_ && n_ >= 16; }
@@ -78,9 +79,16 @@ class ScanClock {
     const double residual = rel - static_cast<double>(k) * period_us_;
     if (probe_left_ > 0) {
       probe_min_us_ = std::min(probe_min_us_, residual);
+      probe_raw_[kProbe - probe_left_] = raw_us;
+      probe_index_[kProbe - probe_left_] = index;
       if (--probe_left_ == 0 && probe_min_us_ > 1000.0) {
+        // All late by more than 1 ms: a new phase. Lock afresh on what came since the restart.
         reset();
-        return correct(raw_us, period_us, index, slack_us);
+        std::int64_t out = 0;
+        for (std::size_t i = 0; i < kProbe; ++i) {
+          out = correct(probe_raw_[i], period_us, probe_index_[i], slack_us);
+        }
+        return out;
       }
     }
     res_[head_] = residual;
@@ -104,6 +112,9 @@ class ScanClock {
   bool have_ = false;
   bool have_index_ = false;
   bool restarted_ = false;
+  static constexpr std::size_t kProbe = 16;
+  std::array<std::int64_t, kProbe> probe_raw_{};
+  std::array<std::optional<std::uint16_t>, kProbe> probe_index_{};
   int probe_left_ = 0;
   double probe_min_us_ = 0;
   std::uint16_t last_index_ = 0;

@@ -92,7 +92,7 @@ void SickDriver::enter(State s, std::int64_t now_us) {
       // A scanner at this rate answers a status request within ~60 ms plus the reply's
       // transmission; no need to wait the full reply timeout before trying the next rate.
       send(sick::request_status(), sick::cmd::kStatus | 0x80,
-           std::min<std::int64_t>(cfg_.reply_timeout_us, 150'000), now_us);
+           std::min<std::int64_t>(cfg_.reply_timeout_us, 100'000), now_us);
       tries_left_ = 1;
       break;
     case State::kStopping:
@@ -130,7 +130,7 @@ void SickDriver::enter(State s, std::int64_t now_us) {
       stream_started_us_ = now_us;
       // Keep the mirror's phase across a restart; lock it (and publish nothing) only when
       // there is none yet.
-      warmup_left_ = cfg_.grid_timing && !scan_clock_.locked() ? cfg_.warmup_scans : 0;
+      warmup_left_ = cfg_.grid_timing ? cfg_.warmup_scans : 0;
       scan_clock_.restart();
       break;
   }
@@ -165,6 +165,14 @@ void SickDriver::handle(const sick::Event& ev, std::int64_t now_us, std::int64_t
     case sick::Event::kNak:
       ++counters_.naks;
       if (expect_cmd_ != 0) resend(now_us);
+      break;
+    case sick::Event::kCrcError:
+      // A reply spoilt on the line: ask again now rather than after the timeout (not for
+      // a baud change, which the scanner may already have made).
+      if (expect_cmd_ != 0 && state_ != State::kSwitchingBaud && state_ != State::kStreaming) {
+        ++counters_.timeouts;
+        resend(now_us);
+      }
       break;
     default:
       break;

@@ -44,7 +44,7 @@ struct SickDriverConfig {
   bool grid_timing = true;              // put scans on the mirror's grid (ScanClock)
   int warmup_scans = 16;                // after (re)starting a stream: lock the grid, publish none
   bool realtime_index = true;           // ask for the real-time index in scans (config byte 4)
-  std::int64_t baud_settle_us = 100'000;  // after switching the port's rate
+  std::int64_t baud_settle_us = 40'000;  // after switching the port's rate
 };
 
 // When a scan's beams were swept, on CLOCK_MONOTONIC.

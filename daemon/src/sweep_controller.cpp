@@ -47,9 +47,15 @@ void SweepController::start_move(float target, std::int64_t now_us) {
   tilt_.tilt_move_to(target);
 }
 
+void SweepController::cut_move(std::int64_t t_us) {
+  Move& m = moves_[move_idx_];
+  if (m.valid) m.cut_us = std::min(m.cut_us, static_cast<double>(t_us));
+}
+
 void SweepController::fit_move(const TiltReading& r) {
   Move& m = moves_[move_idx_];
-  if (!m.valid || r.mono_us < m.t_cmd_us) return;
+  if (!m.valid || r.mono_us < m.t_cmd_us || static_cast<double>(r.mono_us) > m.cut_us) return;
+  if (r.state & lasercam::powercube::state::kError) return;
   const double margin = 0.002;  // positions at the ends say nothing about time
   const double x = m.traj.sign() * (r.position_rad - m.traj.p0);
   if (x < margin || x > m.traj.distance() - margin) return;
@@ -70,6 +76,11 @@ std::optional<float> SweepController::tilt_at(std::int64_t t) const {
   if (const Move* m = model_for(t)) {
     return static_cast<float>(m->traj.position((static_cast<double>(t) - m->start_us()) / 1e6));
   }
+  // After a completed (modelled, not faulted) move the arm rests at its target.
+  if (const Move& m = moves_[move_idx_]; m.usable(cfg_.model_spread_us) && m.cut_us > 1e17 &&
+                                         static_cast<double>(t) > m.end_us()) {
+    return static_cast<float>(m.traj.p1);
+  }
   if (hist_count_ == 0) return std::nullopt;
   for (const bool only_trusted : {true, false}) {
     // Newest first: scans ask about the recent past.
@@ -88,8 +99,20 @@ std::optional<float> SweepController::tilt_at(std::int64_t t) const {
       const std::int64_t span = (newer ? newer->t_us : t) - (older ? older->t_us : t);
       if (!newer || !older || span > 200'000) continue;
     }
-    if (!older) return newer->pos;  // older than everything held
-    if (!newer || newer->t_us == older->t_us) return older->pos;
+    // Without readings close around t (the module homing after a fault, a lost device) the
+    // tilt is unknown: better none than a guess.
+    constexpr std::int64_t kNear = 60'000, kSpan = 150'000;
+    if (!older) {
+      if (newer->t_us - t > kNear) return std::nullopt;
+      return newer->pos;
+    }
+    if (!newer) {
+      // After the last reading: known only if the arm was at rest.
+      if (t - older->t_us > kNear || older->moving) return std::nullopt;
+      return older->pos;
+    }
+    if (newer->t_us - older->t_us > kSpan) return std::nullopt;
+    if (newer->t_us == older->t_us) return older->pos;
     const double a = static_cast<double>(t - older->t_us) / static_cast<double>(newer->t_us - older->t_us);
     return static_cast<float>(older->pos + a * (newer->pos - older->pos));
   }
@@ -194,12 +217,20 @@ void SweepController::end_sweep(std::int64_t t_us, float tilt) {
   if (closing_.valid) maybe_close(std::numeric_limits<std::int64_t>::max(), std::numeric_limits<std::int64_t>::max());
   sweep_.end_us = t_us;
   sweep_.end_tilt = tilt;
+  // The arm left its start limit when the fitted model says, not when it was asked to.
+  const Move& m = moves_[move_idx_];
+  if (m.usable(cfg_.model_spread_us) && m.t_cmd_us == sweep_.start_us) {
+    sweep_.start_us = std::llround(m.start_us());
+  }
   closing_ = sweep_;
   sweep_.valid = false;
 }
 
 void SweepController::on_tilt(const TiltReading& r, std::int64_t now_us) {
-  hist_[hist_head_] = {r.mono_us, r.position_rad, r.round_trip_us};
+  // An error state stops the arm: the move's model holds up to the reading before this one.
+  if (r.state & lasercam::powercube::state::kError) cut_move(last_reading_us());
+  hist_[hist_head_] = {r.mono_us, r.position_rad, r.round_trip_us,
+                       (r.state & lasercam::powercube::state::kMotion) != 0};
   hist_head_ = (hist_head_ + 1) % kTiltHistory;
   if (hist_count_ < kTiltHistory) ++hist_count_;
   rt_floor_us_ = r.round_trip_us;
@@ -234,6 +265,7 @@ void SweepController::on_tilt(const TiltReading& r, std::int64_t now_us) {
 }
 
 void SweepController::on_tilt_fault(std::int64_t now_us) {
+  cut_move(last_reading_us());
   if (sweeping()) {
     const auto t = tilt_at(last_reading_us());
     end_sweep(std::max(last_reading_us(), sweep_.start_us), t ? *t : 0.0f);

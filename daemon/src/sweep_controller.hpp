@@ -35,7 +35,7 @@ struct SweepConfig {
   std::int64_t image_timeout_us = 1'000'000;  // give up waiting for a frame
   bool camera_enabled = true;
   float arrive_tolerance_rad = 0.0052359877f;  // |position - target| for "arrived" (motion bit clear)
-  std::int64_t scan_hold_us = 150'000;  // longest a scan waits for the reading after its middle
+  std::int64_t scan_hold_us = 250'000;  // longest a scan waits for the reading after its middle
   std::int64_t model_hold_us = 500'000;  // ... or, early in a move, for the move's model
   std::int64_t sweep_close_us = 300'000;  // longest a SWEEP waits for late scans
   std::uint8_t measuring_mode = 0x03;
@@ -90,7 +90,8 @@ class SweepController {
 
   // Tilt at a time, interpolated (clamped to the readings held) between the nearest trusted
   // readings (round trip near the best seen) when they are at most 200 ms apart, else between
-  // the nearest readings; nullopt without readings.
+  // the nearest readings; nullopt without readings within 60 ms of t, or when the readings
+  // around t are more than 150 ms apart (no guess across a gap).
   [[nodiscard]] std::optional<float> tilt_at(std::int64_t mono_us) const;
 
   enum class Phase : std::uint8_t { kWaitingTilt, kPositioning, kDwelling, kSweeping };
@@ -137,13 +138,15 @@ class SweepController {
     double delay_us = -1e18;  // fitted start delay after t_cmd
     double trusted_min_us = 1e18, trusted_max_us = -1e18;
     int trusted = 0;
+    double cut_us = 1e18;  // the module faulted: the model holds only up to here
     [[nodiscard]] bool usable(std::int64_t spread_us) const {
       return valid && trusted >= 5 && trusted_max_us - trusted_min_us <= static_cast<double>(spread_us);
     }
     [[nodiscard]] double start_us() const { return static_cast<double>(t_cmd_us) + delay_us; }
-    [[nodiscard]] double end_us() const { return start_us() + traj.duration() * 1e6; }
+    [[nodiscard]] double end_us() const { return std::min(cut_us, start_us() + traj.duration() * 1e6); }
   };
   void start_move(float target, std::int64_t now_us);
+  void cut_move(std::int64_t t_us);
   void fit_move(const TiltReading& r);
   [[nodiscard]] const Move* model_for(std::int64_t t_us) const;
   std::array<Move, 2> moves_{};
@@ -161,6 +164,7 @@ class SweepController {
     std::int64_t t_us;
     float pos;
     std::int32_t rt_us;
+    bool moving;  // the motion bit was set
   };
   // Readings whose round trip is well above the recent best are stamped less surely (the
   // module answered late): interpolation skips them when better ones are near.

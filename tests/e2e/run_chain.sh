@@ -52,7 +52,7 @@ ip netns exec "$ns" lcm-logger -f "$out/lasercam.lcmlog" > "$out/logger.log" 2>&
 logger=$!
 pids+=($logger)
 sleep 0.5
-ip netns exec "$ns" "$daemon" --config "$run/lasercamd.toml" > "$out/lasercamd.out" 2> "$out/lasercamd.log" &
+LASERCAMD_LOG_TIME=1 ip netns exec "$ns" "$daemon" --config "$run/lasercamd.toml" > "$out/lasercamd.out" 2> "$out/lasercamd.log" &
 daemon_pid=$!
 pids+=($daemon_pid)
 

@@ -125,7 +125,7 @@ TEST(E2e, TiltReadingsAtTheConfiguredRate) {
   std::printf("tilt rate %.1f Hz (configured %.0f, mean round trip %.1f ms)\n", rate, kTiltRateHz,
               rt_sum / t.size() / 1000);
   EXPECT_LE(rate, 1.02 * kTiltRateHz);
-  EXPECT_GE(rate, 0.9 * allowed);
+  EXPECT_GE(rate, 0.85 * allowed);  // less FRAMP requests and the 5 ms tick
 }
 
 TEST(E2e, OneSweepMessageAndOneImagePerSweep) {
