@@ -4,6 +4,8 @@
 // from an angle-axis, and chain the full transforms. Also: without per-beam tilt, without
 // the mixed-pixel filter. Prints one line per variant and the ratio to the baseline.
 //   bench_sweeps [--seconds S]
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -41,11 +43,20 @@ std::size_t baseline(const std::vector<const laser_scan_t*>& scans, const ws::Ti
   return out.size();
 }
 
+// This thread's CPU time: on a shared machine, wall time measures the neighbours too.
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// Points per second of CPU time (one core), and of wall time.
 template <typename F>
-double points_per_second(F&& f, double seconds, std::size_t& points_out) {
+std::pair<double, double> points_per_second(F&& f, double seconds, std::size_t& points_out) {
   std::size_t points = 0;
   int reps = 0;
   const auto start = Clock::now();
+  const double cpu0 = thread_cpu_s();
   double elapsed = 0.0;
   do {
     points += f();
@@ -53,7 +64,8 @@ double points_per_second(F&& f, double seconds, std::size_t& points_out) {
     elapsed = std::chrono::duration<double>(Clock::now() - start).count();
   } while (elapsed < seconds || reps < 3);
   points_out = points / static_cast<std::size_t>(reps);
-  return static_cast<double>(points) / elapsed;
+  const double cpu = thread_cpu_s() - cpu0;
+  return {static_cast<double>(points) / cpu, static_cast<double>(points) / elapsed};
 }
 
 }  // namespace
@@ -91,20 +103,21 @@ int main(int argc, char** argv) {
   };
   std::vector<Eigen::Vector3f> out;
   std::size_t n_base = 0, n_full = 0, n_mid = 0, n_nofilter = 0;
-  const double base = points_per_second(
+  const auto base = points_per_second(
       [&] { return baseline(scans, tilt, rig, image->tilt_rad, out); }, seconds, n_base);
-  const double full = points_per_second(run(true, true), seconds, n_full);
-  const double mid = points_per_second(run(false, true), seconds, n_mid);
-  const double nofilter = points_per_second(run(true, false), seconds, n_nofilter);
+  const auto full = points_per_second(run(true, true), seconds, n_full);
+  const auto mid = points_per_second(run(false, true), seconds, n_mid);
+  const auto nofilter = points_per_second(run(true, false), seconds, n_nofilter);
 
-  std::printf("sweep: %zu scans x 361 beams\n", scans.size());
-  std::printf("%-44s %8.2f Mpoints/s  (%zu points)  1.00x\n", "baseline (binary search, angle-axis per beam)",
-              base / 1e6, n_base);
-  std::printf("%-44s %8.2f Mpoints/s  (%zu points)  %.2fx\n", "assemble_sweep (per-beam tilt, mixed filter)",
-              full / 1e6, n_full, full / base);
-  std::printf("%-44s %8.2f Mpoints/s  (%zu points)  %.2fx\n", "assemble_sweep (mid-scan tilt, mixed filter)",
-              mid / 1e6, n_mid, mid / base);
-  std::printf("%-44s %8.2f Mpoints/s  (%zu points)  %.2fx\n", "assemble_sweep (per-beam tilt, no filter)",
-              nofilter / 1e6, n_nofilter, nofilter / base);
+  std::printf("sweep: %zu scans x 361 beams; Mpoints per CPU-second of one core (wall in brackets)\n",
+              scans.size());
+  auto line = [&](const char* name, std::pair<double, double> v, std::size_t n) {
+    std::printf("%-46s %7.2f (%6.2f) Mpoints/s  %6zu points  %.2fx baseline\n", name, v.first / 1e6,
+                v.second / 1e6, n, v.first / base.first);
+  };
+  line("baseline (binary search, angle-axis per beam)", base, n_base);
+  line("assemble_sweep (per-beam tilt, mixed filter)", full, n_full);
+  line("assemble_sweep (mid-scan tilt, mixed filter)", mid, n_mid);
+  line("assemble_sweep (per-beam tilt, no filter)", nofilter, n_nofilter);
   return 0;
 }
