@@ -56,6 +56,21 @@ if(LASERCAM_BUILD_TESTS)
   enable_testing()
 endif()
 
+# Real recorded data (../shared/data beside the checkout), read in place, never copied.
+# A clone elsewhere finds it at the workplace's fixed location, or set it by hand.
+set(LASERCAM_SHARED_DATA_DIR "" CACHE PATH "Folder of the shared real data (README.md inside)")
+if(NOT LASERCAM_SHARED_DATA_DIR)
+  foreach(candidate "${PROJECT_SOURCE_DIR}/../shared/data" "/work/shared/data")
+    if(EXISTS "${candidate}/README.md")
+      get_filename_component(LASERCAM_SHARED_DATA_DIR "${candidate}" ABSOLUTE)
+      break()
+    endif()
+  endforeach()
+endif()
+if(NOT LASERCAM_SHARED_DATA_DIR)
+  message(STATUS "lasercam: no shared real data found; tests that need it will be skipped")
+endif()
+
 # Folders: each holds one library target with a namespaced alias. The later ones are added
 # as they land.
 add_subdirectory(lcmtypes)

@@ -1,5 +1,6 @@
 include(GoogleTest)
 
+
 # lasercam_add_gtest(NAME SOURCES a.cpp ... LIBS lib ... [LABELS l ...])
 function(lasercam_add_gtest name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
@@ -9,7 +10,7 @@ function(lasercam_add_gtest name)
   target_compile_definitions(${name} PRIVATE
     LASERCAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     LASERCAM_BINARY_DIR="${PROJECT_BINARY_DIR}"
-    LASERCAM_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+    LASERCAM_SHARED_DATA_DIR="${LASERCAM_SHARED_DATA_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
 endfunction()
 

@@ -7,7 +7,7 @@ set_source_files_properties(pcl_baselines.cpp PROPERTIES COMPILE_OPTIONS "-Wno-a
 target_link_libraries(bench_registration PRIVATE lasercam::ws_registration ${PCL_LIBRARIES}
                                                  lasercam::warnings)
 target_compile_definitions(bench_registration PRIVATE
-  LASERCAM_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+  LASERCAM_SHARED_DATA_DIR="${LASERCAM_SHARED_DATA_DIR}")
 if(LASERCAM_BUILD_TESTS)
   # Accuracy only (planes+icp against the truth); no timing is asserted.
   add_test(NAME bench_registration_accuracy COMMAND bench_registration --check)
