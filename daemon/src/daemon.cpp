@@ -25,7 +25,7 @@
 namespace lasercamd {
 namespace {
 
-constexpr std::int64_t kTickUs = 5'000;
+constexpr std::int64_t kTickUs = 10'000;  // driver timers; the 50 Hz poll needs 20 ms
 
 // A serial device that comes and goes: opened when present, reopened with backoff.
 class SerialDevice final : public Link {
@@ -234,9 +234,16 @@ class Daemon final : public SickListener, public TiltListener, public SweepSink,
   int sick_fd() { return sick_dev_.port().is_open() ? sick_dev_.port().fd() : -1; }
   int pc_fd() { return pc_dev_.port().is_open() ? pc_dev_.port().fd() : -1; }
   int camera_fd() { return camera_ ? camera_->fd() : -1; }
+  // Changes whenever summary() would (compared every tick without building strings).
+  [[nodiscard]] std::uint64_t state_key() const {
+    const char* cam = camera_state().data();
+    return (static_cast<std::uint64_t>(sick_.state()) << 56) ^
+           (reinterpret_cast<std::uintptr_t>(pc_.state_name()) << 8) ^
+           reinterpret_cast<std::uintptr_t>(cam);
+  }
   [[nodiscard]] std::string summary() const {
     return std::string("sick ") + SickDriver::state_name(sick_.state()) + ", tilt " + pc_.state_name() +
-           ", camera " + camera_state();
+           ", camera " + std::string(camera_state());
   }
 
  private:
@@ -300,7 +307,7 @@ class Daemon final : public SickListener, public TiltListener, public SweepSink,
       last_error_ = "camera: no frame for 1 s";
     }
   }
-  [[nodiscard]] std::string camera_state() const {
+  [[nodiscard]] std::string_view camera_state() const {
     if (!camera_) return "none";
     if (!camera_open_) return "absent";
     return camera_stalled_ ? "stalled" : "streaming";
@@ -311,7 +318,7 @@ class Daemon final : public SickListener, public TiltListener, public SweepSink,
     status_.uptime_s = (now - started_us_) / 1'000'000;
     status_.sick_state = SickDriver::state_name(sick_.state());
     status_.tilt_state = pc_.state_name();
-    status_.camera_state = camera_state();
+    status_.camera_state = std::string(camera_state());
     status_.sick_baud = sick_dev_.port().is_open() ? sick_.baud() : 0;
     status_.scans_published = sweeps_.scans_published();
     const auto& fc = sick_.framer_counters();
@@ -431,7 +438,7 @@ int run_daemon(const DaemonConfig& cfg, const RunOptions& options) {
   daemon->tick(lasercam::monotonic_us());
   notifier.send("READY=1\nSTATUS=waiting for devices");
   log::notice("lasercamd running (", std::to_string(getpid()), ")");
-  std::string last_summary;
+  std::uint64_t last_key = ~0ull;
 
   for (;;) {
     if (options.stop_flag && options.stop_flag->load()) break;
@@ -465,11 +472,11 @@ int run_daemon(const DaemonConfig& cfg, const RunOptions& options) {
         notifier.send("WATCHDOG=1");
         next_wd = now + wd_us;
       }
-      std::string summary = daemon->summary();
-      if (summary != last_summary) {
+      if (const std::uint64_t key = daemon->state_key(); key != last_key) {
+        const std::string summary = daemon->summary();
         log::info(summary);
         if (notifier.enabled()) notifier.send("STATUS=" + summary);
-        last_summary = std::move(summary);
+        last_key = key;
       }
     }
   }
