@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <string>
 #include <filesystem>
 #include <fstream>
 
@@ -148,7 +149,8 @@ INSTANTIATE_TEST_SUITE_P(UpTo2m15deg, RoomMotion,
                                            MotionCase{1.5, -0.8, 0, 0, 0, 15},
                                            MotionCase{2.0, 0.0, 0, 0, 0, -15},
                                            MotionCase{-1.2, 1.4, 0.1, 2, -3, 12},
-                                           MotionCase{1.0, 1.0, 0, 0, 0, -10}));
+                                           MotionCase{1.0, 1.0, 0, 0, 0, -10}),
+                         [](const auto& info) { return "motion" + std::to_string(info.index); });
 
 TEST(Corridor, PlanesFlagTheFreeDirection) {
   const auto scene = test::corridor();
