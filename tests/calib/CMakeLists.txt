@@ -22,3 +22,12 @@ if(EXISTS "${ws_synth}")
     add_dependencies(test_calib_cli lasercam-sim)
   endif()
 endif()
+
+# Against the simulator's truth (its world and camera renderer, no devices).
+if(TARGET lasercam_sim)
+  lasercam_add_gtest(test_calib_sim
+    SOURCES test_calib_sim.cpp
+    LIBS lasercam::ws_calib lasercam::sim
+    LABELS sim)
+  target_include_directories(test_calib_sim SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+endif()

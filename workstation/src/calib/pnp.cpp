@@ -3,6 +3,7 @@
 // refined by nonlinear least squares over all captures together, with held-out errors.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include <Eigen/Geometry>
@@ -266,6 +267,31 @@ Solution calibrate_pnp(const std::vector<Capture>& captures, const CameraModel& 
     Tr = refine(views, m, camera, Tr);
     if (same) break;
   }
+
+  // Outliers: a target partly hidden from one sensor only (parallax) or a stray blob near a
+  // reflector's projection. Drop the worst while it is far above the rest, and refit.
+  std::vector<std::string> rejected;
+  for (int iter = 0; iter < 8 && m.size() > 6; ++iter) {
+    std::vector<double> e(m.size());
+    for (std::size_t k = 0; k < m.size(); ++k) {
+      const auto& v = views[static_cast<std::size_t>(m[k].capture)];
+      const auto p = project(camera, Tr, v.P[static_cast<std::size_t>(m[k].i)]);
+      e[k] = p ? (*p - v.px[static_cast<std::size_t>(m[k].j)]).norm() : 1e9;
+    }
+    std::vector<double> sorted = e;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+    const double med = sorted[sorted.size() / 2];
+    const auto worst = static_cast<std::size_t>(std::max_element(e.begin(), e.end()) - e.begin());
+    if (e[worst] <= std::max(opts.outlier_min_px, opts.outlier_factor * med)) break;
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "%s: reflector %d / blob %d rejected as an outlier (%.1f px, median %.2f px)",
+                  sol.captures[static_cast<std::size_t>(m[worst].capture)].label.c_str(), m[worst].i, m[worst].j,
+                  e[worst], med);
+    rejected.emplace_back(buf);
+    m.erase(m.begin() + static_cast<long>(worst));
+    Tr = refine(views, m, camera, Tr);
+  }
+  for (const auto& r : rejected) sol.warnings.push_back(r + " (partly hidden from one sensor, or cut?)");
 
   // Held out: each capture predicted by the pose fitted on the others; with one capture, each
   // target by the pose fitted on the rest.

@@ -27,6 +27,12 @@ std::vector<Blob> blobs_of_mask(cv::Mat mask, const BlobParams& p) {
   for (int i = 1; i < n; ++i) {
     const double area = stats.at<int>(i, cv::CC_STAT_AREA);
     if (area < p.min_area_px || area > max_area) continue;
+    // A blob cut by the image border has its centroid off the target's.
+    const int x0 = stats.at<int>(i, cv::CC_STAT_LEFT), y0 = stats.at<int>(i, cv::CC_STAT_TOP);
+    if (x0 <= 0 || y0 <= 0 || x0 + stats.at<int>(i, cv::CC_STAT_WIDTH) >= mask.cols ||
+        y0 + stats.at<int>(i, cv::CC_STAT_HEIGHT) >= mask.rows) {
+      continue;
+    }
     Blob b;
     b.centroid = {centroids.at<double>(i, 0), centroids.at<double>(i, 1)};
     b.area_px = area;
@@ -121,10 +127,12 @@ VirtualImage render_virtual_image(const Cloud& cloud, const VirtualImageParams& 
 
 std::vector<Reflector> find_reflectors(const Cloud& cloud, const ReflectorParams& p) {
   std::vector<Eigen::Vector3d> pts;
+  std::vector<double> wts;  // reflectivity: beams only partly on the target read lower
   if (!cloud.has_intensity()) return {};
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     if (cloud.intensity[i] >= p.intensity_min && cloud.xyz[i].allFinite()) {
       pts.push_back(cloud.xyz[i].cast<double>());
+      wts.push_back(cloud.intensity[i]);
     }
   }
   // Euclidean clustering by union-find; reflective points are few.
@@ -153,8 +161,12 @@ std::vector<Reflector> find_reflectors(const Cloud& cloud, const ReflectorParams
   for (const auto& g : groups) {
     if (static_cast<int>(g.size()) < p.min_points) continue;
     Reflector r;
-    for (int i : g) r.centroid += pts[i];
-    r.centroid /= static_cast<double>(g.size());
+    double wsum = 0;
+    for (int i : g) {
+      r.centroid += wts[i] * pts[i];
+      wsum += wts[i];
+    }
+    r.centroid /= wsum;
     for (int i : g) r.extent_m = std::max(r.extent_m, (pts[i] - r.centroid).norm());
     r.n_points = static_cast<int>(g.size());
     if (r.extent_m > p.max_extent_m) continue;

@@ -141,6 +141,8 @@ struct Options {
   double match_tolerance_px = 12.0;   // a reprojected target this close to a blob matches it
   double max_baseline_m = 0.5;        // the camera sits this close to the arm origin at most
   int max_targets_per_capture = 12;   // for the assignment search (largest first)
+  double outlier_min_px = 3.0;        // pnp: a match is an outlier above this and ...
+  double outlier_factor = 5.0;        // ... this times the median residual
 };
 
 enum class Failure { kNone, kNoTargets, kTooFewMatched, kDegenerate };
