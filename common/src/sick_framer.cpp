@@ -52,6 +52,13 @@ bool Framer::address_ok(std::uint8_t adr) const {
   return false;
 }
 
+std::size_t Framer::missing() const {
+  if (size_ < 4 || buf_[0] != kStx || !address_ok(buf_[1])) return 0;
+  const std::size_t len = static_cast<std::size_t>(buf_[2]) | (static_cast<std::size_t>(buf_[3]) << 8);
+  if (len < 1 || len > kMaxLength || len + 6 <= size_) return 0;
+  return len + 6 - size_;
+}
+
 void Framer::reset() {
   size_ = 0;
   pos_ = 0;

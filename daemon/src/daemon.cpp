@@ -167,7 +167,14 @@ class Daemon final : public SickListener, public TiltListener, public SweepSink,
     }
   }
 
-  void on_sick_readable(std::int64_t now) { drain(sick_dev_, now, true); }
+  void on_sick_readable(std::int64_t now) {
+    drain(sick_dev_, now, true);
+    // Most of a telegram still to come (a pty delivers a few bytes at a time): do not wake
+    // for each; look again shortly before it can be complete, so its end is still seen on time.
+    const std::size_t missing = sick_.bytes_missing();
+    sick_hold_until_us_ = missing > 64 ? lasercam::monotonic_us() + sick_.tx_time_us(missing - 16) : 0;
+  }
+  [[nodiscard]] std::int64_t sick_hold_until_us() const { return sick_hold_until_us_; }
   void on_pc_readable(std::int64_t now) { drain(pc_dev_, now, false); }
 
   void on_camera_readable(std::int64_t now) {
@@ -383,6 +390,7 @@ class Daemon final : public SickListener, public TiltListener, public SweepSink,
   std::int64_t camera_reconnects_ = 0;
   std::array<std::uint8_t, 4096> buf_{};
   std::int64_t now_us_ = 0;
+  std::int64_t sick_hold_until_us_ = 0;
   std::int64_t started_us_ = 0;
   std::int64_t next_status_us_ = 0;
   std::int64_t last_status_us_ = 0;
@@ -443,12 +451,17 @@ int run_daemon(const DaemonConfig& cfg, const RunOptions& options) {
   for (;;) {
     if (options.stop_flag && options.stop_flag->load()) break;
     std::array<pollfd, 5> fds{};
+    const std::int64_t before = lasercam::monotonic_us();
+    const std::int64_t hold = daemon->sick_hold_until_us();
+    const bool sick_held = hold > before;
     fds[0] = {sigfd.get(), POLLIN, 0};
     fds[1] = {timer.get(), POLLIN, 0};
-    fds[2] = {daemon->sick_fd(), POLLIN, 0};
+    fds[2] = {sick_held ? -1 : daemon->sick_fd(), POLLIN, 0};
     fds[3] = {daemon->pc_fd(), POLLIN, 0};
     fds[4] = {daemon->camera_fd(), POLLIN, 0};
-    const int r = ::poll(fds.data(), fds.size(), 100);
+    const std::int64_t wait_us = sick_held ? std::min<std::int64_t>(hold - before, 100'000) : 100'000;
+    const timespec ts{static_cast<time_t>(wait_us / 1'000'000), static_cast<long>((wait_us % 1'000'000) * 1000)};
+    const int r = ::ppoll(fds.data(), fds.size(), &ts, nullptr);
     if (r < 0 && errno != EINTR) {
       log::error("poll: ", std::strerror(errno));
       break;
@@ -461,6 +474,7 @@ int run_daemon(const DaemonConfig& cfg, const RunOptions& options) {
       }
     }
     const std::int64_t now = lasercam::monotonic_us();
+    // (A held port is polled again on the next turn: the ppoll timeout ends at the hold.)
     if (fds[2].revents & (POLLIN | POLLHUP | POLLERR)) daemon->on_sick_readable(now);
     if (fds[3].revents & (POLLIN | POLLHUP | POLLERR)) daemon->on_pc_readable(now);
     if (fds[4].revents & (POLLIN | POLLHUP | POLLERR)) daemon->on_camera_readable(now);

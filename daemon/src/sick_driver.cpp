@@ -262,6 +262,7 @@ void SickDriver::handle_scan(const sick::Frame& f, std::int64_t arrival_us) {
     ++counters_.bad_scans;
     return;
   }
+  last_scan_size_ = f.raw.size();
   const auto g = geometry_for_count(scan_.count);
   if (!g || scan_.partial) {
     ++counters_.bad_scans;

@@ -93,6 +93,15 @@ class SickDriver {
   [[nodiscard]] State state() const { return state_; }
   [[nodiscard]] static const char* state_name(State s);
   [[nodiscard]] int baud() const { return baud_; }
+  // Bytes still to come for the telegram being received, and how long they take.
+  // Only for what looks like the next scan (streaming, the size of the last good one), so
+  // that a false start in garbage never delays reading.
+  [[nodiscard]] std::size_t bytes_missing() const {
+    const std::size_t m = framer_.missing();
+    if (state_ != State::kStreaming || m == 0 || framer_.buffered() + m != last_scan_size_) return 0;
+    return m;
+  }
+  [[nodiscard]] std::int64_t tx_time_us(std::size_t bytes) const { return tx_us(bytes); }
   [[nodiscard]] const SickCounters& counters() const { return counters_; }
   [[nodiscard]] const lasercam::sick::FramerCounters& framer_counters() const {
     return framer_.counters();
@@ -132,6 +141,7 @@ class SickDriver {
   lasercam::sick::Config config_;
   ScanClock scan_clock_;
   int warmup_left_ = 0;
+  std::size_t last_scan_size_ = 0;
   SickCounters counters_;
   std::string last_error_;
   std::int32_t last_latency_us_ = 0;

@@ -173,6 +173,9 @@ class Framer {
 
   [[nodiscard]] const FramerCounters& counters() const { return counters_; }
   [[nodiscard]] std::size_t buffered() const { return size_; }
+  // Bytes still to come for the frame being received (0 when none is pending or its header
+  // is not complete yet): lets a reader sleep until the frame can be whole.
+  [[nodiscard]] std::size_t missing() const;
   [[nodiscard]] std::uint64_t offset() const { return offset_; }
 
  private:
