@@ -135,14 +135,13 @@ TEST(CalibSim, CalibrationRoomAgainstTruth) {
   EXPECT_LT(rad_to_deg(rotation_angle_between(s.calibration.T_camera_arm, d.truth.T_camera_arm)), 0.2);
   EXPECT_LE(s.calibration.heldout_rms_px, 1.0);
 
-  // The paper's method on the same data: recorded, not asserted (its layout matching does not
-  // find the right pairs on this scene; see docs/calibration.md).
+  // The paper's method on the same data (pairs from the pnp matches): the parallax of a 10 cm
+  // baseline over 2-6 m costs it several pixels.
   const Solution h = calibrate_homography(d.captures, d.truth.camera, o);
-  if (h.ok()) {
-    print_row("lasercam-sim world, calibration-room.toml, 4 poses", h, d.truth);
-  } else {
-    std::printf("homography: %s\n", h.error.c_str());
-  }
+  ASSERT_TRUE(h.ok()) << h.error;
+  print_row("lasercam-sim world, calibration-room.toml, 4 poses", h, d.truth);
+  EXPECT_GT(h.calibration.heldout_rms_px, s.calibration.heldout_rms_px);
+  EXPECT_LT(rad_to_deg(rotation_angle_between(h.calibration.T_camera_arm, d.truth.T_camera_arm)), 3.0);
 }
 
 }  // namespace

@@ -145,6 +145,13 @@ Solution calibrate_homography(const std::vector<Capture>& captures,
   const bool have_camera = camera && camera->K(0, 0) > 0 && camera->width > 0;
   std::vector<detail::Pair2d> pairs;  // all captures
   int laser_total = 0, camera_total = 0;
+  // With intrinsics, the full method's correspondences (robust over all captures) pick the
+  // pairs; the 2D layout matching of the paper is the fallback.
+  std::optional<Solution> seed;
+  if (have_camera) {
+    Solution p = calibrate_pnp(captures, *camera, opts);
+    if (p.ok()) seed = std::move(p);
+  }
   for (std::size_t c = 0; c < captures.size(); ++c) {
     CaptureFindings f;
     f.label = captures[c].label;
@@ -159,8 +166,25 @@ Solution calibrate_homography(const std::vector<Capture>& captures,
     for (const Blob& bl : f.laser_blobs) a.push_back(bl.centroid);
     for (const Blob& bl : f.blobs) b.push_back(bl.centroid);
     if (have_camera) b = detail::ideal_pixels(*camera, b);
-    for (const auto& [i, j] : detail::match_2d(a, b, opts.match_tolerance_px)) {
-      pairs.push_back({static_cast<int>(c), i, j, a[i], b[j]});
+    if (seed) {
+      for (const Residual& r : seed->residuals) {
+        if (r.capture != static_cast<int>(c)) continue;
+        const auto uv = f.virtual_image.project(r.point_arm);
+        if (!uv) continue;
+        int best = -1;
+        double bd = 3.0;  // virtual pixels
+        for (std::size_t i = 0; i < a.size(); ++i) {
+          if ((a[i] - *uv).norm() < bd) {
+            bd = (a[i] - *uv).norm();
+            best = static_cast<int>(i);
+          }
+        }
+        if (best >= 0) pairs.push_back({static_cast<int>(c), best, r.blob, a[best], b[r.blob]});
+      }
+    } else {
+      for (const auto& [i, j] : detail::match_2d(a, b, opts.match_tolerance_px)) {
+        pairs.push_back({static_cast<int>(c), i, j, a[i], b[j]});
+      }
     }
     sol.captures.push_back(std::move(f));
   }
