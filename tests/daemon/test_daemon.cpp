@@ -17,6 +17,7 @@
 #include "scan_clock.hpp"
 #include "sick_driver.hpp"
 #include "sweep_controller.hpp"
+#include "trapezoid.hpp"
 
 using namespace lasercamd;
 namespace sick = lasercam::sick;
@@ -547,4 +548,18 @@ TEST(ScanClock, RestartKeepsThePhaseOrRelocks) {
     }
     EXPECT_LT(worst, 2.0) << "shift " << shift;
   }
+}
+
+TEST(Trapezoid, ProfileAndInverse) {
+  const Trapezoid t{-0.2618, 0.2618, 0.349, 0.698};  // 30 deg at 20 deg/s, 40 deg/s^2
+  EXPECT_NEAR(t.duration(), 0.5236 / 0.349 + 0.349 / 0.698, 1e-9);
+  EXPECT_DOUBLE_EQ(t.position(0), -0.2618);
+  EXPECT_DOUBLE_EQ(t.position(t.duration() + 1), 0.2618);
+  for (double s = 0.01; s < t.duration(); s += 0.05) {
+    EXPECT_NEAR(t.time_at(t.position(s)), s, 1e-9);
+  }
+  const Trapezoid tri{0.1, 0.0, 1.0, 1.0};  // too short to reach the velocity
+  EXPECT_NEAR(tri.peak_velocity(), std::sqrt(0.1), 1e-12);
+  EXPECT_NEAR(tri.position(tri.duration() / 2), 0.05, 1e-12);
+  EXPECT_NEAR(tri.time_at(0.05), tri.duration() / 2, 1e-9);
 }

@@ -572,3 +572,17 @@ TEST(SickScan, MalformedScans) {
   EXPECT_TRUE(sick::scan_reply(many, true, 0).empty());
   EXPECT_FALSE(sick::to_string(sick::ScanError::kBadCount).empty());
 }
+
+TEST(SickFramer, MissingBytesOfThePendingFrame) {
+  std::vector<std::uint16_t> values(361, 1000);
+  const Bytes scan = bytes(sick::scan_reply(values, true, 0x10));
+  sick::Framer fr(sick::Framer::Accept::kScanner);
+  EXPECT_EQ(fr.missing(), 0u);
+  run(fr, Bytes(scan.begin(), scan.begin() + 3));
+  EXPECT_EQ(fr.missing(), 0u);  // header not complete
+  run(fr, Bytes(scan.begin() + 3, scan.begin() + 100));
+  EXPECT_EQ(fr.missing(), scan.size() - 100);
+  const auto c = run(fr, Bytes(scan.begin() + 100, scan.end()));
+  EXPECT_EQ(c.frames.size(), 1u);
+  EXPECT_EQ(fr.missing(), 0u);
+}
