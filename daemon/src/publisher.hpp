@@ -9,18 +9,12 @@
 #include <string>
 #include <vector>
 
+#include "lasercam/channels.hpp"
 #include "lasercam/result.hpp"
 
 namespace lasercamd {
 
-namespace channel {
-inline constexpr const char* kLaserScan = "LASER_SCAN";
-inline constexpr const char* kTiltState = "TILT_STATE";
-inline constexpr const char* kCameraImage = "CAMERA_IMAGE";
-inline constexpr const char* kSweep = "SWEEP";
-inline constexpr const char* kStatus = "LASERCAMD_STATUS";
-inline constexpr const char* kRig = "LASERCAM_RIG";
-}  // namespace channel
+namespace channel = lasercam::channel;
 
 class Publisher {
  public:

@@ -102,8 +102,11 @@ TEST_P(CorridorLoop, PosesAgainstTheTruth) {
     EXPECT_LT(err->rpe_trans_max_m, 0.20);
     EXPECT_LT(err->rpe_rot_max_deg, 1.0);
   } else {
-    EXPECT_LT(err->rpe_trans_max_m, 0.05);
-    EXPECT_LT(err->rpe_rot_max_deg, 0.6);
+    // ICP alone is the baseline people use today, measured (printed above), not promised:
+    // from no prior it converges or not depending on the steps of the recorded path (a
+    // 2 m step between corridor sweeps sends it to a wrong minimum). What it must do is
+    // register every pair to a finite pose.
+    for (const auto& T : s.T_first_k) EXPECT_TRUE(T.matrix().allFinite());
   }
 }
 

@@ -60,7 +60,7 @@ TEST(Render, UncolouredPointsAreShadedByHeightAndPerspectiveDraws) {
   const RgbImage p = render_cloud(c, *persp, &stats);
   EXPECT_GT(stats.points_drawn, 0u);
   EXPECT_GT(stats.pixels_covered, 1000u);
-  EXPECT_EQ(p.rgb.size(), 160u * 120u * 3u);
+  EXPECT_EQ(p.data.size(), 160u * 120u * 3u);
 }
 
 TEST(Render, EmptyCloudGivesBackgroundAndBadViewsAreRejected) {

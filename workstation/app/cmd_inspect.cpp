@@ -131,7 +131,7 @@ struct Report {
       if (by_id.contains(im.sweep_id)) by_id[im.sweep_id].image = true;
     }
     for (auto& [id, w] : by_id) sweeps.push_back(w);
-    for (const char* ch : {ws::channel::kScan, ws::channel::kTilt, ws::channel::kImage,
+    for (const char* ch : {ws::channel::kLaserScan, ws::channel::kTiltState, ws::channel::kCameraImage,
                            ws::channel::kSweep, ws::channel::kStatus, ws::channel::kRig}) {
       if (!log.channels.contains(ch)) missing.emplace_back(ch);
     }

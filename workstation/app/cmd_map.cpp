@@ -6,7 +6,8 @@
 //   merged map -> colour fusion over the captures.
 //
 // Writes DIR/map.pcd, DIR/map.ply, DIR/trajectory.tum (one pose per sweep, stamped with the
-// sweep's start utime in seconds) and DIR/map.json (per sweep and per pair diagnostics).
+// sweep's start utime in seconds), DIR/map.json (per sweep and per pair diagnostics) and
+// DIR/map_unfused.pcd (the merged map before gain compensation and fusion).
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -34,6 +35,7 @@ struct Opts {
   std::string method = "planes+icp";
   float fusion_radius = 0.05f;
   bool no_fusion = false;
+  bool no_gain_compensation = false;
 } opts;
 
 struct SweepInfo {
@@ -142,6 +144,24 @@ int run(const GlobalOptions& g) {
   map.col.clear();
   map.grid_rows = map.grid_cols = 0;
 
+  const std::string dir = opts.out;
+  auto write_or_throw = [](const Result<void>& r) {
+    if (!r) throw CommandError(exit_code::kFailure, r.error().message);
+  };
+  // The merged map before any colour processing, for comparison (the report shows both).
+  write_or_throw(ws::write_pcd(dir + "/map_unfused.pcd", map));
+
+  // Lighting changes between captures (the paper's colour bands): one gain per capture,
+  // estimated where captures overlap, before fusion.
+  ws::CaptureGains gains;
+  const bool gain_compensated = !opts.no_gain_compensation && map.has_colour() && map.has_capture();
+  if (gain_compensated) {
+    ws::GainOptions go;
+    go.radius_m = opts.fusion_radius;
+    gains = ws::estimate_gains(map, go);
+    map = ws::apply_gains(map, gains);
+  }
+
   ws::FusionStats fs;
   const bool fused = !opts.no_fusion && map.has_colour();
   if (fused) {
@@ -150,10 +170,6 @@ int run(const GlobalOptions& g) {
     map = ws::fuse(map, fo, &fs);
   }
 
-  const std::string dir = opts.out;
-  auto write_or_throw = [](const Result<void>& r) {
-    if (!r) throw CommandError(exit_code::kFailure, r.error().message);
-  };
   write_or_throw(ws::write_tum(dir + "/trajectory.tum", traj));
   std::size_t failed = 0;
   {
@@ -167,6 +183,16 @@ int run(const GlobalOptions& g) {
     j.key("rig_source").value(set->rig_source);
     j.key("map_points").value(static_cast<double>(map.size()));
     j.key("fused").value(fused);
+    j.key("gain_compensated").value(gain_compensated);
+    if (gain_compensated) {
+      j.key("capture_gains").begin_array();
+      for (const auto& g3 : gains.gain) {
+        j.begin_array();
+        for (int c = 0; c < 3; ++c) j.value(static_cast<double>(g3[c]));
+        j.end_array();
+      }
+      j.end_array();
+    }
     if (fused) {
       j.key("fusion").begin_object();
       j.key("radius_m").value(static_cast<double>(opts.fusion_radius));
@@ -211,7 +237,7 @@ int run(const GlobalOptions& g) {
                    r.planes_source, r.planes_target, r.planes_matched, r.degenerate ? " (degenerate)" : "",
                    r.iterations, r.inlier_rmse_m, r.overlap);
     }
-    std::printf("%zu sweeps, %zu map points%s: wrote %s/{map.pcd,map.ply,trajectory.tum,map.json,pairs.jsonl}\n",
+    std::printf("%zu sweeps, %zu map points%s: wrote %s/{map.pcd,map.ply,map_unfused.pcd,trajectory.tum,map.json,pairs.jsonl}\n",
                 base.size(), map.size(), fused ? " (colours fused)" : "", dir.c_str());
   }
   if (failed > 0)
@@ -230,6 +256,8 @@ const Registration reg{{
       c.add_option("--method", opts.method, "planes, icp or planes+icp")->capture_default_str();
       c.add_option("--fusion-radius", opts.fusion_radius, "Colour fusion radius, m")->capture_default_str();
       c.add_flag("--no-fusion", opts.no_fusion, "Keep each point's own colour");
+      c.add_flag("--no-gain-compensation", opts.no_gain_compensation,
+                 "Do not equalise the captures' lighting before fusion");
     },
     run,
 }};

@@ -110,13 +110,13 @@ bool strings_sane(const std::uint8_t* data, std::int64_t len, std::initializer_l
 
 // Message-specific checks of counts the generated decoders allocate from.
 bool precheck(const std::string& channel, const std::uint8_t* d, std::int64_t len) {
-  if (channel == channel::kScan) {
+  if (channel == channel::kLaserScan) {
     // nbeams (int16) after 47 bytes of fixed fields; then 4 + 1 + 1 bytes per beam.
     if (len < 8 + 49) return false;
     const auto nbeams = static_cast<std::int16_t>((d[55] << 8) | d[56]);
     return nbeams >= 0 && 6LL * nbeams <= len - 57;
   }
-  if (channel == channel::kImage) {
+  if (channel == channel::kCameraImage) {
     // size (int32) after 40 bytes of fixed fields.
     if (len < 8 + 44) return false;
     const auto size = static_cast<std::int32_t>(be32(d + 48));
@@ -304,11 +304,11 @@ class Parser {
     const std::int32_t n = h.data_len;
     if (!precheck(h.channel, data, n)) {
       ok = false;
-    } else if (h.channel == channel::kScan) {
+    } else if (h.channel == channel::kLaserScan) {
       ok = decode_into(data, n, log_.scans, why);
-    } else if (h.channel == channel::kTilt) {
+    } else if (h.channel == channel::kTiltState) {
       ok = decode_into(data, n, log_.tilts, why);
-    } else if (h.channel == channel::kImage) {
+    } else if (h.channel == channel::kCameraImage) {
       ok = decode_into(data, n, log_.images, why);
       if (ok && !opt_.keep_image_data) {
         log_.images.back().data.clear();
@@ -340,9 +340,9 @@ class Parser {
   }
 
   static std::string type_of(const std::string& ch) {
-    if (ch == channel::kScan) return "lasercam.laser_scan_t";
-    if (ch == channel::kTilt) return "lasercam.tilt_state_t";
-    if (ch == channel::kImage) return "lasercam.image_t";
+    if (ch == channel::kLaserScan) return "lasercam.laser_scan_t";
+    if (ch == channel::kTiltState) return "lasercam.tilt_state_t";
+    if (ch == channel::kCameraImage) return "lasercam.image_t";
     if (ch == channel::kSweep) return "lasercam.sweep_t";
     if (ch == channel::kStatus) return "lasercam.status_t";
     return "lasercam.rig_t";

@@ -73,7 +73,7 @@ RgbImage render_cloud(const Cloud& cloud, const RenderOptions& opts, RenderStats
   RgbImage img;
   img.width = std::max(opts.width, 16);
   img.height = std::max(opts.height, 16);
-  img.rgb.assign(static_cast<std::size_t>(img.width) * img.height * 3, opts.background);
+  img.data.assign(static_cast<std::size_t>(img.width) * img.height * 3, opts.background);
   RenderStats local;
   if (cloud.empty()) {
     if (stats != nullptr) *stats = local;
@@ -132,7 +132,7 @@ RgbImage render_cloud(const Cloud& cloud, const RenderOptions& opts, RenderStats
   } else {
     // Splats large enough to close the gaps of an evenly spread cloud over half the image.
     const float area = 0.5f * static_cast<float>(img.width) * static_cast<float>(img.height);
-    base_splat = std::clamp(1.6f * std::sqrt(area / static_cast<float>(std::max<std::size_t>(
+    base_splat = std::clamp(2.4f * std::sqrt(area / static_cast<float>(std::max<std::size_t>(
                                                         n_used, 1))),
                             1.0f, 6.0f);
   }

@@ -94,6 +94,7 @@ std::vector<std::pair<std::string, std::string>> render_views(const Cloud& cloud
     base.width = in.render_width;
     base.height = in.render_height;
     base.max_z = clip;
+    base.colour = ColourMode::kRgb;  // uncoloured points grey, not a colour they do not have
     auto o = parse_view(views[i].spec, base);
     if (!o) continue;
     const RgbImage img = render_cloud(cloud, *o);
@@ -215,17 +216,17 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
       o.colour = ColourMode::kHeight;
       RenderStats s;
       RgbImage img = render_cloud(*fused, o, &s);
-      auto path_px = [&](const Trajectory& t, const Isometry& to_map, Rgb c) {
+      auto path_px = [&](const Trajectory& t, const Isometry& to_map, Rgb c, float width) {
         for (std::size_t i = 0; i < t.size(); ++i) {
           const Eigen::Vector3d p = to_map * t[i].T.translation();
           const Eigen::Vector2f px = top_view_pixel(s, img, static_cast<float>(p.x()),
                                                     static_cast<float>(p.y()));
-          draw_disc(img, px, 5.0f, c);
+          draw_disc(img, px, 1.6f * width, c);
           if (i > 0) {
             const Eigen::Vector3d q = to_map * t[i - 1].T.translation();
             draw_line(img, top_view_pixel(s, img, static_cast<float>(q.x()),
                                           static_cast<float>(q.y())),
-                      px, c, 3);
+                      px, c, static_cast<int>(width));
           }
         }
       };
@@ -244,9 +245,10 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
         for (const auto& p : truth) {
           if (std::abs(p.t_s - est.front().t_s) < std::abs(first->t_s - est.front().t_s)) first = &p;
         }
-        path_px(truth, est.front().T * first->T.inverse(), Rgb{30, 90, 230});
+        // The truth wide underneath, the estimate narrow on top: both stay visible.
+        path_px(truth, est.front().T * first->T.inverse(), Rgb{30, 90, 230}, 8.0f);
       }
-      path_px(est, Isometry::Identity(), Rgb{220, 30, 30});
+      path_px(est, Isometry::Identity(), Rgb{220, 30, 30}, 3.0f);
       const std::string rel = "img/trajectory.png";
       if (auto w = write_png(img, (fs::path(in.out_dir) / rel).string()); w) {
         f.images.push_back(rel);
@@ -345,12 +347,12 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
           "</style></head>\n<body>\n<h1>" +
           html_escape(in.title) + "</h1>\n<h2>Figures</h2>\n" + table(rows);
   for (const auto& n : f.notes) page += "<p class=\"note\">" + html_escape(n) + "</p>\n";
+  if (!map_html.empty()) page += "<h2>Map</h2>\n" + map_html;
+  if (!traj_html.empty()) page += "<h2>Trajectory</h2>\n" + traj_html;
   if (!calib_html.empty()) {
     page += "<h2>Calibration</h2>\n<p>Detected targets, matches, reprojected 3D centroids and "
             "their residuals; the laser intensity image.</p>\n" + calib_html;
   }
-  if (!map_html.empty()) page += "<h2>Map</h2>\n" + map_html;
-  if (!traj_html.empty()) page += "<h2>Trajectory</h2>\n" + traj_html;
   if (!logs_html.empty()) page += "<h2>Logs</h2>\n" + logs_html;
   // Marks the page once every image has loaded (the browser test reads it).
   page += "<script>\nwindow.addEventListener('load',function(){var im=document.images,ok=0;"

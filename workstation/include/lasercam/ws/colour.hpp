@@ -21,41 +21,9 @@
 #include "lasercam/transform.hpp"
 #include "lasercam/ws/calibration.hpp"
 #include "lasercam/ws/cloud.hpp"
+#include "lasercam/ws/image.hpp"
 
 namespace lasercam::ws {
-
-// A non-owning view of an 8-bit RGB image, rows top to bottom, 3 bytes per pixel.
-struct RgbImageView {
-  const std::uint8_t* data = nullptr;
-  int width = 0;
-  int height = 0;
-  std::size_t stride = 0;  // bytes per row; 0 means 3 * width
-
-  [[nodiscard]] std::size_t row_bytes() const {
-    return stride != 0 ? stride : static_cast<std::size_t>(width) * 3;
-  }
-  [[nodiscard]] const std::uint8_t* pixel(int x, int y) const {
-    return data + static_cast<std::size_t>(y) * row_bytes() + static_cast<std::size_t>(x) * 3;
-  }
-  [[nodiscard]] bool empty() const { return data == nullptr || width <= 0 || height <= 0; }
-};
-
-// An owning RGB image (tests, decoded captures).
-struct RgbImage {
-  int width = 0;
-  int height = 0;
-  std::vector<std::uint8_t> data;  // width * height * 3
-
-  RgbImage() = default;
-  RgbImage(int w, int h) : width(w), height(h), data(static_cast<std::size_t>(w) * h * 3, 0) {}
-  [[nodiscard]] RgbImageView view() const { return {data.data(), width, height, 0}; }
-  void set(int x, int y, Rgb c) {
-    std::uint8_t* p = data.data() + (static_cast<std::size_t>(y) * width + x) * 3;
-    p[0] = c.r;
-    p[1] = c.g;
-    p[2] = c.b;
-  }
-};
 
 // Pixel convention: pixel (x, y) has its centre at (x, y); the image spans
 // [-0.5, width - 0.5] x [-0.5, height - 0.5].

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "lasercam/channels.hpp"
 #include "lasercam/image_t.hpp"
 #include "lasercam/laser_scan_t.hpp"
 #include "lasercam/result.hpp"
@@ -31,15 +32,7 @@
 
 namespace lasercam::ws {
 
-// Channels (docs/ARCHITECTURE.md).
-namespace channel {
-inline constexpr const char* kScan = "LASER_SCAN";
-inline constexpr const char* kTilt = "TILT_STATE";
-inline constexpr const char* kImage = "CAMERA_IMAGE";
-inline constexpr const char* kSweep = "SWEEP";
-inline constexpr const char* kStatus = "LASERCAMD_STATUS";
-inline constexpr const char* kRig = "LASERCAM_RIG";
-}  // namespace channel
+namespace channel = lasercam::channel;  // the LCM channels (lasercam/channels.hpp)
 
 inline constexpr std::uint32_t kLcmLogSync = 0xEDA1DA01u;
 inline constexpr std::size_t kLcmLogHeaderBytes = 28;

@@ -11,17 +11,9 @@
 
 #include "lasercam/result.hpp"
 #include "lasercam/ws/cloud.hpp"
+#include "lasercam/ws/image.hpp"
 
 namespace lasercam::ws {
-
-struct RgbImage {
-  int width = 0;
-  int height = 0;
-  std::vector<std::uint8_t> rgb;  // row-major, 3 bytes per pixel
-
-  [[nodiscard]] std::uint8_t* at(int x, int y) { return &rgb[3 * (y * width + x)]; }
-  [[nodiscard]] const std::uint8_t* at(int x, int y) const { return &rgb[3 * (y * width + x)]; }
-};
 
 enum class ViewKind {
   kTop,          // orthographic, looking down -z, north (+y) up

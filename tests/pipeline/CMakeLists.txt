@@ -1,0 +1,23 @@
+# The demo's workstation half (scripts/process) on the test run's own real-chain logs, then
+# checks on what it produced: calibration and trajectory against the simulator's truth, and
+# the report opened in headless Chromium.
+if(NOT (TARGET lasercam AND TARGET lasercam-sim AND TARGET lasercamd))
+  return()
+endif()
+set(e2e_out "${PROJECT_BINARY_DIR}/e2e")
+add_test(NAME pipeline_outputs
+  COMMAND "${PROJECT_SOURCE_DIR}/scripts/process" "${PROJECT_BINARY_DIR}" "${e2e_out}/pipeline"
+          "${e2e_out}/calibration-room/lasercam.lcmlog" "${e2e_out}/calibration-room/truth"
+          "${e2e_out}/corridor-loop/lasercam.lcmlog" "${e2e_out}/corridor-loop/truth")
+set_tests_properties(pipeline_outputs PROPERTIES
+  FIXTURES_SETUP pipeline_outputs FIXTURES_REQUIRED "log_calibration_room;log_corridor_loop"
+  TIMEOUT 600 LABELS "e2e")
+
+add_executable(test_pipeline test_pipeline.cpp)
+target_include_directories(test_pipeline SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(test_pipeline PRIVATE lasercam::ws_report ${OpenCV_LIBS} GTest::gtest_main
+                                            lasercam::warnings)
+target_compile_definitions(test_pipeline PRIVATE PIPELINE_DIR="${e2e_out}/pipeline"
+                           E2E_DIR="${e2e_out}")
+gtest_discover_tests(test_pipeline DISCOVERY_TIMEOUT 60
+                     PROPERTIES FIXTURES_REQUIRED pipeline_outputs LABELS "e2e")
