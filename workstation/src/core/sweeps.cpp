@@ -52,8 +52,13 @@ struct BeamTable {
 };
 
 // Scan messages are outside input: reject geometry that would make nonsense points.
+// Times a real log can hold (microseconds since the epoch, well past any date we will see):
+// damaged logs decode to any int64, whose sums with offsets would overflow.
+constexpr std::int64_t kMaxPlausibleUtime = std::int64_t{1} << 60;
+bool plausible_utime(std::int64_t t) { return t >= 0 && t < kMaxPlausibleUtime; }
+
 bool scan_sane(const lasercam::laser_scan_t& s) {
-  return s.nbeams > 0 && static_cast<std::size_t>(s.nbeams) == s.range_m.size() &&
+  return plausible_utime(s.utime) && s.seq >= 0 && s.nbeams > 0 && static_cast<std::size_t>(s.nbeams) == s.range_m.size() &&
          s.code.size() == s.range_m.size() && s.reflectivity.size() == s.range_m.size() &&
          (s.interlace == 1 || s.interlace == 2 || s.interlace == 4) &&
          std::isfinite(s.start_angle_rad) && std::isfinite(s.angle_step_rad) &&
@@ -131,7 +136,7 @@ TiltTrack::TiltTrack(const std::vector<lasercam::tilt_state_t>& readings) {
   std::vector<std::pair<std::int64_t, double>> v;
   v.reserve(readings.size());
   for (const auto& r : readings) {
-    if (std::isfinite(r.position_rad)) v.emplace_back(r.utime, r.position_rad);
+    if (std::isfinite(r.position_rad) && plausible_utime(r.utime)) v.emplace_back(r.utime, r.position_rad);
   }
   std::stable_sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   for (const auto& [t, p] : v) {
@@ -254,8 +259,11 @@ Result<Sweep> assemble_sweep(int id, const std::vector<const lasercam::laser_sca
   if (sweep_msg && sweep_msg->first_scan_seq >= 0 && sweep_msg->first_scan_seq <= first_seq &&
       first_seq - sweep_msg->first_scan_seq < 1000)
     first_seq = sweep_msg->first_scan_seq;
-  const std::int64_t seq_span = scans.back()->seq - first_seq + 1;
-  const bool by_seq = seq_span <= 65535 && seq_span <= 2 * static_cast<std::int64_t>(scans.size()) + 1000;
+  // Sorted, so back >= first_seq; a damaged log may hold any seq, so the difference is taken
+  // in unsigned arithmetic (exact for any two int64 in order, where signed would overflow).
+  const std::uint64_t seq_span = static_cast<std::uint64_t>(scans.back()->seq) -
+                                 static_cast<std::uint64_t>(first_seq) + 1;
+  const bool by_seq = seq_span <= 65535 && seq_span <= 2 * scans.size() + 1000;
   const int rows = by_seq ? static_cast<int>(seq_span) : static_cast<int>(scans.size());
   if (rows > 65535) return fail(name, ": ", std::to_string(rows), " scans: more than a grid holds");
   int cols = 0;
