@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <limits>
 #include <random>
+
+#include <unistd.h>
 #include <stdexcept>
 
 #include <lcm/lcm-cpp.hpp>
@@ -325,7 +327,9 @@ EventIndex write_log(const SynthLog& L, const std::string& path, const WriteOpti
 }
 
 std::string scratch_dir(const std::string& binary_dir, const std::string& name) {
-  const auto d = std::filesystem::path(binary_dir) / "test-tmp" / name;
+  // One folder per process: ctest runs each test case as its own process, in parallel, and
+  // two of them writing the same files raced.
+  const auto d = std::filesystem::path(binary_dir) / "test-tmp" / (name + "." + std::to_string(::getpid()));
   std::filesystem::create_directories(d);
   return d.string();
 }
