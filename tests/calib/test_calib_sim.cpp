@@ -33,9 +33,9 @@ struct SimData {
   Rig rig;
 };
 
-// One nodding sweep per scene pose, from the lower tilt limit to the upper at the PowerCube's
-// ramp speed (a scan every 2/75 s), in the arm frame at the tilt of the image (taken at the
-// start of the sweep, as the daemon does).
+// One nodding sweep per scene pose, from the lower tilt limit to the upper at the calibration
+// session's 6 deg/s (as tests/e2e and scripts/demo record it; a scan every 2/75 s), in the arm
+// frame at the tilt of the image (taken at the start of the sweep, as the daemon does).
 SimData simulate() {
   SimData out;
   auto scene = sim::load_scene(kScene);
@@ -48,7 +48,8 @@ SimData simulate() {
   const sim::CameraRenderer renderer(*scene, world.caster(), 1, 2);
   std::mt19937_64 rng(scene->seed);
   const double lo = rig.tilt_min_rad, hi = rig.tilt_max_rad;
-  const double step = scene->powercube.ramp_velocity * g.scan_period_s();
+  constexpr double kCalibrationTiltDegS = 6.0;
+  const double step = deg_to_rad(kCalibrationTiltDegS) * g.scan_period_s();
   for (std::size_t k = 0; k < scene->poses.size(); ++k) {
     const Isometry& T_world_base = scene->poses[k].T_world_base;
     const double phi_img = (k % 2 == 0) ? lo : hi;  // the sweeps alternate direction
@@ -128,10 +129,10 @@ TEST(CalibSim, CalibrationRoomAgainstTruth) {
     for (const auto& w : s.warnings) std::printf("warning: %s\n", w.c_str());
     for (const auto& r : s.residuals) std::printf("c%d r%d b%d %.2f px held %.2f\n", r.capture, r.reflector, r.blob, r.error_px(), r.heldout_px);
   }
-  // The target is 1 cm; on this scene (4 poses, 8 targets at 2-6 m) the reflector
-  // centroids scatter by 3-12 mm (0.5 deg beams and tilt steps) and the translation comes out
-  // at 1.2 cm: asserted at what is reached, reported in docs/calibration.md as a miss.
-  EXPECT_LT(translation_between(s.calibration.T_camera_arm, d.truth.T_camera_arm), 0.015);
+  // The figures. They hold because the scene has targets near (1.7-2.3 m) as well as
+  // far (up to 6 m), without which the translation is barely observable, and because the
+  // slow nod puts the scan lines 0.16 deg apart on the targets (docs/calibration.md).
+  EXPECT_LT(translation_between(s.calibration.T_camera_arm, d.truth.T_camera_arm), 0.01);
   EXPECT_LT(rad_to_deg(rotation_angle_between(s.calibration.T_camera_arm, d.truth.T_camera_arm)), 0.2);
   EXPECT_LE(s.calibration.heldout_rms_px, 1.0);
 

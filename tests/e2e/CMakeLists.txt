@@ -20,7 +20,10 @@ function(lasercam_e2e_fixture fixture scene seconds dir)
                        TIMEOUT 180 RUN_SERIAL TRUE LABELS "e2e")
 endfunction()
 
-lasercam_e2e_fixture(log_calibration_room calibration-room 25 calibration-room)
+# The calibration session nods at 6 deg/s (docs/calibration.md: the scan lines then lie
+# 0.16 deg apart on the targets), one sweep per scene pose.
+lasercam_e2e_fixture(log_calibration_room calibration-room 34 calibration-room)
+set_tests_properties(log_calibration_room PROPERTIES ENVIRONMENT LASERCAM_TILT_DEG_S=6)
 lasercam_e2e_fixture(log_corridor_loop corridor-loop 40 corridor-loop)
 # Faults (sim times from its start): byte corruption throughout, a garbage burst every 4 s,
 # the SICK gone for 3 s at 12 s, the PowerCube in its error state at 20 s.

@@ -7,6 +7,8 @@
 # Everything is stopped by pid and the namespace deleted on exit, also on failure.
 # Exit 77 (ctest SKIP) when something needed is missing (root for ip netns, the scene, ...).
 #   run_chain.sh SOURCE_DIR SIM_BIN DAEMON_BIN SCENE DURATION_S OUT [--fault SPEC]...
+# LASERCAM_TILT_DEG_S, when set, is the daemon's tilt speed (ramp_velocity_deg_s) for this
+# run: a calibration session nods slowly, so that the scan lines lie close on the targets.
 set -u
 src=$1 sim=$2 daemon=$3 scene=$4 duration=$5 out=$6
 shift 6
@@ -39,7 +41,13 @@ ip netns exec "$ns" ip route add 224.0.0.0/4 dev lo || exit 1
 
 rm -rf "$out"
 mkdir -p "$out/truth"
-sed -e "s|/run/lasercam-sim|$run|g" "$src/sim/lasercamd-sim.toml" > "$run/lasercamd.toml"
+tilt_speed=()
+if [ -n "${LASERCAM_TILT_DEG_S:-}" ]; then
+  tilt_speed=(-e "s|^ramp_velocity_deg_s *=.*|ramp_velocity_deg_s = $LASERCAM_TILT_DEG_S|")
+fi
+sed -e "s|/run/lasercam-sim|$run|g" "${tilt_speed[@]}" "$src/sim/lasercamd-sim.toml" > "$run/lasercamd.toml"
+grep -q "^ramp_velocity_deg_s = ${LASERCAM_TILT_DEG_S:-}" "$run/lasercamd.toml" ||
+  [ -z "${LASERCAM_TILT_DEG_S:-}" ] || { echo "could not set the tilt speed in $run/lasercamd.toml"; exit 1; }
 
 ip netns exec "$ns" "$sim" --scene "$scene_file" --sick "$run/sick" --powercube "$run/powercube" \
   --camera "$run/camera.sock" --truth "$out/truth" --duration $((duration + 10)) "$@" \

@@ -2,10 +2,10 @@
 // the calibration and the trajectory against the simulator's truth, and a report whose every
 // image loads in a real browser and whose screenshot shows the map.
 //
-// The issues aim for calibration within 1 cm / 0.2 deg with held-out reprojection <= 1 px,
-// and registration within 2 cm / 0.3 deg per pair. The real chain does not meet all of that
-// yet (docs/calibration.md, docs/registration.md): these tests print the figures against the
-// aims and fail on regressions beyond the bounds measured today (kBound*), not on the aims.
+// The issues' figures: calibration within 1 cm / 0.2 deg with held-out reprojection <= 1 px
+// (asserted), registration within 2 cm / 0.3 deg per pair (asserted on the RMS over the
+// pairs; the worst pair is asserted against a looser bound, kBoundPairMax*, as one corridor
+// log had a pair at 3.0 cm / 0.48 deg: docs/registration.md).
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -25,9 +25,8 @@ namespace lasercam::ws {
 namespace {
 namespace fs = std::filesystem;
 
-// Aims (the issues) and the bounds asserted.
+// The issues' figures, and the bound on the worst pair.
 constexpr double kAimCalibCm = 1.0, kAimCalibDeg = 0.2, kAimHeldoutPx = 1.0;
-constexpr double kBoundCalibCm = 3.0, kBoundCalibDeg = 0.3, kBoundHeldoutPx = 2.0;
 constexpr double kAimPairCm = 2.0, kAimPairDeg = 0.3;
 constexpr double kBoundPairMaxCm = 5.0, kBoundPairMaxDeg = 0.6;
 
@@ -62,9 +61,9 @@ TEST(Pipeline, CalibrationMeetsTheFiguresAgainstTruth) {
   std::cout << "pipeline calibration: " << t_cm << " cm (aim " << kAimCalibCm << "), " << r_deg
             << " deg (aim " << kAimCalibDeg << "), held-out " << est->heldout_rms_px
             << " px (aim " << kAimHeldoutPx << ")\n";
-  EXPECT_LE(t_cm, kBoundCalibCm);
-  EXPECT_LE(r_deg, kBoundCalibDeg);
-  EXPECT_LE(est->heldout_rms_px, kBoundHeldoutPx);
+  EXPECT_LE(t_cm, kAimCalibCm);
+  EXPECT_LE(r_deg, kAimCalibDeg);
+  EXPECT_LE(est->heldout_rms_px, kAimHeldoutPx);
   EXPECT_GE(est->n_correspondences, 4);
 }
 

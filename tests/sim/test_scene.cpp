@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -144,7 +145,7 @@ lasercam::Isometry camera_pose(const lasercam::sim::Scene& s, int pose, double t
 }
 }  // namespace
 
-TEST(Scene, CalibrationRoomReflectorsVisibleAndNoThreeCollinear) {
+TEST(Scene, CalibrationRoomReflectorsVisibleAndSpread) {
   auto s = lasercam::sim::load_scene(kScenes + "/calibration-room.toml");
   ASSERT_TRUE(s) << s.error().message;
   const lasercam::sim::RayCaster rc(*s);
@@ -165,19 +166,31 @@ TEST(Scene, CalibrationRoomReflectorsVisibleAndNoThreeCollinear) {
         if (!hit || hit->object != static_cast<int>(i)) continue;
         seen.push_back(uv);
       }
-      EXPECT_GE(seen.size(), 6u) << "pose " << pose << " tilt " << tilt;
-      // No three nearly collinear: every point is at least 6 px off the line through any two.
+      EXPECT_GE(seen.size(), 8u) << "pose " << pose << " tilt " << tilt;
+      // With ten or more targets in view some triples lie near a line; the calibration needs
+      // them spread over the image, not on one line: most triples (90 %) are at least 6 px
+      // off the line through the other two, and the layout spans both image axes.
+      int triples = 0, near_line = 0;
       for (std::size_t a = 0; a < seen.size(); ++a) {
         for (std::size_t b = a + 1; b < seen.size(); ++b) {
           const Eigen::Vector2d d = (seen[b] - seen[a]).normalized();
-          for (std::size_t c = 0; c < seen.size(); ++c) {
-            if (c == a || c == b) continue;
+          for (std::size_t c = b + 1; c < seen.size(); ++c) {
             const Eigen::Vector2d r = seen[c] - seen[a];
-            EXPECT_GT(std::abs(d.x() * r.y() - d.y() * r.x()), 6.0)
-                << "pose " << pose << " tilt " << tilt << ": " << a << " " << b << " " << c;
+            ++triples;
+            if (std::abs(d.x() * r.y() - d.y() * r.x()) <= 6.0) ++near_line;
           }
         }
       }
+      EXPECT_LE(near_line, triples / 10) << "pose " << pose << " tilt " << tilt;
+      Eigen::Vector2d lo = seen.front(), hi = seen.front();
+      for (const auto& p : seen) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+      }
+      EXPECT_GT(hi.x() - lo.x(), 0.4 * 640) << "pose " << pose << " tilt " << tilt;
+      EXPECT_GT(hi.y() - lo.y(), 0.25 * 480) << "pose " << pose << " tilt " << tilt;
+      std::printf("pose %d tilt %+.0f deg: %zu targets in view, %d of %d triples within 6 px of a line\n", pose,
+                  lasercam::rad_to_deg(tilt), seen.size(), near_line, triples);
     }
   }
 }
