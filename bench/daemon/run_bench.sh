@@ -20,10 +20,11 @@ trap cleanup EXIT
 ip netns add "$ns" || { echo "needs root (ip netns)"; exit 77; }
 ip netns exec "$ns" ip link set lo up
 ip netns exec "$ns" ip route add 224.0.0.0/4 dev lo
-hz=$(getconf CLK_TCK)
 
 # CPU seconds (user+system) and peak RSS (kB) of a pid.
-cpu_s() { awk -v hz="$hz" '{print ($14 + $15) / hz}' "/proc/$1/stat"; }
+# On-CPU time in ns (schedstat), not the stat file's 10 ms ticks: the daemon runs for a
+# few ms a second, so tick counts would be too coarse to compare runs.
+cpu_s() { cat /proc/"$1"/task/*/schedstat | awk '{s += $1} END {print s / 1e9}'; }
 hwm_kb() { awk '/VmHWM/ {print $2}' "/proc/$1/status"; }
 
 measure() {  # name config -> "cpu_s hwm_kb scans"

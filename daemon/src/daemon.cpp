@@ -25,7 +25,9 @@
 namespace lasercamd {
 namespace {
 
-constexpr std::int64_t kTickUs = 10'000;  // driver timers; the 50 Hz poll needs 20 ms
+// Driver timers, sweep planning, status. The tilt unit's polls and moves, which need finer
+// timing, wake the loop at their own times (PowerCubeDriver::next_due_us).
+constexpr std::int64_t kTickUs = 20'000;
 
 // A serial device that comes and goes: opened when present, reopened with backoff.
 class SerialDevice final : public Link {
@@ -169,13 +171,32 @@ class Daemon final : public SickListener, public TiltListener, public SweepSink,
 
   void on_sick_readable(std::int64_t now) {
     drain(sick_dev_, now, true);
-    // Most of a telegram still to come (a pty delivers a few bytes at a time): do not wake
-    // for each; look again shortly before it can be complete, so its end is still seen on time.
-    const std::size_t missing = sick_.bytes_missing();
-    sick_hold_until_us_ = missing > 64 ? lasercam::monotonic_us() + sick_.tx_time_us(missing - 16) : 0;
+    // The rest of a telegram still to come (a pty, a UART's FIFO or a USB adapter delivers a
+    // few bytes at a time): do not wake for each; look again shortly before it can be
+    // complete, so that its end is still seen on time (the margin covers the kernel's timer
+    // slack and our own latency). Bytes that come late only make the next look early.
+    sick_hold_until_us_ = hold_until(sick_.tx_time_us(sick_.bytes_missing()));
+  }
+  // Until when to leave a port unread whose frame needs `rest_us` more to arrive: 0 (read
+  // on the next byte) when that is too short to be worth a wake-up saved.
+  static std::int64_t hold_until(std::int64_t rest_us) {
+    constexpr std::int64_t kMarginUs = 500;
+    return rest_us > 2 * kMarginUs ? lasercam::monotonic_us() + rest_us - kMarginUs : 0;
   }
   [[nodiscard]] std::int64_t sick_hold_until_us() const { return sick_hold_until_us_; }
-  void on_pc_readable(std::int64_t now) { drain(pc_dev_, now, false); }
+  void on_pc_readable(std::int64_t now) {
+    drain(pc_dev_, now, false);
+    // The same for a poll's reply, which comes a byte at a time at 9600-38400 baud.
+    const int baud = pc_dev_.port().is_open() ? pc_dev_.port().baud() : 0;
+    const auto missing = static_cast<std::int64_t>(pc_.poll_reply_bytes_missing());
+    pc_hold_until_us_ = baud > 0 ? hold_until(missing * 10'000'000 / baud) : 0;
+  }
+  [[nodiscard]] std::int64_t pc_hold_until_us() const { return pc_hold_until_us_; }
+  [[nodiscard]] std::int64_t pc_due_us() const { return pc_.next_due_us(); }
+  void pc_tick(std::int64_t now) {
+    now_us_ = now;
+    pc_.tick(now);
+  }
 
   void on_camera_readable(std::int64_t now) {
     now_us_ = now;
@@ -391,6 +412,7 @@ class Daemon final : public SickListener, public TiltListener, public SweepSink,
   std::array<std::uint8_t, 4096> buf_{};
   std::int64_t now_us_ = 0;
   std::int64_t sick_hold_until_us_ = 0;
+  std::int64_t pc_hold_until_us_ = 0;
   std::int64_t started_us_ = 0;
   std::int64_t next_status_us_ = 0;
   std::int64_t last_status_us_ = 0;
@@ -452,14 +474,18 @@ int run_daemon(const DaemonConfig& cfg, const RunOptions& options) {
     if (options.stop_flag && options.stop_flag->load()) break;
     std::array<pollfd, 5> fds{};
     const std::int64_t before = lasercam::monotonic_us();
-    const std::int64_t hold = daemon->sick_hold_until_us();
-    const bool sick_held = hold > before;
+    const std::int64_t sick_hold = daemon->sick_hold_until_us(), pc_hold = daemon->pc_hold_until_us();
+    const bool sick_held = sick_hold > before, pc_held = pc_hold > before;
     fds[0] = {sigfd.get(), POLLIN, 0};
     fds[1] = {timer.get(), POLLIN, 0};
     fds[2] = {sick_held ? -1 : daemon->sick_fd(), POLLIN, 0};
-    fds[3] = {daemon->pc_fd(), POLLIN, 0};
+    fds[3] = {pc_held ? -1 : daemon->pc_fd(), POLLIN, 0};
     fds[4] = {daemon->camera_fd(), POLLIN, 0};
-    const std::int64_t wait_us = sick_held ? std::min<std::int64_t>(hold - before, 100'000) : 100'000;
+    std::int64_t wait_us = 100'000;
+    if (sick_held) wait_us = std::min(wait_us, sick_hold - before);
+    if (pc_held) wait_us = std::min(wait_us, pc_hold - before);
+    const std::int64_t pc_due = daemon->pc_due_us();
+    wait_us = std::clamp<std::int64_t>(pc_due - before, 0, wait_us);
     const timespec ts{static_cast<time_t>(wait_us / 1'000'000), static_cast<long>((wait_us % 1'000'000) * 1000)};
     const int r = ::ppoll(fds.data(), fds.size(), &ts, nullptr);
     if (r < 0 && errno != EINTR) {
@@ -474,10 +500,11 @@ int run_daemon(const DaemonConfig& cfg, const RunOptions& options) {
       }
     }
     const std::int64_t now = lasercam::monotonic_us();
-    // (A held port is polled again on the next turn: the ppoll timeout ends at the hold.)
+    // (A held port is polled again on the next turn: the ppoll timeout ends at its hold.)
     if (fds[2].revents & (POLLIN | POLLHUP | POLLERR)) daemon->on_sick_readable(now);
     if (fds[3].revents & (POLLIN | POLLHUP | POLLERR)) daemon->on_pc_readable(now);
     if (fds[4].revents & (POLLIN | POLLHUP | POLLERR)) daemon->on_camera_readable(now);
+    if (const std::int64_t t = lasercam::monotonic_us(); t >= daemon->pc_due_us()) daemon->pc_tick(t);
     if (fds[1].revents & POLLIN) {
       std::uint64_t expirations = 0;
       (void)!::read(timer.get(), &expirations, sizeof expirations);

@@ -1,12 +1,17 @@
 #include "powercube_driver.hpp"
 
 #include <cmath>
+#include <limits>
 
 namespace lasercamd {
 namespace pc = lasercam::powercube;
 
 PowerCubeDriver::PowerCubeDriver(PowerCubeDriverConfig config, Link& link, TiltListener& listener)
-    : cfg_(config), link_(link), listener_(listener) {}
+    : cfg_(config),
+      link_(link),
+      listener_(listener),
+      // STX, H0, H1, the data (command, parameter, value), BCC, ETX.
+      poll_reply_min_wire_(2 + 2 + 2 + pc::parameter_size(pc::par::kExtendedState) + 1) {}
 
 const char* PowerCubeDriver::state_name() const {
   if (recovering_ && state_ != State::kReady && state_ != State::kClosed) return "recovering";
@@ -54,6 +59,7 @@ void PowerCubeDriver::request(const pc::Message& m, Pending what, std::int64_t n
   const auto w = pc::encode(m);
   pending_ = what;
   sent_us_ = now_us;
+  reply_bytes_ = 0;
   deadline_us_ = now_us + cfg_.reply_timeout_us;
   link_.write(w.bytes());
 }
@@ -117,6 +123,7 @@ void PowerCubeDriver::fault(const std::string& why, std::int64_t now_us, bool co
 
 void PowerCubeDriver::on_bytes(std::span<const std::uint8_t> bytes, std::int64_t now_us) {
   if (state_ == State::kClosed) return;
+  reply_bytes_ += bytes.size();
   decoder_.feed(bytes, [&](const pc::DecodeEvent& ev) {
     if (ev.kind == pc::DecodeEvent::kMessage) {
       handle(ev.message, now_us);
@@ -220,6 +227,17 @@ void PowerCubeDriver::handle_reply(const pc::Reply& r, std::int64_t now_us) {
     default:
       break;
   }
+}
+
+std::int64_t PowerCubeDriver::next_due_us() const {
+  constexpr std::int64_t kNever = std::numeric_limits<std::int64_t>::max();
+  if (state_ == State::kClosed) return kNever;
+  if (pending_ != Pending::kNone) return deadline_us_;
+  std::int64_t due = kNever;
+  if (retry_ || (state_ == State::kReady && move_target_)) due = 0;
+  else if (state_ == State::kReady) due = next_poll_us_;
+  else if (state_ == State::kWaitingHome) due = std::min(next_poll_us_, home_deadline_us_);
+  return std::max(due, quiet_until_us_);
 }
 
 void PowerCubeDriver::tick(std::int64_t now_us) {

@@ -65,6 +65,9 @@ class PowerCubeDriver {
   void stop();
   void on_bytes(std::span<const std::uint8_t> bytes, std::int64_t now_us);
   void tick(std::int64_t now_us);
+  // When tick() next has something to do (a reply's deadline, the next poll, a move or retry
+  // to send: 0); INT64_MAX when only bytes can move it on. The daemon sleeps until then.
+  [[nodiscard]] std::int64_t next_due_us() const;
 
   // Ready: homed and configured; readings flow.
   [[nodiscard]] bool ready() const { return state_ == State::kReady; }
@@ -78,6 +81,12 @@ class PowerCubeDriver {
   [[nodiscard]] bool recovering() const { return recovering_; }
   [[nodiscard]] const PowerCubeCounters& counters() const { return counters_; }
   [[nodiscard]] const std::string& last_error() const { return last_error_; }
+  // Wire bytes still to come, at the least, for the reply to the position poll in flight: its
+  // frame cannot be shorter (escapes only add bytes), so a reader that sleeps for that many
+  // byte times is never late for its end. 0 when no poll is awaited or its size is reached.
+  [[nodiscard]] std::size_t poll_reply_bytes_missing() const {
+    return pending_ == Pending::kPoll && reply_bytes_ < poll_reply_min_wire_ ? poll_reply_min_wire_ - reply_bytes_ : 0;
+  }
   // Time the last FRAMP request was written (its reply confirmed it).
   [[nodiscard]] std::int64_t last_move_sent_us() const { return move_sent_us_; }
 
@@ -96,6 +105,8 @@ class PowerCubeDriver {
   State state_ = State::kClosed;
   Pending pending_ = Pending::kNone;
   std::int64_t sent_us_ = 0;
+  std::size_t reply_bytes_ = 0;  // bytes read since the request in flight was sent
+  std::size_t poll_reply_min_wire_ = 0;
   std::int64_t deadline_us_ = 0;
   std::int64_t next_poll_us_ = 0;
   std::int64_t home_deadline_us_ = 0;

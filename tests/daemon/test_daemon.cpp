@@ -1,5 +1,7 @@
 // lasercamd's pure logic without devices: the SICK and PowerCube drivers against in-process
 // fakes, the scan clock, the sweep controller, the config, the LCM publisher on memq://.
+#include <limits>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -303,6 +305,63 @@ TEST(PowerCubeDriver, BringUpMovePollAndRecover) {
   t = run_cube(drv, dev, t, 100);
   EXPECT_TRUE(drv.ready());
   EXPECT_EQ(rec.faults, 2);
+}
+
+// The daemon sleeps until next_due_us() and leaves the port unread while a poll's reply is
+// still short of its smallest size: driven only at those times, the driver still polls at
+// 50 Hz, moves at once, and times every reading exactly.
+TEST(PowerCubeDriver, DrivenOnlyWhenDueAndWhenTheReplyCanBeWhole) {
+  fakes::FakeCube dev;
+  TiltRecorder rec;
+  PowerCubeDriver drv(PowerCubeDriverConfig{}, dev, rec);
+  drv.start(0);
+  std::int64_t t = run_cube(drv, dev, 0, 40);
+  ASSERT_TRUE(drv.ready());
+  rec.readings.clear();
+  constexpr std::int64_t kByteUs = 260;  // 38400 baud
+  int wakes = 0;
+  bool moved = false;
+  std::size_t checked = 0;
+  const std::int64_t end = t + 1'000'000;
+  while (t < end) {
+    const std::int64_t due = drv.next_due_us();
+    ASSERT_LT(due, std::numeric_limits<std::int64_t>::max());
+    t = std::max(t, due);
+    ++wakes;
+    drv.tick(t);
+    const auto reply = dev.take();
+    if (reply.empty()) continue;
+    // The reply comes a byte at a time from 1 ms after the request; the loop is woken by its
+    // first byte, then holds the port as lasercamd does (until 0.5 ms before the smallest
+    // reply can be whole, when that saves anything) or wakes on the next byte.
+    const std::int64_t a0 = t + 1'000;
+    std::int64_t now = a0;
+    std::size_t k = 0;
+    while (k < reply.size()) {
+      const auto upto = std::min(reply.size(), static_cast<std::size_t>((now - a0) / kByteUs) + 1);
+      ++wakes;
+      drv.on_bytes(std::span(reply).subspan(k, upto - k), now);
+      k = upto;
+      const auto rest_us = static_cast<std::int64_t>(drv.poll_reply_bytes_missing()) * kByteUs;
+      now = rest_us > 1'000 ? now + rest_us - 500 : a0 + static_cast<std::int64_t>(k) * kByteUs;
+    }
+    // Stamped when its last byte came, as if every byte had been read on arrival.
+    if (!rec.readings.empty() && rec.readings.size() != checked) {
+      EXPECT_EQ(rec.readings.back().round_trip_us, 1'000 + static_cast<std::int64_t>(reply.size() - 1) * kByteUs);
+      checked = rec.readings.size();
+    }
+    if (!moved && rec.readings.size() == 25) {
+      drv.move_to(0.2f);
+      EXPECT_EQ(drv.next_due_us(), 0) << "a move goes out at once";
+      moved = true;
+    }
+  }
+  EXPECT_NEAR(static_cast<double>(rec.readings.size()), 50.0, 1.0);
+  EXPECT_EQ(dev.moves, 1);
+  // Each poll: its own wake-up, and its reply (13 or 14 bytes with an escape) read in 5
+  // pieces at most, not one per byte.
+  EXPECT_LE(wakes, 6 * 52);
+  EXPECT_GE(checked, 49u);
 }
 
 TEST(PowerCubeDriver, StartsWithAnErrorStateResetsFirst) {
