@@ -2,10 +2,8 @@
 // the calibration and the trajectory against the simulator's truth, and a report whose every
 // image loads in a real browser and whose screenshot shows the map.
 //
-// The issues' figures: calibration within 1 cm / 0.2 deg with held-out reprojection <= 1 px
-// (asserted), registration within 2 cm / 0.3 deg per pair (asserted on the RMS over the
-// pairs; the worst pair is asserted against a looser bound, kBoundPairMax*, as one corridor
-// log had a pair at 3.0 cm / 0.48 deg: docs/registration.md).
+// The issues' figures, asserted: calibration within 1 cm / 0.2 deg with held-out
+// reprojection <= 1 px, registration within 2 cm / 0.3 deg for every pair (RMS and worst).
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -25,10 +23,9 @@ namespace lasercam::ws {
 namespace {
 namespace fs = std::filesystem;
 
-// The issues' figures, and the bound on the worst pair.
+// The issues' figures.
 constexpr double kAimCalibCm = 1.0, kAimCalibDeg = 0.2, kAimHeldoutPx = 1.0;
 constexpr double kAimPairCm = 2.0, kAimPairDeg = 0.3;
-constexpr double kBoundPairMaxCm = 5.0, kBoundPairMaxDeg = 0.6;
 
 const fs::path kDir = PIPELINE_DIR;
 const fs::path kE2e = E2E_DIR;
@@ -82,8 +79,8 @@ TEST(Pipeline, TrajectoryMeetsTheFiguresAgainstTruth) {
             << " deg (aim per pair " << kAimPairCm << " cm / " << kAimPairDeg << " deg)\n";
   EXPECT_LE(100 * e->rpe_trans_rmse_m, kAimPairCm);
   EXPECT_LE(e->rpe_rot_rmse_deg, kAimPairDeg);
-  EXPECT_LE(100 * e->rpe_trans_max_m, kBoundPairMaxCm);
-  EXPECT_LE(e->rpe_rot_max_deg, kBoundPairMaxDeg);
+  EXPECT_LE(100 * e->rpe_trans_max_m, kAimPairCm);
+  EXPECT_LE(e->rpe_rot_max_deg, kAimPairDeg);
 }
 
 std::string chromium() {
