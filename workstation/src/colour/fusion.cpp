@@ -271,33 +271,52 @@ VoxelFusion fuse_voxels(const Cloud& cloud, float voxel_m, int threads) {
   out.rgb.assign(nv, Eigen::Vector3f::Zero());
   out.count.assign(nv, 0);
   const bool has = cloud.has_colour();
-  detail::parallel_chunks(nv, 256, threads, [&](std::size_t cb, std::size_t ce, int) {
+  const bool has_int = cloud.has_intensity();
+  // Accumulated in the cloud's own order, so that every attribute is read front to back (a
+  // sweep's neighbouring points fall in the same or nearby voxels, so the sums stay in cache);
+  // gathering each voxel's points instead costs a cache miss per point and attribute.
+  std::vector<std::uint32_t> cell_of(cloud.size(), detail::HashGrid::kNone);
+  for (std::size_t c = 0; c < nv; ++c) {
+    for (std::uint32_t s = grid.cell_begin(c); s < grid.cell_end(c); ++s) cell_of[order[s]] = static_cast<std::uint32_t>(c);
+  }
+  struct Sums {
+    double x = 0, y = 0, z = 0, r = 0, g = 0, b = 0, w = 0, w_raw = 0, in = 0;
+    std::uint32_t coloured = 0;
+  };
+  std::vector<Sums> sums(nv);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const std::uint32_t c = cell_of[i];
+    if (c == detail::HashGrid::kNone) continue;  // not finite
+    Sums& a = sums[c];
+    const Eigen::Vector3f& p = cloud.xyz[i];
+    a.x += p.x();
+    a.y += p.y();
+    a.z += p.z();
+    if (has_int) a.in += cloud.intensity[i];
+    if (has && cloud.weight[i] >= 0.0f) {
+      const double w = std::max(cloud.weight[i], kMinWeight);
+      a.r += w * cloud.rgb[i].r;
+      a.g += w * cloud.rgb[i].g;
+      a.b += w * cloud.rgb[i].b;
+      a.w += w;
+      a.w_raw += cloud.weight[i];
+      ++a.coloured;
+    }
+  }
+  detail::parallel_chunks(nv, 4096, threads, [&](std::size_t cb, std::size_t ce, int) {
     for (std::size_t c = cb; c < ce; ++c) {
-      Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-      Eigen::Vector3d crgb = Eigen::Vector3d::Zero();
-      double sw = 0.0, sw_raw = 0.0, si = 0.0;
-      std::size_t nc = 0;
-      const std::uint32_t b = grid.cell_begin(c), e = grid.cell_end(c);
-      for (std::uint32_t s = b; s < e; ++s) {
-        const std::uint32_t i = order[s];
-        centroid += cloud.xyz[i].cast<double>();
-        if (cloud.has_intensity()) si += cloud.intensity[i];
-        if (has && cloud.weight[i] >= 0.0f) {
-          const double w = std::max(cloud.weight[i], kMinWeight);
-          crgb += w * Eigen::Vector3d(cloud.rgb[i].r, cloud.rgb[i].g, cloud.rgb[i].b);
-          sw += w;
-          sw_raw += cloud.weight[i];
-          ++nc;
-        }
-      }
-      const double cnt = static_cast<double>(e - b);
-      vc.xyz[c] = (centroid / cnt).cast<float>();
-      if (cloud.has_intensity()) vc.intensity[c] = static_cast<float>(si / cnt);
-      out.count[c] = e - b;
-      if (nc > 0) {
-        out.rgb[c] = (crgb / sw).cast<float>();
+      const Sums& a = sums[c];
+      const std::uint32_t n = grid.cell_end(c) - grid.cell_begin(c);
+      const double cnt = n;
+      vc.xyz[c] = Eigen::Vector3f(static_cast<float>(a.x / cnt), static_cast<float>(a.y / cnt),
+                                  static_cast<float>(a.z / cnt));
+      if (has_int) vc.intensity[c] = static_cast<float>(a.in / cnt);
+      out.count[c] = n;
+      if (a.coloured > 0) {
+        out.rgb[c] = Eigen::Vector3f(static_cast<float>(a.r / a.w), static_cast<float>(a.g / a.w),
+                                     static_cast<float>(a.b / a.w));
         vc.rgb[c] = Rgb{to_byte(out.rgb[c][0]), to_byte(out.rgb[c][1]), to_byte(out.rgb[c][2])};
-        vc.weight[c] = static_cast<float>(sw_raw / static_cast<double>(nc));
+        vc.weight[c] = static_cast<float>(a.w_raw / a.coloured);
       }
     }
   });

@@ -40,13 +40,17 @@ class HashGrid {
     std::vector<Eigen::Vector3i> lo(static_cast<std::size_t>(t), Eigen::Vector3i::Constant(INT32_MAX));
     std::vector<Eigen::Vector3i> hi(static_cast<std::size_t>(t), Eigen::Vector3i::Constant(INT32_MIN));
     parallel_chunks(n, 16384, t, [&](std::size_t b, std::size_t e, int ti) {
+      // Bounds kept locally: the threads' entries share a cache line.
+      Eigen::Vector3i l = lo[static_cast<std::size_t>(ti)], h = hi[static_cast<std::size_t>(ti)];
       for (std::size_t i = b; i < e; ++i) {
         finite[i] = xyz[i].allFinite() ? 1 : 0;
         if (!finite[i]) continue;
         cc[i] = coord(xyz[i]);
-        lo[static_cast<std::size_t>(ti)] = lo[static_cast<std::size_t>(ti)].cwiseMin(cc[i]);
-        hi[static_cast<std::size_t>(ti)] = hi[static_cast<std::size_t>(ti)].cwiseMax(cc[i]);
+        l = l.cwiseMin(cc[i]);
+        h = h.cwiseMax(cc[i]);
       }
+      lo[static_cast<std::size_t>(ti)] = l;
+      hi[static_cast<std::size_t>(ti)] = h;
     });
     Eigen::Vector3i mn = lo[0], mx = hi[0];
     for (int i = 1; i < t; ++i) {
@@ -54,31 +58,38 @@ class HashGrid {
       mx = mx.cwiseMax(hi[static_cast<std::size_t>(i)]);
     }
     // A dense key in the same (x, y, z) lexicographic order, as few bits as the extent needs,
-    // sorted by LSD radix sort (11-bit digits).
-    std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed;
-    keyed.reserve(n);
+    // sorted by LSD radix sort (11-bit digits). Key and point index share one 64-bit word
+    // when the key fits in 32 bits (any extent up to 2^32 cells: half the bytes to move).
     if ((mn.array() <= mx.array()).all()) {
       const std::uint64_t ny = static_cast<std::uint64_t>(mx.y() - mn.y() + 1);
       const std::uint64_t nz = static_cast<std::uint64_t>(mx.z() - mn.z() + 1);
-      for (std::size_t i = 0; i < n; ++i) {
-        if (!finite[i]) continue;
-        const Eigen::Vector3i d = cc[i] - mn;
-        keyed.emplace_back((static_cast<std::uint64_t>(d.x()) * ny + static_cast<std::uint64_t>(d.y())) * nz +
-                               static_cast<std::uint64_t>(d.z()),
-                           static_cast<std::uint32_t>(i));
-      }
       const std::uint64_t max_key = static_cast<std::uint64_t>(mx.x() - mn.x() + 1) * ny * nz;
-      radix_sort(keyed, max_key);
-    }
-    order_.resize(keyed.size());
-    for (std::size_t s = 0; s < keyed.size(); ++s) {
-      order_[s] = keyed[s].second;
-      if (s == 0 || keyed[s].first != keyed[s - 1].first) {
-        cell_key_.push_back(pack(cc[keyed[s].second]));
-        cell_start_.push_back(static_cast<std::uint32_t>(s));
+      auto key_of = [&](std::size_t i) {
+        const Eigen::Vector3i d = cc[i] - mn;
+        return (static_cast<std::uint64_t>(d.x()) * ny + static_cast<std::uint64_t>(d.y())) * nz +
+               static_cast<std::uint64_t>(d.z());
+      };
+      if (max_key <= std::numeric_limits<std::uint32_t>::max()) {
+        std::vector<std::uint64_t> packed;
+        packed.reserve(n);
+        for (std::size_t i = 0; i < n; ++i) {
+          if (finite[i]) packed.push_back(key_of(i) << 32 | i);
+        }
+        radix_sort(packed, max_key, [](std::uint64_t e) { return e >> 32; });
+        index_cells(packed.size(), cc, [&](std::size_t s) { return packed[s] >> 32; },
+                    [&](std::size_t s) { return static_cast<std::uint32_t>(packed[s]); });
+      } else {
+        std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed;
+        keyed.reserve(n);
+        for (std::size_t i = 0; i < n; ++i) {
+          if (finite[i]) keyed.emplace_back(key_of(i), static_cast<std::uint32_t>(i));
+        }
+        radix_sort(keyed, max_key, [](const auto& e) { return e.first; });
+        index_cells(keyed.size(), cc, [&](std::size_t s) { return keyed[s].first; },
+                    [&](std::size_t s) { return keyed[s].second; });
       }
     }
-    cell_start_.push_back(static_cast<std::uint32_t>(keyed.size()));
+    cell_start_.push_back(static_cast<std::uint32_t>(order_.size()));
     if (!with_table) return;
     std::size_t cap = 64;
     while (cap < 2 * cell_key_.size()) cap <<= 1;
@@ -97,7 +108,11 @@ class HashGrid {
   [[nodiscard]] Eigen::Vector3i coord(const Eigen::Vector3f& p) const {
     auto c = [this](float v) {
       constexpr float kLim = static_cast<float>(kOff);
-      return static_cast<int>(std::clamp(std::floor(v * inv_cell_), -kLim, kLim - 1.0f));
+      // floor by truncation (std::floor is a libm call without SSE4.1, and this runs for
+      // every point of every grid).
+      const float x = std::clamp(v * inv_cell_, -kLim, kLim - 1.0f);
+      const int t = static_cast<int>(x);
+      return t - (x < static_cast<float>(t) ? 1 : 0);
     };
     return {c(p.x()), c(p.y()), c(p.z())};
   }
@@ -206,25 +221,39 @@ class HashGrid {
     return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 20) & mask_;
   }
 
-  static void radix_sort(std::vector<std::pair<std::uint64_t, std::uint32_t>>& v,
-                         std::uint64_t max_key) {
+  template <typename T, typename KeyOf>
+  static void radix_sort(std::vector<T>& v, std::uint64_t max_key, KeyOf key_of) {
     constexpr int kBits = 11;
     constexpr std::size_t kBuckets = std::size_t{1} << kBits;
-    std::vector<std::pair<std::uint64_t, std::uint32_t>> tmp(v.size());
+    std::vector<T> tmp(v.size());
     std::vector<std::size_t> count(kBuckets);
     for (int shift = 0; shift < 64 && (max_key >> shift) > 0; shift += kBits) {
       std::fill(count.begin(), count.end(), 0);
-      for (const auto& e : v) ++count[(e.first >> shift) & (kBuckets - 1)];
+      for (const auto& e : v) ++count[(key_of(e) >> shift) & (kBuckets - 1)];
       std::size_t sum = 0;
       for (auto& c : count) {
         const std::size_t k = c;
         c = sum;
         sum += k;
       }
-      for (const auto& e : v) tmp[count[(e.first >> shift) & (kBuckets - 1)]++] = e;
+      for (const auto& e : v) tmp[count[(key_of(e) >> shift) & (kBuckets - 1)]++] = e;
       v.swap(tmp);
     }
   }
+
+  // order_, cell_key_ and cell_start_ (without its end) from the sorted keys.
+  template <typename Key, typename Index>
+  void index_cells(std::size_t m, const std::vector<Eigen::Vector3i>& cc, Key key, Index index) {
+    order_.resize(m);
+    for (std::size_t s = 0; s < m; ++s) {
+      order_[s] = index(s);
+      if (s == 0 || key(s) != key(s - 1)) {
+        cell_key_.push_back(pack(cc[order_[s]]));
+        cell_start_.push_back(static_cast<std::uint32_t>(s));
+      }
+    }
+  }
+
 
   float inv_cell_;
   std::vector<std::uint64_t> cell_key_;
