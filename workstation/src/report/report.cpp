@@ -313,7 +313,7 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
   if (f.rms_px) rows.push_back({"reprojection RMS", fmt(*f.rms_px, 3) + " px", ""});
   if (f.heldout_rms_px) {
     rows.push_back({"held-out reprojection RMS", fmt(*f.heldout_rms_px, 3) + " px",
-                    "each target predicted without itself"});
+                    "each target predicted by a fit without it (pnp: without its capture)"});
   }
   if (f.calib_translation_error_m) {
     rows.push_back({"calibration translation error", fmt(100.0 * *f.calib_translation_error_m, 2) +
