@@ -141,11 +141,8 @@ TEST(Fusion, FusedCloudIsANewCloudWithRoundedColours) {
   }
 }
 
-TEST(Fusion, VoxelVariantEqualsBruteForce) {
-  Cloud c = random_cloud(4000, 19);
-  c.intensity.assign(c.size(), 0.0f);
-  for (std::size_t i = 0; i < c.size(); ++i) c.intensity[i] = static_cast<float>(i % 4);
-  const float V = 0.07f;
+// fuse_voxels against a std::map of voxel sums.
+void expect_voxels_equal_brute_force(const Cloud& c, float V) {
   const VoxelFusion vf = fuse_voxels(c, V);
   struct Acc {
     Eigen::Vector3d xyz = Eigen::Vector3d::Zero();
@@ -181,7 +178,8 @@ TEST(Fusion, VoxelVariantEqualsBruteForce) {
     ASSERT_NE(it, ref.end());
     const Acc& a = it->second;
     EXPECT_EQ(static_cast<int>(vf.count[v]), a.n);
-    EXPECT_LT((p.cast<double>() - a.xyz / a.n).norm(), 1e-5);
+    // The centroid is a float: far from the origin its rounding (half an ulp) is the bound.
+    EXPECT_LT((p.cast<double>() - a.xyz / a.n).norm(), std::max(1e-5, 1.2e-7 * p.norm()));
     EXPECT_NEAR(vf.cloud.intensity[v], a.si / a.n, 1e-5);
     if (a.nc == 0) {
       EXPECT_EQ(vf.cloud.weight[v], Cloud::kNoColour);
@@ -191,6 +189,29 @@ TEST(Fusion, VoxelVariantEqualsBruteForce) {
     ++matched;
   }
   EXPECT_EQ(matched, ref.size());
+}
+
+Cloud cloud_with_intensity(std::size_t n, unsigned seed) {
+  Cloud c = random_cloud(n, seed);
+  c.intensity.assign(c.size(), 0.0f);
+  for (std::size_t i = 0; i < c.size(); ++i) c.intensity[i] = static_cast<float>(i % 4);
+  return c;
+}
+
+TEST(Fusion, VoxelVariantEqualsBruteForce) { expect_voxels_equal_brute_force(cloud_with_intensity(4000, 19), 0.07f); }
+
+// A cloud spread over kilometres: more voxels in its box than a 32-bit key holds, so the
+// grid sorts (key, index) pairs instead of packing both into one word.
+TEST(Fusion, VoxelVariantOverAWideExtent) {
+  Cloud c = cloud_with_intensity(4000, 23);
+  for (std::size_t i = 0; i < c.size(); i += 7) {
+    const float k = static_cast<float>(i % 5) - 2.0f;
+    c.xyz[i] += Eigen::Vector3f(1500.0f * k, -900.0f * k, 40.0f * k);
+  }
+  const float V = 0.07f;
+  const double cells = (6000.0 / V) * (3600.0 / V) * (160.0 / V);
+  ASSERT_GT(cells, 4.3e9) << "the extent must need a key wider than 32 bits";
+  expect_voxels_equal_brute_force(c, V);
 }
 
 // Three captures of one textured wall, overlapping in strips, each under its own lighting.

@@ -1,12 +1,11 @@
 // lasercamd's pure logic without devices: the SICK and PowerCube drivers against in-process
 // fakes, the scan clock, the sweep controller, the config, the LCM publisher on memq://.
-#include <limits>
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <random>
 #include <string>

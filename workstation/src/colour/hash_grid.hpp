@@ -254,7 +254,6 @@ class HashGrid {
     }
   }
 
-
   float inv_cell_;
   std::vector<std::uint64_t> cell_key_;
   std::vector<std::uint32_t> cell_start_;
