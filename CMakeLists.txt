@@ -50,6 +50,7 @@ if(LASERCAM_BUILD_WORKSTATION)
   find_package(PCL REQUIRED COMPONENTS common io kdtree search filters features registration
                segmentation sample_consensus)
   find_package(CLI11 REQUIRED)
+  find_package(Ceres 2.1 REQUIRED)  # pose graphs and self-calibration
 endif()
 if(LASERCAM_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -28,6 +28,10 @@ foreach(stage core calib colour registration report)
   endif()
   list(APPEND ws_stages ${target})
 endforeach()
+# Ceres only where the pose graph is solved (one translation unit includes it).
+if(TARGET lasercam_ws_registration)
+  target_link_libraries(lasercam_ws_registration PRIVATE Ceres::ceres)
+endif()
 # Stages that use other stages (mapping uses colouring; the report uses everything).
 if(TARGET lasercam_ws_registration AND TARGET lasercam_ws_colour)
   target_link_libraries(lasercam_ws_registration PUBLIC lasercam_ws_colour)

@@ -1,14 +1,19 @@
 // `lasercam map LOG --calib calib.yaml --out DIR [--rig RIG.toml]`: the whole chain on a log.
 //
 //   sweeps (arm frame at each image's tilt) -> colour each sweep with its image (capture =
-//   sweep index) -> into the robot base: T_base_arm(tilt) -> register consecutive sweeps
-//   (previous motion as the prior) -> T_map_base per sweep (map = the first sweep's base) ->
+//   sweep index) -> into the robot base: T_base_arm(tilt) -> the map graph (ws/mapping.hpp:
+//   each sweep against its predecessors, loop closures, the robust pose graph, a verdict on
+//   every constraint) -> T_map_base per placed sweep (map = the first sweep's base) ->
 //   merged map -> colour fusion over the captures.
 //
-// Writes DIR/map.pcd, DIR/map.ply, DIR/trajectory.tum (one pose per sweep, stamped with the
-// sweep's start utime in seconds), DIR/map.json (per sweep and per pair diagnostics) and
-// DIR/map_unfused.pcd (the merged map before gain compensation and fusion).
+// Writes DIR/map.pcd, DIR/map.ply, DIR/trajectory.tum (one pose per placed sweep, stamped
+// with the sweep's start utime in seconds), DIR/map.json (per sweep, the graph: poses with
+// status and uncertainty, edges with verdicts and residuals), DIR/pairs.jsonl (per edge
+// registration diagnostics) and DIR/map_unfused.pcd (before gain compensation and fusion).
+// Exit 6 when the map was written but some poses are flagged.
+#include <algorithm>
 #include <cstdio>
+#include <memory>
 #include <filesystem>
 #include <fstream>
 
@@ -20,6 +25,7 @@
 #include "lasercam/ws/fusion.hpp"
 #include "lasercam/ws/json.hpp"
 #include "lasercam/ws/log.hpp"
+#include "lasercam/ws/mapping.hpp"
 #include "lasercam/ws/registration.hpp"
 #include "lasercam/ws/sweeps.hpp"
 #include "lasercam/ws/trajectory.hpp"
@@ -36,6 +42,8 @@ struct Opts {
   float fusion_radius = 0.05f;
   bool no_fusion = false;
   bool no_gain_compensation = false;
+  int window = 3;
+  bool no_loop_closure = false;
 } opts;
 
 struct SweepInfo {
@@ -121,24 +129,44 @@ int run(const GlobalOptions& g) {
     for (std::size_t k = 0; k < set->sweeps.size(); ++k) {
       const ws::Sweep& sw = set->sweeps[k];
       info[k].id = sw.id;
-      ws::Cloud c = colour_sweep(sw, *cal, static_cast<std::uint16_t>(k), info[k]);
-      const Eigen::Matrix4f T_base_arm = sw.rig.T_base_arm(sw.reference_tilt_rad).matrix().cast<float>();
-      for (auto& q : c.xyz) q = (T_base_arm * q.homogeneous()).head<3>();
+      ws::Cloud c = ws::in_base_frame(sw, colour_sweep(sw, *cal, static_cast<std::uint16_t>(k), info[k]));
       info[k].points = c.size();
       base.push_back(std::move(c));
       p.update(k + 1);
     }
   }
 
-  ws::RegistrationOptions ro;
-  ro.method = *method;
-  const ws::SequenceResult seq = ws::register_sequence(base, ro);
+  ws::MappingOptions mo;
+  mo.registration.method = *method;
+  mo.window = opts.window;
+  mo.loop_closure = !opts.no_loop_closure;
+  std::vector<std::optional<ws::OdometryPose>> odometry;  // none in this log
+  struct ProgressState {
+    const GlobalOptions* g;
+    std::unique_ptr<Progress> bar;
+    std::string stage;
+  } ps{&g, nullptr, ""};
+  const ws::MapGraph graph = ws::build_map_graph(
+      base, odometry, mo,
+      [](void* u, const char* stage, std::size_t done, std::size_t total) {
+        auto* s = static_cast<ProgressState*>(u);
+        if (s->stage != stage) {
+          s->bar = std::make_unique<Progress>(stage, total, *s->g);
+          s->stage = stage;
+        }
+        s->bar->update(done);
+      },
+      &ps);
+  ps.bar.reset();
 
   ws::Trajectory traj;
   ws::Cloud map;
+  std::vector<int> ids;
+  for (const auto& sw : set->sweeps) ids.push_back(sw.id);
   for (std::size_t k = 0; k < base.size(); ++k) {
-    traj.push_back({static_cast<double>(set->sweeps[k].start_utime) * 1e-6, seq.T_first_k[k]});
-    map.append(base[k], seq.T_first_k[k].matrix().cast<float>());
+    if (!graph.poses[k].placed) continue;
+    traj.push_back({static_cast<double>(set->sweeps[k].start_utime) * 1e-6, graph.T_map_base[k]});
+    map.append(base[k], graph.T_map_base[k].matrix().cast<float>());
   }
   map.row.clear();
   map.col.clear();
@@ -171,7 +199,6 @@ int run(const GlobalOptions& g) {
   }
 
   write_or_throw(ws::write_tum(dir + "/trajectory.tum", traj));
-  std::size_t failed = 0;
   {
     std::ofstream js(dir + "/map.json");
     if (!js) throw CommandError(exit_code::kFailure, dir + "/map.json: cannot write");
@@ -179,7 +206,7 @@ int run(const GlobalOptions& g) {
     j.begin_object();
     j.key("log").value(opts.log);
     j.key("calibration").value(opts.calib);
-    j.key("method").value(ws::method_name(ro.method));
+    j.key("method").value(ws::method_name(mo.registration.method));
     j.key("rig_source").value(set->rig_source);
     j.key("map_points").value(static_cast<double>(map.size()));
     j.key("fused").value(fused);
@@ -214,34 +241,58 @@ int run(const GlobalOptions& g) {
     j.end_array();
     j.key("problems").begin_array();
     for (const auto& p : set->problems) j.value(p);
+    for (const auto& p : graph.problems) j.value(p);
     j.end_array();
+    ws::write_graph_json(j, graph, ids);
     j.end_object();
     js << "\n";
-    // Per-pair registration diagnostics, one JSON object per line (the register command's).
+    // Per-edge registration diagnostics, one JSON object per line (the register command's).
     std::ofstream pj(dir + "/pairs.jsonl");
-    for (std::size_t k = 0; k < seq.pairs.size(); ++k) {
-      if (!seq.pairs[k].converged) ++failed;
-      pj << "{\"source_sweep\":" << set->sweeps[k + 1].id << ",\"target_sweep\":" << set->sweeps[k].id
-         << ",\"result\":" << ws::to_json(seq.pairs[k]) << "}\n";
+    for (const auto& e : graph.edges) {
+      if (e.kind == ws::EdgeKind::kOdometry || e.kind == ws::EdgeKind::kInjected) continue;
+      pj << "{\"source_sweep\":" << ids[static_cast<std::size_t>(e.to)] << ",\"target_sweep\":"
+         << ids[static_cast<std::size_t>(e.from)] << ",\"kind\":\"" << ws::edge_kind_name(e.kind)
+         << "\",\"verdict\":\"" << ws::verdict_name(e.verdict) << "\",\"result\":" << ws::to_json(e.registration) << "}\n";
     }
+  }
+  {
+    std::ofstream gt(dir + "/graph.tsv");
+    gt << ws::graph_tsv(graph, ids);
+    if (!gt) throw CommandError(exit_code::kFailure, dir + "/graph.tsv: cannot write");
   }
   write_or_throw(ws::write_pcd(dir + "/map.pcd", map));
   write_or_throw(ws::write_ply(dir + "/map.ply", map));
 
+  const std::size_t flagged = graph.flagged_poses();
   if (!g.quiet) {
     for (const auto& p : set->problems) std::fprintf(stderr, "sweeps: %s\n", p.c_str());
-    for (std::size_t k = 0; k < seq.pairs.size(); ++k) {
-      const auto& r = seq.pairs[k];
-      std::fprintf(stderr, "sweep %d -> %d: %s, planes %zu/%zu matched %zu%s, icp %d it, rmse %.4f m, overlap %.3f\n",
-                   set->sweeps[k + 1].id, set->sweeps[k].id, r.converged ? "ok" : "NOT CONVERGED",
-                   r.planes_source, r.planes_target, r.planes_matched, r.degenerate ? " (degenerate)" : "",
-                   r.iterations, r.inlier_rmse_m, r.overlap);
+    for (const auto& p : graph.problems) std::fprintf(stderr, "map: %s\n", p.c_str());
+    for (const auto& e : graph.edges) {
+      if (e.kind != ws::EdgeKind::kSequential) continue;
+      std::string flags;
+      for (const auto& f : e.flags) flags += " " + f;
+      std::fprintf(stderr, "sweep %d -> %d: %s%s, overlap %.3f, ambiguity %.2f, rmse %.4f m, residual %.3f m %.2f deg%s\n",
+                   ids[static_cast<std::size_t>(e.to)], ids[static_cast<std::size_t>(e.from)], ws::verdict_name(e.verdict),
+                   flags.c_str(), e.evidence.overlap, e.evidence.ambiguity, e.evidence.inlier_rmse_m, e.residual_m,
+                   e.residual_deg, e.rejected ? " (rejected)" : "");
     }
-    std::printf("%zu sweeps, %zu map points%s: wrote %s/{map.pcd,map.ply,map_unfused.pcd,trajectory.tum,map.json,pairs.jsonl}\n",
-                base.size(), map.size(), fused ? " (colours fused)" : "", dir.c_str());
+    for (std::size_t k = 0; k < graph.poses.size(); ++k)
+      for (const auto& r : graph.poses[k].reasons)
+        std::fprintf(stderr, "sweep %d FLAGGED: %s\n", ids[k], r.c_str());
+    std::printf("%zu sweeps (%zu placed, %zu flagged), %zu map points%s; graph: %zu sequential, %zu window, "
+                "%zu loop closures, %zu odometry edges, %zu rejected: wrote %s/{map.pcd,map.ply,map_unfused.pcd,"
+                "trajectory.tum,map.json,pairs.jsonl,graph.tsv}\n",
+                base.size(), graph.placed_poses(), flagged, map.size(), fused ? " (colours fused)" : "",
+                graph.count(ws::EdgeKind::kSequential, true), graph.count(ws::EdgeKind::kWindow, true),
+                graph.count(ws::EdgeKind::kLoop, true), graph.count(ws::EdgeKind::kOdometry, true),
+                static_cast<std::size_t>(std::count_if(graph.edges.begin(), graph.edges.end(),
+                                                       [](const ws::GraphEdge& e) { return e.rejected; })),
+                dir.c_str());
   }
-  if (failed > 0)
-    throw CommandError(exit_code::kFailure, std::to_string(failed) + " sweep pairs did not register (see " + dir + "/pairs.jsonl)");
+  if (flagged > 0)
+    throw CommandError(exit_code::kUncertain, std::to_string(flagged) + " of " + std::to_string(base.size()) +
+                                                  " sweep poses are flagged (not placed, or held only by ambiguous, "
+                                                  "degenerate or poorly overlapping constraints): see " + dir + "/map.json");
   return exit_code::kOk;
 }
 
@@ -256,6 +307,9 @@ const Registration reg{{
       c.add_option("--method", opts.method, "planes, icp or planes+icp")->capture_default_str();
       c.add_option("--fusion-radius", opts.fusion_radius, "Colour fusion radius, m")->capture_default_str();
       c.add_flag("--no-fusion", opts.no_fusion, "Keep each point's own colour");
+      c.add_option("--window", opts.window, "Register each sweep against this many earlier sweeps")
+          ->capture_default_str()->check(CLI::Range(1, 20));
+      c.add_flag("--no-loop-closure", opts.no_loop_closure, "Do not look for loop closures");
       c.add_flag("--no-gain-compensation", opts.no_gain_compensation,
                  "Do not equalise the captures' lighting before fusion");
     },

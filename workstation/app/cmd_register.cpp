@@ -1,12 +1,16 @@
 // `lasercam register CLOUD... --out trajectory.tum [--method planes|icp|planes+icp]`:
-// registers each cloud onto the previous one (the previous motion as the prior; none for the
-// first pair) and writes the pose of every cloud in the first one's frame (TUM), plus per-pair
-// diagnostics as JSON.
+// the map graph over the clouds (ws/mapping.hpp: each cloud against its predecessors, loop
+// closures, the robust pose graph, a verdict on every constraint) and the pose of every
+// placed cloud in the first one's frame (TUM), plus the consecutive pairs' diagnostics and
+// the graph as JSON. Exit 1 if a consecutive pair did not converge, 6 if a pose is flagged.
 #include <fstream>
 #include <iostream>
+#include <sstream>
 
 #include "commands.hpp"
 #include "lasercam/ws/cloud_io.hpp"
+#include "lasercam/ws/json.hpp"
+#include "lasercam/ws/mapping.hpp"
 #include "lasercam/ws/registration.hpp"
 #include "lasercam/ws/trajectory.hpp"
 
@@ -21,6 +25,8 @@ struct Opts {
   double cell_m = 0.3;
   double coarse_cell_m = 1.0;
   double source_voxel_m = 0.1;
+  int window = 3;
+  bool no_loop_closure = false;
 } opts;
 
 std::string default_json(const std::string& out) {
@@ -51,12 +57,19 @@ int run(const GlobalOptions& g) {
       p.update(clouds.size());
     }
   }
-  const ws::SequenceResult seq = ws::register_sequence(clouds, ro);
+  ws::MappingOptions mo;
+  mo.registration = ro;
+  mo.window = opts.window;
+  mo.loop_closure = !opts.no_loop_closure;
+  const ws::MapGraph graph = ws::build_map_graph(clouds, {}, mo);
+  std::vector<const ws::GraphEdge*> pairs;  // the sequential edges, in order
+  for (const auto& e : graph.edges)
+    if (e.kind == ws::EdgeKind::kSequential) pairs.push_back(&e);
 
   // Timestamp = the cloud's index (clouds carry no time).
   ws::Trajectory traj;
-  for (std::size_t k = 0; k < seq.T_first_k.size(); ++k)
-    traj.push_back({static_cast<double>(k), seq.T_first_k[k]});
+  for (std::size_t k = 0; k < graph.T_map_base.size(); ++k)
+    if (graph.poses[k].placed) traj.push_back({static_cast<double>(k), graph.T_map_base[k]});
   if (auto w = ws::write_tum(opts.out, traj); !w) throw CommandError(exit_code::kFailure, w.error().message);
 
   const std::string json_path = opts.json.empty() ? default_json(opts.out) : opts.json;
@@ -73,30 +86,52 @@ int run(const GlobalOptions& g) {
   }
   js << "],\"pairs\":[\n";
   std::size_t failed = 0;
-  for (std::size_t k = 0; k < seq.pairs.size(); ++k) {
-    const auto& r = seq.pairs[k];
-    if (!r.converged) ++failed;
-    js << "{\"source\":" << k + 1 << ",\"target\":" << k << ",\"result\":" << ws::to_json(r) << "}"
-       << (k + 1 < seq.pairs.size() ? ",\n" : "\n");
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const auto& e = *pairs[k];
+    if (!e.registration.converged) ++failed;
+    js << "{\"source\":" << e.to << ",\"target\":" << e.from << ",\"verdict\":\"" << ws::verdict_name(e.verdict)
+       << "\",\"result\":" << ws::to_json(e.registration) << "}" << (k + 1 < pairs.size() ? ",\n" : "\n");
   }
-  js << "]}\n";
+  js << "],\n";
+  {
+    std::vector<int> ids(clouds.size());
+    for (std::size_t k = 0; k < ids.size(); ++k) ids[k] = static_cast<int>(k);
+    std::ostringstream o;
+    ws::JsonWriter j(o, false);
+    j.begin_object();  // a wrapper so that the writer places the key; its braces are dropped
+    ws::write_graph_json(j, graph, ids);
+    j.end_object();
+    const std::string wrapped = o.str();
+    const auto open = wrapped.find('{'), close = wrapped.rfind('}');
+    js << wrapped.substr(open + 1, close - open - 1);
+  }
+  js << "}\n";
   if (!js) throw CommandError(exit_code::kFailure, json_path + ": write failed");
 
   if (!g.quiet) {
-    for (std::size_t k = 0; k < seq.pairs.size(); ++k) {
-      const auto& r = seq.pairs[k];
-      std::cerr << "pair " << k + 1 << "->" << k << ": " << (r.converged ? "ok" : "NOT CONVERGED")
-                << ", planes " << r.planes_source << "/" << r.planes_target << " matched "
-                << r.planes_matched << (r.degenerate ? " (degenerate)" : "") << ", icp "
-                << r.iterations << " it, inlier rmse " << r.inlier_rmse_m << " m, overlap "
-                << r.overlap << "\n";
+    for (const auto* p : pairs) {
+      const auto& r = p->registration;
+      std::string flags;
+      for (const auto& f : p->flags) flags += " " + f;
+      std::cerr << "pair " << p->to << "->" << p->from << ": " << (r.converged ? ws::verdict_name(p->verdict) : "NOT CONVERGED")
+                << flags << ", planes " << r.planes_source << "/" << r.planes_target << " matched "
+                << r.planes_matched << ", icp " << r.iterations << " it, inlier rmse " << r.inlier_rmse_m
+                << " m, overlap " << r.overlap << ", ambiguity " << p->evidence.ambiguity << "\n";
     }
-    std::cerr << "wrote " << opts.out << " and " << json_path << "\n";
+    for (std::size_t k = 0; k < graph.poses.size(); ++k)
+      for (const auto& why : graph.poses[k].reasons) std::cerr << "cloud " << k << " FLAGGED: " << why << "\n";
+    for (const auto& why : graph.problems) std::cerr << "register: " << why << "\n";
+    std::cerr << "wrote " << opts.out << " and " << json_path << " (" << graph.count(ws::EdgeKind::kLoop, true)
+              << " loop closures, " << graph.flagged_poses() << " poses flagged)\n";
   }
   if (failed > 0)
     throw CommandError(exit_code::kFailure, std::to_string(failed) + " of " +
-                                                std::to_string(seq.pairs.size()) +
+                                                std::to_string(pairs.size()) +
                                                 " pairs did not converge (see " + json_path + ")");
+  if (graph.flagged_poses() > 0)
+    throw CommandError(exit_code::kUncertain, std::to_string(graph.flagged_poses()) + " of " +
+                                                  std::to_string(clouds.size()) + " poses are flagged (see " +
+                                                  json_path + ")");
   return exit_code::kOk;
 }
 
@@ -112,6 +147,9 @@ const Registration reg{{
       c.add_option("--coarse-cell", opts.coarse_cell_m, "Coarse ICP correspondence distance, m")
           ->capture_default_str();
       c.add_option("--voxel", opts.source_voxel_m, "Source downsampling for ICP, m")->capture_default_str();
+      c.add_option("--window", opts.window, "Register each cloud against this many earlier clouds")
+          ->capture_default_str()->check(CLI::Range(1, 20));
+      c.add_flag("--no-loop-closure", opts.no_loop_closure, "Do not look for loop closures");
     },
     run,
 }};

@@ -28,6 +28,7 @@ struct Options {
   bool no_mixed_filter = false;
   double mixed_gap_m = 0.05;
   bool no_images = false;
+  std::string frame = "arm";
 } opts;
 
 std::string sweep_name(int id) {
@@ -103,6 +104,8 @@ void write_summary(const std::string& path, const ws::SweepSet& set, const ws::L
 int run(const GlobalOptions& g) {
   if (opts.format != "pcd" && opts.format != "ply")
     throw CommandError(exit_code::kUsage, "--format " + opts.format + ": expected pcd or ply");
+  if (opts.frame != "arm" && opts.frame != "base")
+    throw CommandError(exit_code::kUsage, "--frame " + opts.frame + ": expected arm or base");
 
   ws::SweepOptions so;
   if (!opts.rig.empty()) {
@@ -147,7 +150,9 @@ int run(const GlobalOptions& g) {
     const ws::Sweep& s = set->sweeps[i];
     const std::string file = sweep_name(s.id) + "." + opts.format;
     const std::string path = (std::filesystem::path(opts.out) / file).string();
-    auto w = opts.format == "pcd" ? ws::write_pcd(path, s.cloud) : ws::write_ply(path, s.cloud);
+    const ws::Cloud base_cloud = opts.frame == "base" ? ws::in_base_frame(s, s.cloud) : ws::Cloud{};
+    const ws::Cloud& out = opts.frame == "base" ? base_cloud : s.cloud;
+    auto w = opts.format == "pcd" ? ws::write_pcd(path, out) : ws::write_ply(path, out);
     if (!w) throw CommandError(exit_code::kFailure, w.error().message);
     if (s.image && s.image->is_jpeg() && !opts.no_images) {
       const std::string jpg = (std::filesystem::path(opts.out) / (sweep_name(s.id) + ".jpg")).string();
@@ -191,6 +196,9 @@ const Registration reg{{
           ->required();
       c.add_option("--rig", opts.rig, "rig TOML ([rig] table or parse_rig keys) overriding the log's LASERCAM_RIG");
       c.add_option("--format", opts.format, "pcd (binary) or ply (binary)")->capture_default_str();
+      c.add_option("--frame", opts.frame,
+                   "arm (at the reference tilt) or base (the robot's frame, what map registers)")
+          ->capture_default_str();
       c.add_flag("--no-tilt-interpolation", opts.no_tilt_interpolation,
                  "every beam of a scan at the tilt of the scan's mid time (for comparison)");
       c.add_flag("--no-mixed-filter", opts.no_mixed_filter, "keep mixed pixels at depth edges");

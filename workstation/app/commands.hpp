@@ -26,6 +26,7 @@ inline constexpr int kUsage = 2;          // bad command line
 inline constexpr int kBadInput = 3;       // an input file is missing, unreadable or malformed
 inline constexpr int kPartial = 4;        // input damaged: what was valid was processed
 inline constexpr int kCalibration = 5;    // calibration impossible: too few or degenerate targets
+inline constexpr int kUncertain = 6;      // map written, but some poses are flagged (map.json)
 }  // namespace exit_code
 
 struct GlobalOptions {

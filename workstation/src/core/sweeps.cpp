@@ -526,4 +526,10 @@ Result<SweepSet> assemble_sweeps(const Log& log, const SweepOptions& opt) {
   return set;
 }
 
+Cloud in_base_frame(const Sweep& sweep, Cloud cloud) {
+  const Eigen::Matrix4f T = sweep.rig.T_base_arm(sweep.reference_tilt_rad).matrix().cast<float>();
+  for (auto& q : cloud.xyz) q = (T * q.homogeneous()).head<3>();
+  return cloud;
+}
+
 }  // namespace lasercam::ws

@@ -27,50 +27,51 @@ std::optional<RegistrationMethod> parse_method(const std::string& s) {
 
 namespace {
 
-// A cloud with what registration derives from it, computed once and on demand (a sweep is
-// the source of one pair and the target of the next).
-class Prepared {
- public:
-  Prepared(const Cloud& c, const RegistrationOptions& o) : cloud_(c), opt_(o) {}
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
-  const Cloud& cloud() const { return cloud_; }
-  const PlaneExtraction& planes() {
-    if (!planes_) planes_ = std::make_unique<PlaneExtraction>(extract_planes(cloud_, opt_.planes));
-    return *planes_;
-  }
-  const std::vector<Eigen::Vector3f>& normals() {
-    if (planes_) return planes_->normals;
-    if (normals_.empty()) normals_ = estimate_normals(cloud_, opt_.planes);
-    return normals_;
-  }
-  const IcpTarget& fine() {
-    if (!fine_) fine_ = std::make_unique<IcpTarget>(cloud_, normals(), opt_.icp.cell_m, opt_.icp.target_spacing_m);
-    return *fine_;
-  }
-  const IcpTarget& coarse() {
-    if (!coarse_) coarse_ = std::make_unique<IcpTarget>(cloud_, normals(), opt_.coarse_cell_m);
-    return *coarse_;
-  }
-  const IcpTarget& exact() {
-    if (!exact_)
-      exact_ = std::make_unique<IcpTarget>(cloud_, std::vector<Eigen::Vector3f>{},
-                                           opt_.inlier_distance_m, 0.0);
-    return *exact_;
-  }
+}  // namespace
 
- private:
-  const Cloud& cloud_;
-  const RegistrationOptions& opt_;
-  std::unique_ptr<PlaneExtraction> planes_;
-  std::vector<Eigen::Vector3f> normals_;
-  std::unique_ptr<IcpTarget> fine_, coarse_, exact_;
+struct PreparedCloud::Derived {
+  std::unique_ptr<PlaneExtraction> planes;
+  std::vector<Eigen::Vector3f> normals;
+  std::unique_ptr<IcpTarget> fine, coarse, exact;
 };
 
-// Share of an even sample of source points with a target point within gate_m under T.
-double sample_overlap(const Cloud& source, const IcpTarget& target, const Eigen::Isometry3d& T,
-                      double gate_m, std::size_t samples) {
+PreparedCloud::PreparedCloud(const Cloud& cloud, const RegistrationOptions& opt)
+    : cloud_(cloud), opt_(opt), d_(std::make_unique<Derived>()) {}
+PreparedCloud::~PreparedCloud() = default;
+PreparedCloud::PreparedCloud(PreparedCloud&&) noexcept = default;
+
+const PlaneExtraction& PreparedCloud::planes() {
+  if (!d_->planes) d_->planes = std::make_unique<PlaneExtraction>(extract_planes(cloud_, opt_.planes));
+  return *d_->planes;
+}
+const std::vector<Eigen::Vector3f>& PreparedCloud::normals() {
+  if (d_->planes) return d_->planes->normals;
+  if (d_->normals.empty()) d_->normals = estimate_normals(cloud_, opt_.planes);
+  return d_->normals;
+}
+const IcpTarget& PreparedCloud::fine() {
+  if (!d_->fine)
+    d_->fine = std::make_unique<IcpTarget>(cloud_, normals(), opt_.icp.cell_m, opt_.icp.target_spacing_m);
+  return *d_->fine;
+}
+const IcpTarget& PreparedCloud::coarse() {
+  if (!d_->coarse) d_->coarse = std::make_unique<IcpTarget>(cloud_, normals(), opt_.coarse_cell_m);
+  return *d_->coarse;
+}
+const IcpTarget& PreparedCloud::exact() {
+  if (!d_->exact)
+    d_->exact = std::make_unique<IcpTarget>(cloud_, std::vector<Eigen::Vector3f>{}, opt_.inlier_distance_m, 0.0);
+  return *d_->exact;
+}
+
+double point_score(const Cloud& source, const IcpTarget& target, const Eigen::Isometry3d& T,
+                   double gate_m, std::size_t samples) {
   if (source.empty()) return 0.0;
-  const std::size_t step = std::max<std::size_t>(1, source.size() / samples);
+  const std::size_t step = std::max<std::size_t>(1, source.size() / std::max<std::size_t>(1, samples));
   const Eigen::Matrix3f R = T.linear().cast<float>();
   const Eigen::Vector3f t = T.translation().cast<float>();
   std::size_t hit = 0, n = 0;
@@ -79,11 +80,33 @@ double sample_overlap(const Cloud& source, const IcpTarget& target, const Eigen:
   return static_cast<double>(hit) / static_cast<double>(n);
 }
 
-double since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+Matrix6d alignment_information(const Cloud& source, const IcpTarget& target, const Eigen::Isometry3d& T,
+                               double gate_m, double sigma_m, std::size_t max_points, std::size_t* used) {
+  Matrix6d H = Matrix6d::Zero();
+  std::size_t n = 0;
+  if (!source.empty()) {
+    const std::size_t step = std::max<std::size_t>(1, source.size() / std::max<std::size_t>(1, max_points));
+    const Eigen::Matrix3f R = T.linear().cast<float>();
+    const Eigen::Vector3f t = T.translation().cast<float>();
+    for (std::size_t i = 0; i < source.size(); i += step) {
+      const Eigen::Vector3f q = R * source.xyz[i] + t;
+      const int j = target.nearest(q, static_cast<float>(gate_m));
+      if (j < 0) continue;
+      const Eigen::Vector3d nrm = target.normal(j).cast<double>();
+      if (nrm.squaredNorm() < 0.5) continue;
+      // r = n . (q - p_j); under q' = q + dw x q + dt: dr/dt = n, dr/dw = q x n.
+      Eigen::Matrix<double, 6, 1> J;
+      J.head<3>() = nrm;
+      J.tail<3>() = q.cast<double>().cross(nrm);
+      H.noalias() += J * J.transpose();
+      ++n;
+    }
+  }
+  if (used) *used = n;
+  return H / (sigma_m * sigma_m);
 }
 
-RegistrationResult register_prepared(Prepared& src, Prepared& tgt,
+RegistrationResult register_prepared(PreparedCloud& src, PreparedCloud& tgt,
                                      const std::optional<Eigen::Isometry3d>& prior,
                                      const RegistrationOptions& opt) {
   RegistrationResult r;
@@ -104,7 +127,7 @@ RegistrationResult register_prepared(Prepared& src, Prepared& tgt,
     std::size_t best = 0;
     double best_overlap = -1.0;
     for (std::size_t k = 0; k < starts.size(); ++k) {
-      const double ov = sample_overlap(src.cloud(), tgt.fine(), starts[k], 0.1, 1500);
+      const double ov = point_score(src.cloud(), tgt.fine(), starts[k], 0.1, 1500);
       if (ov > best_overlap + 1e-9) {
         best_overlap = ov;
         best = k;
@@ -151,6 +174,8 @@ RegistrationResult register_prepared(Prepared& src, Prepared& tgt,
   return r;
 }
 
+namespace {
+
 void put(std::ostringstream& o, const char* key, double v, bool comma = true) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.9g", std::isfinite(v) ? v : 0.0);
@@ -178,7 +203,7 @@ std::string escape(const std::string& s) {
 RegistrationResult register_pair(const Cloud& source, const Cloud& target,
                                  const std::optional<Eigen::Isometry3d>& prior,
                                  const RegistrationOptions& opt) {
-  Prepared s(source, opt), t(target, opt);
+  PreparedCloud s(source, opt), t(target, opt);
   return register_prepared(s, t, prior, opt);
 }
 
@@ -186,10 +211,10 @@ SequenceResult register_sequence(const std::vector<Cloud>& clouds, const Registr
   SequenceResult out;
   if (clouds.empty()) return out;
   out.T_first_k.push_back(Eigen::Isometry3d::Identity());
-  std::unique_ptr<Prepared> prev = std::make_unique<Prepared>(clouds[0], opt);
+  std::unique_ptr<PreparedCloud> prev = std::make_unique<PreparedCloud>(clouds[0], opt);
   std::optional<Eigen::Isometry3d> prior;  // the previous motion (none for the first pair)
   for (std::size_t k = 1; k < clouds.size(); ++k) {
-    auto cur = std::make_unique<Prepared>(clouds[k], opt);
+    auto cur = std::make_unique<PreparedCloud>(clouds[k], opt);
     RegistrationResult r = register_prepared(*cur, *prev, prior, opt);
     out.T_first_k.push_back(out.T_first_k.back() * r.T_target_source);
     prior = r.converged ? std::optional<Eigen::Isometry3d>(r.T_target_source) : std::nullopt;

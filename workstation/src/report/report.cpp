@@ -281,6 +281,105 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
     }
   }
 
+  // The pose graph over the map (graph.tsv): sequential and window edges grey, loop
+  // closures green, rejected edges magenta, flagged poses orange.
+  if (in.map_dir && fs::exists(fs::path(*in.map_dir) / "graph.tsv")) {
+    struct GPose {
+      Eigen::Vector3d p;
+      bool placed, flagged;
+    };
+    std::vector<GPose> poses;
+    struct GEdge {
+      std::string kind;
+      bool in_graph, rejected;
+      int from, to;
+    };
+    std::vector<GEdge> edges;
+    std::istringstream gs(read_text(fs::path(*in.map_dir) / "graph.tsv"));
+    std::string line;
+    while (std::getline(gs, line)) {
+      std::istringstream ls(line);
+      std::string tag;
+      ls >> tag;
+      if (tag == "pose") {
+        std::size_t idx = 0;
+        int sweep = 0, placed = 0, flagged = 0;
+        double x = 0, y = 0, z = 0;
+        ls >> idx >> sweep >> x >> y >> z >> placed >> flagged;
+        std::string reasons;
+        std::getline(ls, reasons);
+        if (!ls && !ls.eof()) continue;
+        if (poses.size() <= idx) poses.resize(idx + 1, GPose{Eigen::Vector3d::Zero(), false, false});
+        poses[idx] = {Eigen::Vector3d(x, y, z), placed != 0, flagged != 0};
+        if (flagged || !placed) {
+          const auto b = reasons.find_first_not_of(" \t");
+          f.flagged_poses.push_back("sweep " + std::to_string(sweep) + ": " +
+                                    (b == std::string::npos ? std::string("flagged") : reasons.substr(b)));
+        }
+      } else if (tag == "edge") {
+        GEdge e;
+        std::string verdict;
+        int ig = 0, rj = 0;
+        ls >> e.kind >> verdict >> ig >> rj >> e.from >> e.to;
+        if (!ls) continue;
+        e.in_graph = ig != 0;
+        e.rejected = rj != 0;
+        edges.push_back(e);
+      }
+    }
+    f.graph_poses = poses.size();
+    f.graph_flagged = f.flagged_poses.size();
+    f.graph_loops = static_cast<std::size_t>(std::count_if(edges.begin(), edges.end(), [](const GEdge& e) {
+      return e.kind == "loop" && e.in_graph && !e.rejected;
+    }));
+    f.graph_rejected = static_cast<std::size_t>(std::count_if(edges.begin(), edges.end(), [](const GEdge& e) {
+      return e.rejected && e.kind != "odometry";
+    }));
+    auto cloud = read_cloud((fs::path(*in.map_dir) / "map.pcd").string());
+    if (cloud && !poses.empty()) {
+      RenderOptions o;
+      o.width = in.render_width;
+      o.height = in.render_height;
+      o.colour = ColourMode::kHeight;
+      RenderStats st;
+      RgbImage img = render_cloud(*cloud, o, &st);
+      const auto px = [&](int i) {
+        const Eigen::Vector3d& p = poses[static_cast<std::size_t>(i)].p;
+        return top_view_pixel(st, img, static_cast<float>(p.x()), static_cast<float>(p.y()));
+      };
+      const auto valid = [&](int i) { return i >= 0 && static_cast<std::size_t>(i) < poses.size() && poses[static_cast<std::size_t>(i)].placed; };
+      // Rejected first (underneath), then the graph's edges, loop closures on top.
+      for (int pass = 0; pass < 3; ++pass) {
+        for (const auto& e : edges) {
+          if (!valid(e.from) || !valid(e.to) || e.kind == "odometry") continue;
+          const bool loop = e.kind == "loop" || e.kind == "injected";
+          if (pass == 0 && e.rejected && loop) draw_line(img, px(e.from), px(e.to), Rgb{220, 0, 220}, 2);
+          if (pass == 0 && e.rejected && !loop) draw_line(img, px(e.from), px(e.to), Rgb{220, 0, 220}, 1);
+          if (pass == 1 && e.in_graph && !loop) draw_line(img, px(e.from), px(e.to), Rgb{60, 60, 60}, e.kind == "sequential" ? 3 : 1);
+          if (pass == 2 && e.in_graph && loop) draw_line(img, px(e.from), px(e.to), Rgb{0, 170, 60}, 3);
+        }
+      }
+      for (std::size_t i = 0; i < poses.size(); ++i) {
+        if (!poses[i].placed) continue;
+        draw_disc(img, px(static_cast<int>(i)), poses[i].flagged ? 7.0f : 4.0f,
+                  poses[i].flagged ? Rgb{255, 140, 0} : Rgb{30, 30, 30});
+      }
+      const std::string rel = "img/graph.png";
+      if (auto w = write_png(img, (fs::path(in.out_dir) / rel).string()); w) {
+        f.images.push_back(rel);
+        traj_html += figure(rel, "The pose graph over the map: edges in the graph grey (sequential thick, window thin), "
+                                 "loop closures green, rejected edges magenta, flagged poses orange");
+      }
+    } else if (!cloud) {
+      f.notes.push_back(cloud.error().message);
+    }
+    if (!f.flagged_poses.empty()) {
+      traj_html += "<p class=\"note\">Flagged poses (their place in the map is uncertain):</p><ul>\n";
+      for (const auto& fp : f.flagged_poses) traj_html += "<li class=\"note\">" + html_escape(fp) + "</li>\n";
+      traj_html += "</ul>\n";
+    }
+  }
+
   // Logs.
   for (const auto& path : in.logs) {
     LogReadOptions o;
@@ -324,6 +423,13 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
   if (f.map_points) {
     rows.push_back({"points in the map", std::to_string(*f.map_points), ""});
     rows.push_back({"coloured points", std::to_string(*f.map_coloured_points), ""});
+  }
+  if (f.graph_poses) {
+    rows.push_back({"poses in the graph", std::to_string(*f.graph_poses),
+                    std::to_string(*f.graph_loops) + " loop closures, " + std::to_string(*f.graph_rejected) +
+                        " edges rejected"});
+    rows.push_back({"flagged poses", std::to_string(*f.graph_flagged),
+                    *f.graph_flagged ? "see the trajectory section: these poses may be wrong" : "every pose verified"});
   }
   if (f.ate_rmse_m) {
     rows.push_back({"trajectory ATE (RMSE)", fmt(100.0 * *f.ate_rmse_m, 2) + " cm",
@@ -386,6 +492,11 @@ std::string summary_text(const ReportFigures& f, const ReportInputs& in) {
   if (f.map_points) {
     s << "  points in the map:      " << *f.map_points << " (" << *f.map_coloured_points
       << " coloured)\n";
+  }
+  if (f.graph_poses) {
+    s << "  pose graph:             " << *f.graph_poses << " poses, " << *f.graph_loops << " loop closures, "
+      << *f.graph_rejected << " edges rejected, " << *f.graph_flagged << " poses flagged\n";
+    for (const auto& p : f.flagged_poses) s << "  FLAGGED " << p << "\n";
   }
   s << "  report:                 " << (fs::path(in.out_dir) / "report.html").string() << "\n";
   for (const auto& n : f.notes) s << "  note: " << n << "\n";

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -172,6 +173,53 @@ class IcpTarget {
 // point; build the target with spacing 0 and cell >= inlier_distance_m).
 void measure_alignment(const Cloud& source, const IcpTarget& target, const Eigen::Isometry3d& T,
                        double inlier_distance_m, RegistrationResult& out);
+
+// A cloud with what registration derives from it (patches, normals, the ICP targets),
+// computed once and on demand: a sweep is the source of some pairs and the target of others.
+// Holds a reference to the cloud, which must outlive it.
+class PreparedCloud {
+ public:
+  PreparedCloud(const Cloud& cloud, const RegistrationOptions& opt);
+  ~PreparedCloud();
+  PreparedCloud(PreparedCloud&&) noexcept;
+  PreparedCloud& operator=(PreparedCloud&&) = delete;
+  PreparedCloud(const PreparedCloud&) = delete;
+  PreparedCloud& operator=(const PreparedCloud&) = delete;
+
+  [[nodiscard]] const Cloud& cloud() const { return cloud_; }
+  [[nodiscard]] const RegistrationOptions& options() const { return opt_; }
+  const PlaneExtraction& planes();
+  const std::vector<Eigen::Vector3f>& normals();
+  const IcpTarget& fine();    // cell opt.icp.cell_m, thinned
+  const IcpTarget& coarse();  // cell opt.coarse_cell_m
+  const IcpTarget& exact();   // every point, cell opt.inlier_distance_m (distances only)
+
+ private:
+  struct Derived;
+  const Cloud& cloud_;
+  RegistrationOptions opt_;
+  std::unique_ptr<Derived> d_;
+};
+
+// The whole pair on prepared clouds (register_pair without the preparation).
+[[nodiscard]] RegistrationResult register_prepared(PreparedCloud& source, PreparedCloud& target,
+                                                   const std::optional<Eigen::Isometry3d>& prior,
+                                                   const RegistrationOptions& opt);
+
+// Share of an even sample of (at most `samples`) source points with a target point within
+// gate_m under T: the points' vote for a hypothesis.
+[[nodiscard]] double point_score(const Cloud& source, const IcpTarget& target,
+                                 const Eigen::Isometry3d& T, double gate_m, std::size_t samples);
+
+// Information matrix of the point-to-plane alignment of source onto target at T, over an
+// even sample of at most max_points source points with a target point (and normal) within
+// gate_m, each residual weighted 1 / sigma_m^2. Tangent order [dt, dw] of the left
+// perturbation in the target frame (T' = exp([dt, dw]) T). `used` gets the points used.
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+[[nodiscard]] Matrix6d alignment_information(const Cloud& source, const IcpTarget& target,
+                                             const Eigen::Isometry3d& T, double gate_m,
+                                             double sigma_m, std::size_t max_points,
+                                             std::size_t* used = nullptr);
 
 // The whole pair: planes, ICP, or planes then ICP, with the options' method.
 [[nodiscard]] RegistrationResult register_pair(const Cloud& source, const Cloud& target,

@@ -37,6 +37,9 @@ struct ReportFigures {
       rpe_rot_rmse_deg;
   // Map.
   std::optional<std::size_t> map_points, map_coloured_points;
+  // The map's pose graph (graph.tsv): poses, flagged poses, edges by kind, rejected edges.
+  std::optional<std::size_t> graph_poses, graph_flagged, graph_loops, graph_rejected;
+  std::vector<std::string> flagged_poses;  // "sweep N: reason"
   // Logs: (path, messages).
   std::vector<std::pair<std::string, std::uint64_t>> log_messages;
   std::vector<std::string> images;  // written, relative to out_dir

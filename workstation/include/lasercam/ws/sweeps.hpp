@@ -153,4 +153,8 @@ Result<Sweep> assemble_sweep(int id, const std::vector<const lasercam::laser_sca
 // tilt readings during it) is skipped and named in SweepSet::problems.
 Result<SweepSet> assemble_sweeps(const Log& log, const SweepOptions& options = {});
 
+// A cloud of the sweep (its own, or one derived from it, e.g. coloured) moved from the arm
+// frame at the sweep's reference tilt into the robot's base frame: T_base_arm(tilt).
+[[nodiscard]] Cloud in_base_frame(const Sweep& sweep, Cloud cloud_arm);
+
 }  // namespace lasercam::ws

@@ -1,0 +1,723 @@
+// The map graph (ws/mapping.hpp): pairwise constraints with verdicts, a window of earlier
+// sweeps, loop closures from place recognition, odometry, and the robust pose graph.
+//
+// Steps, in order (numbered as in docs/registration.md, "Maps: the graph"):
+//   1. each sweep k against k-1 (the prior: odometry, else the previous step), then against
+//      up to `window` earlier sweeps (the prior: the estimate so far); each result gets its
+//      evidence (hypotheses in distinct basins scored by the points, ambiguity, information,
+//      overlap) and a verdict;
+//   2. the chained estimate, taking the best-supported edge for each sweep;
+//   3. loop-closure candidates (descriptor matches and sweeps near in the estimate, outside
+//      the window), each verified like a pair and gated against the estimate;
+//   4. the pose graph (Ceres, Cauchy loss), edges that disagree rejected and the graph
+//      solved again, pose covariances;
+//   5. the status of every pose (placed, flagged and why).
+#include "lasercam/ws/mapping.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <memory>
+#include <numeric>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+
+namespace lasercam::ws {
+
+const char* edge_kind_name(EdgeKind k) {
+  switch (k) {
+    case EdgeKind::kSequential: return "sequential";
+    case EdgeKind::kWindow: return "window";
+    case EdgeKind::kLoop: return "loop";
+    case EdgeKind::kOdometry: return "odometry";
+    case EdgeKind::kInjected: return "injected";
+  }
+  return "?";
+}
+
+const char* verdict_name(Verdict v) {
+  switch (v) {
+    case Verdict::kOk: return "ok";
+    case Verdict::kResolved: return "resolved";
+    case Verdict::kFlagged: return "flagged";
+  }
+  return "?";
+}
+
+bool MapGraph::pair_flagged(std::size_t k) const {
+  if (k == 0 || k >= poses.size()) return false;
+  return !poses[k].placed || !poses[k - 1].placed || poses[k].flagged || poses[k - 1].flagged;
+}
+
+std::size_t MapGraph::flagged_poses() const {
+  return static_cast<std::size_t>(std::count_if(poses.begin(), poses.end(),
+                                                [](const PoseStatus& p) { return p.flagged || !p.placed; }));
+}
+
+std::size_t MapGraph::placed_poses() const {
+  return static_cast<std::size_t>(std::count_if(poses.begin(), poses.end(), [](const PoseStatus& p) { return p.placed; }));
+}
+
+std::size_t MapGraph::count(EdgeKind kind, bool in_graph_only) const {
+  return static_cast<std::size_t>(std::count_if(edges.begin(), edges.end(), [&](const GraphEdge& e) {
+    return e.kind == kind && (!in_graph_only || (e.in_graph && !e.rejected));
+  }));
+}
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+// The place descriptor's band of heights above the floor: above kerbs, thresholds and
+// clutter on the floor, below the ceilings of ordinary rooms.
+constexpr float kBandLowM = 0.4f;
+constexpr float kBandHighM = 1.9f;
+
+struct Prior {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  Matrix6d covariance = Matrix6d::Identity();
+  std::string source;  // "odometry", "motion", "estimate"
+};
+
+Matrix6d motion_covariance(const MappingOptions& opt, double steps = 1.0) {
+  Vector6d d;
+  const double sm = opt.motion_sigma_m * std::sqrt(steps), sr = opt.motion_sigma_deg * kDeg * std::sqrt(steps);
+  d << sm * sm, sm * sm, sm * sm, sr * sr, sr * sr, sr * sr;
+  return d.asDiagonal();
+}
+
+bool same_basin(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B, const MappingOptions& opt) {
+  const Eigen::Isometry3d D = A.inverse() * B;
+  return D.translation().norm() < opt.alias_distance_m &&
+         Eigen::AngleAxisd(D.linear()).angle() < opt.alias_angle_deg * kDeg;
+}
+
+double mahalanobis(const Eigen::Isometry3d& T, const Prior& p) {
+  const Vector6d e = edge_error(Eigen::Isometry3d::Identity(), T, p.T);
+  const Matrix6d C = 0.5 * (p.covariance + p.covariance.transpose());
+  return std::sqrt(std::max(0.0, e.dot(C.ldlt().solve(e))));
+}
+
+// Relative odometry between two readings: the measurement and its covariance (left
+// perturbation in a's base frame), from the growth of the readings' covariances.
+Prior odometry_between(const OdometryPose& a, const OdometryPose& b, const MappingOptions& opt) {
+  Prior p;
+  p.source = "odometry";
+  p.T = a.T_odom_base.inverse() * b.T_odom_base;
+  Matrix6d C = b.covariance - a.covariance;
+  // Into a's frame (rotation of both blocks), then the nearest positive definite matrix.
+  Matrix6d Ad = Matrix6d::Zero();
+  const Eigen::Matrix3d Rt = a.T_odom_base.linear().transpose();
+  Ad.block<3, 3>(0, 0) = Rt;
+  Ad.block<3, 3>(3, 3) = Rt;
+  C = Ad * C * Ad.transpose();
+  Eigen::SelfAdjointEigenSolver<Matrix6d> es(0.5 * (C + C.transpose()));
+  Vector6d ev = es.eigenvalues();
+  const double floor_t = 1e-3 * 1e-3, floor_r = std::pow(0.05 * kDeg, 2);
+  for (int i = 0; i < 6; ++i) ev[i] = std::max(ev[i], std::min(floor_t, floor_r));
+  p.covariance = es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
+  for (int i = 0; i < 3; ++i) p.covariance(i, i) += floor_t;
+  for (int i = 3; i < 6; ++i) p.covariance(i, i) += floor_r;
+  (void)opt;
+  return p;
+}
+
+// Step 1 for one pair: register, gather the hypotheses' evidence, give the verdict.
+GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to, EdgeKind kind,
+                        const std::optional<Prior>& prior, const MappingOptions& opt) {
+  GraphEdge e;
+  e.from = from;
+  e.to = to;
+  e.kind = kind;
+  const RegistrationOptions& ro = opt.registration;
+  RegistrationResult r = register_prepared(src, tgt, prior ? std::optional<Eigen::Isometry3d>(prior->T) : std::nullopt, ro);
+
+  // 1a. Starts: the result, the planes' runners-up, the prior and, when the planes took the
+  // prior without a search, a search from nothing (an alias is only seen by a search).
+  std::vector<Eigen::Isometry3d> starts{r.T_target_source};
+  for (const auto& a : r.alternatives) starts.push_back(a);
+  if (prior) starts.push_back(prior->T);
+  if (ro.method != RegistrationMethod::kIcp && (r.used_prior || r.alternatives.empty())) {
+    PlaneMatchOptions mo = ro.match;
+    const RegistrationResult free = register_planes(src.planes().patches, tgt.planes().patches, std::nullopt, mo);
+    if (free.converged) starts.push_back(free.T_target_source);
+    for (const auto& a : free.alternatives) starts.push_back(a);
+  }
+
+  // 1b. Each start refined (coarse then fine, briefly) into a basin, scored by the points.
+  struct Basin {
+    Eigen::Isometry3d T;
+    double score;
+  };
+  std::vector<Basin> basins;
+  const auto score = [&](const Eigen::Isometry3d& T) {
+    return point_score(src.cloud(), tgt.fine(), T, opt.score_gate_m, opt.score_samples);
+  };
+  basins.push_back({r.T_target_source, score(r.T_target_source)});
+  IcpOptions coarse = ro.icp, quick = ro.icp;
+  coarse.max_iterations = 10;
+  coarse.max_source_points = 1500;
+  coarse.source_voxel_m = std::max(ro.icp.source_voxel_m, ro.coarse_cell_m / 5.0);
+  coarse.min_correspondence_m = std::max(ro.icp.cell_m, ro.icp.min_correspondence_m);
+  quick.max_iterations = 12;
+  quick.max_source_points = 2500;
+  for (std::size_t i = 1; i < starts.size(); ++i) {
+    bool known = false;
+    for (const auto& b : basins) known = known || same_basin(starts[i], b.T, opt);
+    if (known) continue;
+    Eigen::Isometry3d T = starts[i];
+    const RegistrationResult c = refine_icp(src.cloud(), tgt.coarse(), T, coarse);
+    if (c.icp_inliers >= 12) T = c.T_target_source;
+    const RegistrationResult f = refine_icp(src.cloud(), tgt.fine(), T, quick);
+    if (f.icp_inliers >= 12) T = f.T_target_source;
+    bool merged = false;
+    for (auto& b : basins) {
+      if (!same_basin(T, b.T, opt)) continue;
+      merged = true;
+      break;
+    }
+    if (!merged) basins.push_back({T, score(T)});
+  }
+  e.evidence.hypotheses = basins.size();
+
+  // 1c. The points' choice; the full refinement from it when it is not the registration's.
+  const auto refine_from = [&](const Eigen::Isometry3d& T0) {
+    IcpOptions io = ro.icp;
+    const RegistrationResult c = refine_icp(src.cloud(), tgt.coarse(), T0, coarse);
+    const Eigen::Isometry3d T1 = c.icp_inliers >= 12 ? c.T_target_source : T0;
+    RegistrationResult f = refine_icp(src.cloud(), tgt.fine(), T1, io);
+    RegistrationResult out = r;
+    out.T_target_source = f.T_target_source;
+    out.iterations = c.iterations + f.iterations;
+    out.icp_source_points = f.icp_source_points;
+    out.icp_inliers = f.icp_inliers;
+    out.icp_rmse_m = f.icp_rmse_m;
+    out.converged = f.converged;
+    out.verified_by_points = true;
+    out.message += "; the points chose another hypothesis";
+    return out;
+  };
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < basins.size(); ++i)
+    if (basins[i].score > basins[best].score + 1e-9) best = i;
+  const double best_score = basins[best].score;
+
+  // 1d. Ambiguity: the best basin far from the best; with a prior, the prior ranks the
+  // basins that score nearly as well, and resolves them when it tells them apart.
+  std::vector<std::size_t> near_best;
+  for (std::size_t i = 0; i < basins.size(); ++i)
+    if (basins[i].score >= opt.ambiguity_ratio * best_score && best_score > 0.0) near_best.push_back(i);
+  std::size_t chosen = best;
+  bool resolved = false;
+  if (near_best.size() > 1 && prior) {
+    std::vector<double> d(basins.size(), std::numeric_limits<double>::infinity());
+    for (std::size_t i : near_best) d[i] = mahalanobis(basins[i].T, *prior);
+    chosen = *std::min_element(near_best.begin(), near_best.end(), [&](std::size_t a, std::size_t b) { return d[a] < d[b]; });
+    double other = std::numeric_limits<double>::infinity();
+    for (std::size_t i : near_best)
+      if (i != chosen) other = std::min(other, d[i]);
+    e.evidence.prior_sigmas = d[chosen];
+    e.evidence.alias_prior_sigmas = other;
+    e.evidence.ranked_by = prior->source;
+    // The estimate is not independent of the chain that made it: it ranks, never resolves.
+    resolved = prior->source != "estimate" && d[chosen] <= opt.resolve_sigmas &&
+               other >= d[chosen] + opt.resolve_sigmas;
+  } else if (prior) {
+    e.evidence.prior_sigmas = mahalanobis(basins[chosen].T, *prior);
+    e.evidence.ranked_by = prior->source;
+  }
+  if (chosen != 0) {
+    r = refine_from(basins[chosen].T);
+    basins[chosen] = {r.T_target_source, score(r.T_target_source)};
+  }
+  e.evidence.score = basins[chosen].score;
+  std::size_t alias = basins.size();
+  for (std::size_t i = 0; i < basins.size(); ++i) {
+    if (i == chosen || same_basin(basins[i].T, basins[chosen].T, opt)) continue;
+    if (alias == basins.size() || basins[i].score > basins[alias].score) alias = i;
+  }
+  if (alias < basins.size()) {
+    e.evidence.alias_score = basins[alias].score;
+    e.evidence.T_alias = basins[alias].T;
+    e.evidence.ambiguity = e.evidence.score > 0 ? basins[alias].score / e.evidence.score : 1.0;
+  }
+  if (!ro.measure) measure_alignment(src.cloud(), tgt.exact(), r.T_target_source, ro.inlier_distance_m, r);
+  else if (chosen != 0) measure_alignment(src.cloud(), tgt.exact(), r.T_target_source, ro.inlier_distance_m, r);
+  e.evidence.overlap = r.overlap;
+  e.evidence.inlier_rmse_m = r.inlier_rmse_m;
+
+  // 1e. Information: the alignment's, the motion prior's where the geometry is silent, a
+  // floor for what the alignment cannot know (correlated residuals, the sweeps themselves).
+  const double sigma_pt = std::max(opt.point_sigma_floor_m, r.inlier_rmse_m);
+  const Matrix6d H = alignment_information(src.cloud(), tgt.fine(), r.T_target_source, ro.inlier_distance_m,
+                                           sigma_pt, opt.information_points, &e.evidence.information_points);
+  const Matrix6d prior_cov = (prior && prior->source == "odometry") ? prior->covariance : motion_covariance(opt);
+  const Matrix6d C_geom = (H + prior_cov.inverse()).inverse();
+  Matrix6d floor = Matrix6d::Zero();
+  floor.diagonal().head<3>().setConstant(opt.edge_sigma_floor_m * opt.edge_sigma_floor_m);
+  floor.diagonal().tail<3>().setConstant(std::pow(opt.edge_sigma_floor_deg * kDeg, 2));
+  const Matrix6d C = C_geom + floor;
+  e.information = C.inverse();
+  e.information = 0.5 * (e.information + e.information.transpose());
+  {
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> et(C.block<3, 3>(0, 0)), er(C.block<3, 3>(3, 3));
+    Eigen::SelfAdjointEigenSolver<Matrix6d> ea(C);
+    e.evidence.sigma = ea.eigenvalues().reverse().cwiseMax(0.0).cwiseSqrt();
+    e.evidence.weakest_direction = ea.eigenvectors().col(5);
+    const double worst_t = std::sqrt(std::max(0.0, et.eigenvalues()[2]));
+    const double worst_r = std::sqrt(std::max(0.0, er.eigenvalues()[2]));
+    if (worst_t > opt.degenerate_sigma_m || worst_r > opt.degenerate_sigma_deg * kDeg) e.flags.push_back("degenerate");
+  }
+
+  // 1f. The verdict.
+  const bool ambiguous = e.evidence.ambiguity >= opt.ambiguity_ratio;
+  if (ambiguous) e.flags.push_back("ambiguous");
+  if (r.overlap < opt.min_overlap) e.flags.push_back("low_overlap");
+  if (!r.converged) e.flags.push_back("not_converged");
+  e.T_from_to = r.T_target_source;
+  e.registration = std::move(r);
+  const bool only_ambiguous = e.flags.size() == 1 && ambiguous;
+  if (e.flags.empty()) e.verdict = Verdict::kOk;
+  else if (only_ambiguous && resolved) e.verdict = Verdict::kResolved;
+  else e.verdict = Verdict::kFlagged;
+  return e;
+}
+
+bool usable(const GraphEdge& e, const MappingOptions& opt) {
+  return e.registration.converged && e.evidence.overlap >= opt.min_overlap_to_use;
+}
+
+bool good(const GraphEdge& e) { return e.verdict != Verdict::kFlagged; }
+
+double path_length(const std::vector<Eigen::Isometry3d>& T, int a, int b) {
+  double s = 0.0;
+  for (int k = std::min(a, b) + 1; k <= std::max(a, b); ++k)
+    s += (T[static_cast<std::size_t>(k)].translation() - T[static_cast<std::size_t>(k - 1)].translation()).norm();
+  return s;
+}
+
+}  // namespace
+
+PlaceDescriptor place_descriptor(const Cloud& cloud, int rings, int sectors, double max_range_m) {
+  PlaceDescriptor d;
+  d.rings = rings;
+  d.sectors = sectors;
+  d.max_range_m = max_range_m;
+  d.cells.assign(static_cast<std::size_t>(rings * sectors), 0.0f);
+  d.ring_key.assign(static_cast<std::size_t>(rings), 0.0f);
+  if (cloud.empty()) return d;
+  // Heights above the lowest points (the floor under the robot): a low percentile, so a
+  // stray point below the floor does not lift everything. Indoors the highest point of a
+  // cell is mostly the ceiling, the same everywhere; what tells places apart is the vertical
+  // structure between floor and ceiling (walls, pillars, furniture): the cells count the
+  // points in a band of heights above the floor, saturating at 8.
+  std::vector<float> z;
+  z.reserve(cloud.size() / 16 + 1);
+  for (std::size_t i = 0; i < cloud.size(); i += 16) z.push_back(cloud.xyz[i].z());
+  std::nth_element(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(z.size() / 50), z.end());
+  const float z0 = z[z.size() / 50];
+  for (const auto& p : cloud.xyz) {
+    const double r = std::hypot(p.x(), p.y());
+    if (r >= max_range_m || r < 0.3) continue;
+    const float h = p.z() - z0;
+    if (h < kBandLowM || h > kBandHighM) continue;
+    const int ring = std::min(rings - 1, static_cast<int>(r / max_range_m * rings));
+    double a = std::atan2(p.y(), p.x()) + M_PI;
+    int sector = static_cast<int>(a / (2.0 * M_PI) * sectors);
+    sector = std::clamp(sector, 0, sectors - 1);
+    float& c = d.cells[static_cast<std::size_t>(ring * sectors + sector)];
+    c = std::min(1.0f, c + 0.125f);
+  }
+  for (int i = 0; i < rings; ++i) {
+    int filled = 0;
+    for (int j = 0; j < sectors; ++j) filled += d.cells[static_cast<std::size_t>(i * sectors + j)] > 0.0f;
+    d.ring_key[static_cast<std::size_t>(i)] = static_cast<float>(filled) / static_cast<float>(sectors);
+  }
+  return d;
+}
+
+double place_distance(const PlaceDescriptor& a, const PlaceDescriptor& b, double* yaw_rad) {
+  if (a.rings != b.rings || a.sectors != b.sectors) return 1.0;
+  const int R = a.rings, S = a.sectors;
+  double best = 1.0;
+  int best_shift = 0;
+  for (int s = 0; s < S; ++s) {
+    double sum = 0.0;
+    int n = 0;
+    for (int j = 0; j < S; ++j) {
+      const int jb = (j + s) % S;
+      double dot = 0, na = 0, nb = 0;
+      for (int i = 0; i < R; ++i) {
+        const double x = a.cells[static_cast<std::size_t>(i * S + j)], y = b.cells[static_cast<std::size_t>(i * S + jb)];
+        dot += x * y;
+        na += x * x;
+        nb += y * y;
+      }
+      if (na == 0.0 && nb == 0.0) continue;
+      ++n;
+      sum += (na == 0.0 || nb == 0.0) ? 1.0 : 1.0 - dot / std::sqrt(na * nb);
+    }
+    const double dist = n > 0 ? sum / n : 1.0;
+    if (dist < best) {
+      best = dist;
+      best_shift = s;
+    }
+  }
+  // b's sector j + s holds what a's sector j holds: b's frame is turned by -s sectors.
+  if (yaw_rad) *yaw_rad = -2.0 * M_PI * best_shift / S;
+  return best;
+}
+
+MapGraph build_map_graph(const std::vector<Cloud>& clouds,
+                         const std::vector<std::optional<OdometryPose>>& odometry,
+                         const MappingOptions& opt, MappingProgress progress, void* user) {
+  MapGraph g;
+  const std::size_t n = clouds.size();
+  g.T_map_base.assign(n, Eigen::Isometry3d::Identity());
+  g.poses.assign(n, PoseStatus{});
+  if (n == 0) {
+    g.problems.push_back("no sweeps");
+    return g;
+  }
+  const auto odo = [&](std::size_t k) -> const std::optional<OdometryPose>& {
+    static const std::optional<OdometryPose> none;
+    return k < odometry.size() ? odometry[k] : none;
+  };
+  g.odometry = std::any_of(odometry.begin(), odometry.end(), [](const auto& o) { return o.has_value(); });
+  std::vector<PreparedCloud> prepared;
+  prepared.reserve(n);
+  for (const auto& c : clouds) prepared.emplace_back(c, opt.registration);
+
+  // 1-2. Sequential and window edges; the chained estimate.
+  std::vector<Eigen::Isometry3d>& T = g.T_map_base;
+  std::vector<bool> placed(n, false);
+  placed[0] = true;
+  const std::size_t total_steps = n;
+  for (std::size_t k = 1; k < n; ++k) {
+    if (progress) progress(user, "register", k, total_steps);
+    const int ki = static_cast<int>(k);
+    std::optional<Prior> prior;
+    if (odo(k - 1) && odo(k)) {
+      prior = odometry_between(*odo(k - 1), *odo(k), opt);
+    } else if (k >= 2 && placed[k - 1] && placed[k - 2]) {
+      prior = Prior{T[k - 2].inverse() * T[k - 1], motion_covariance(opt), "motion"};
+    }
+    GraphEdge seq = placed[k - 1] ? register_edge(prepared[k], prepared[k - 1], ki - 1, ki, EdgeKind::kSequential, prior, opt)
+                                  : GraphEdge{};
+    const bool have_seq = placed[k - 1];
+    std::optional<Eigen::Isometry3d> T_k;
+    if (have_seq && usable(seq, opt)) T_k = T[k - 1] * seq.T_from_to;
+    else if (prior && placed[k - 1]) T_k = T[k - 1] * prior->T;
+
+    // Window edges, from the estimate so far.
+    std::vector<GraphEdge> window;
+    for (int j = ki - 2; j >= std::max(0, ki - opt.window); --j) {
+      const auto ju = static_cast<std::size_t>(j);
+      if (!placed[ju]) continue;
+      std::optional<Prior> wp;
+      if (T_k) wp = Prior{T[ju].inverse() * *T_k, motion_covariance(opt, static_cast<double>(k - ju)), "estimate"};
+      window.push_back(register_edge(prepared[k], prepared[ju], j, ki, EdgeKind::kWindow, wp, opt));
+    }
+    // Which edge places sweep k: a good sequential edge; else a good window edge (and the
+    // sequential one is registered again from what it says); else a usable flagged one;
+    // else the odometry; else the sweep is not placed.
+    const GraphEdge* good_window = nullptr;
+    for (const auto& w : window)
+      if (good(w) && usable(w, opt)) {
+        good_window = &w;
+        break;
+      }
+    if (have_seq && !good(seq) && good_window) {
+      const Eigen::Isometry3d T_w = T[static_cast<std::size_t>(good_window->from)] * good_window->T_from_to;
+      const Eigen::Isometry3d implied = T[k - 1].inverse() * T_w;
+      if (usable(seq, opt) && same_basin(seq.T_from_to, implied, opt)) {
+        if (seq.flags.size() == 1 && seq.flags[0] == "ambiguous") {
+          seq.verdict = Verdict::kResolved;
+          seq.evidence.ranked_by = "window";
+        }
+      } else {
+        GraphEdge again = register_edge(prepared[k], prepared[k - 1], ki - 1, ki, EdgeKind::kSequential,
+                                        Prior{implied, motion_covariance(opt), "estimate"}, opt);
+        if (usable(again, opt) && same_basin(again.T_from_to, implied, opt)) {
+          if (again.flags.size() == 1 && again.flags[0] == "ambiguous") {
+            again.verdict = Verdict::kResolved;
+            again.evidence.ranked_by = "window";
+          }
+          seq = std::move(again);
+        }
+      }
+      T_k = T_w;
+      if (good(seq) && usable(seq, opt)) T_k = T[k - 1] * seq.T_from_to;
+    }
+    if (have_seq && usable(seq, opt) && good(seq)) T_k = T[k - 1] * seq.T_from_to;
+    else if (good_window) T_k = T[static_cast<std::size_t>(good_window->from)] * good_window->T_from_to;
+    else if (have_seq && usable(seq, opt)) T_k = T[k - 1] * seq.T_from_to;
+    else {
+      const GraphEdge* any = nullptr;
+      for (const auto& w : window)
+        if (usable(w, opt)) {
+          any = &w;
+          break;
+        }
+      if (any) T_k = T[static_cast<std::size_t>(any->from)] * any->T_from_to;
+      else if (odo(k) && odo(k - 1) && placed[k - 1]) T_k = T[k - 1] * odometry_between(*odo(k - 1), *odo(k), opt).T;
+      else T_k.reset();
+    }
+    if (T_k) {
+      T[k] = *T_k;
+      placed[k] = true;
+    } else {
+      T[k] = T[k - 1];
+    }
+    if (have_seq) g.edges.push_back(std::move(seq));
+    for (auto& w : window) g.edges.push_back(std::move(w));
+    if (odo(k - 1) && odo(k)) {
+      GraphEdge oe;
+      oe.from = ki - 1;
+      oe.to = ki;
+      oe.kind = EdgeKind::kOdometry;
+      const Prior p = odometry_between(*odo(k - 1), *odo(k), opt);
+      oe.T_from_to = p.T;
+      oe.information = p.covariance.inverse();
+      oe.information = 0.5 * (oe.information + oe.information.transpose());
+      g.edges.push_back(std::move(oe));
+    }
+  }
+  g.T_map_chain = T;
+
+  // 3. Loop closures: descriptor matches and sweeps near in the estimate, outside the window.
+  if (opt.loop_closure && n > static_cast<std::size_t>(opt.window) + 1) {
+    std::vector<PlaceDescriptor> desc;
+    desc.reserve(n);
+    for (const auto& c : clouds) desc.push_back(place_descriptor(c));
+    for (std::size_t k = static_cast<std::size_t>(opt.window) + 1; k < n; ++k) {
+      if (progress) progress(user, "loops", k, n);
+      if (!placed[k]) continue;
+      struct Cand {
+        std::size_t i;
+        double desc;
+        double dist;
+      };
+      std::vector<Cand> cands;
+      for (std::size_t i = 0; i + static_cast<std::size_t>(opt.window) < k; ++i) {
+        if (!placed[i]) continue;
+        const double dd = place_distance(desc[i], desc[k]);
+        const double dist = (T[i].translation() - T[k].translation()).norm();
+        cands.push_back({i, dd, dist});
+      }
+      std::vector<std::size_t> pick;
+      std::vector<std::size_t> order(cands.size());
+      std::iota(order.begin(), order.end(), 0);
+      std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cands[a].desc < cands[b].desc; });
+      for (std::size_t o = 0; o < order.size() && static_cast<int>(pick.size()) < opt.loop_candidates; ++o)
+        if (cands[order[o]].desc <= opt.loop_descriptor_max) pick.push_back(order[o]);
+      std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cands[a].dist < cands[b].dist; });
+      int near = 0;
+      for (std::size_t o = 0; o < order.size() && near < 2; ++o) {
+        if (cands[order[o]].dist > opt.loop_search_radius_m) break;
+        if (std::find(pick.begin(), pick.end(), order[o]) == pick.end()) pick.push_back(order[o]);
+        ++near;
+      }
+      for (std::size_t p : pick) {
+        const std::size_t i = cands[p].i;
+        LoopCandidate lc;
+        lc.from = static_cast<int>(i);
+        lc.to = static_cast<int>(k);
+        lc.descriptor_distance = cands[p].desc;
+        lc.estimate_distance_m = cands[p].dist;
+        const double path = path_length(T, static_cast<int>(i), static_cast<int>(k));
+        Prior lp{T[i].inverse() * T[k], motion_covariance(opt, static_cast<double>(k - i)), "estimate"};
+        GraphEdge e = register_edge(prepared[k], prepared[i], static_cast<int>(i), static_cast<int>(k), EdgeKind::kLoop, lp, opt);
+        const Vector6d err = edge_error(T[i], T[k], e.T_from_to);
+        const double gate_m = opt.loop_gate_m + opt.loop_gate_fraction * path;
+        if (!usable(e, opt)) lc.outcome = "no overlap";
+        else if (e.verdict != Verdict::kOk) lc.outcome = "verdict " + std::string(verdict_name(e.verdict));
+        else if (e.evidence.overlap < opt.loop_min_overlap) lc.outcome = "overlap below the loop minimum";
+        else if (err.head<3>().norm() > gate_m || err.tail<3>().norm() > opt.loop_gate_deg * kDeg)
+          lc.outcome = "disagrees with the estimate beyond the gate";
+        else {
+          lc.verified = true;
+          lc.outcome = "accepted";
+        }
+        if (!lc.verified) {
+          e.rejected = true;
+          e.rejected_reason = lc.outcome;
+        }
+        g.loop_candidates.push_back(lc);
+        g.edges.push_back(std::move(e));
+      }
+    }
+  }
+  for (const auto& inj : opt.inject_loop_closures) {
+    if (inj.from < 0 || inj.to < 0 || static_cast<std::size_t>(std::max(inj.from, inj.to)) >= n) continue;
+    GraphEdge e;
+    e.from = inj.from;
+    e.to = inj.to;
+    e.kind = EdgeKind::kInjected;
+    e.T_from_to = inj.T_from_to;
+    Matrix6d C = Matrix6d::Zero();
+    C.diagonal().head<3>().setConstant(opt.edge_sigma_floor_m * opt.edge_sigma_floor_m);
+    C.diagonal().tail<3>().setConstant(std::pow(opt.edge_sigma_floor_deg * kDeg, 2));
+    e.information = C.inverse();
+    g.edges.push_back(std::move(e));
+  }
+
+  // 4. Which edges enter the graph: good and usable ones, odometry, injected ones, and a
+  // flagged sequential edge only where nothing good holds its sweep.
+  std::vector<int> good_edges(n, 0);
+  for (const auto& e : g.edges) {
+    if (e.rejected) continue;
+    if (e.kind == EdgeKind::kOdometry || e.kind == EdgeKind::kInjected || (good(e) && usable(e, opt))) {
+      ++good_edges[static_cast<std::size_t>(e.to)];
+    }
+  }
+  for (auto& e : g.edges) {
+    if (e.rejected) continue;
+    if (e.kind == EdgeKind::kOdometry || e.kind == EdgeKind::kInjected) e.in_graph = true;
+    else if (good(e) && usable(e, opt)) e.in_graph = true;
+    else if (e.kind == EdgeKind::kSequential && usable(e, opt) && good_edges[static_cast<std::size_t>(e.to)] == 0)
+      e.in_graph = true;
+    else {
+      e.rejected = true;
+      e.rejected_reason = usable(e, opt) ? "flagged, and better edges hold the sweep" : "no overlap";
+    }
+  }
+  // Placed: connected to sweep 0 through edges in the graph.
+  {
+    std::vector<std::vector<int>> adj(n);
+    for (const auto& e : g.edges)
+      if (e.in_graph) {
+        adj[static_cast<std::size_t>(e.from)].push_back(e.to);
+        adj[static_cast<std::size_t>(e.to)].push_back(e.from);
+      }
+    std::vector<bool> seen(n, false);
+    std::deque<int> q{0};
+    seen[0] = true;
+    while (!q.empty()) {
+      const int a = q.front();
+      q.pop_front();
+      for (int b : adj[static_cast<std::size_t>(a)])
+        if (!seen[static_cast<std::size_t>(b)]) {
+          seen[static_cast<std::size_t>(b)] = true;
+          q.push_back(b);
+        }
+    }
+    for (std::size_t k = 0; k < n; ++k) g.poses[k].placed = seen[k];
+    for (auto& e : g.edges)
+      if (e.in_graph && !seen[static_cast<std::size_t>(e.from)]) e.in_graph = false;
+  }
+
+  if (progress) progress(user, "graph", 0, 1);
+  PoseGraphResult pg;
+  for (int round = 0; round <= opt.max_rejection_rounds; ++round) {
+    pg = optimise_pose_graph(T, g.edges, opt.robust_scale, false);
+    if (!pg.converged) break;
+    // The worst disagreeing edge goes (one at a time: a single wrong edge strains its
+    // neighbours too), unless it is the only one that holds a sweep.
+    GraphEdge* worst = nullptr;
+    for (auto& e : g.edges) {
+      if (!e.in_graph || e.kind == EdgeKind::kOdometry) continue;
+      if (e.chi2 <= opt.reject_chi2) continue;
+      if (e.residual_m <= opt.reject_min_m && e.residual_deg <= opt.reject_min_deg) continue;
+      if (!worst || e.chi2 > worst->chi2) worst = &e;
+    }
+    if (!worst) break;
+    int holders = 0;
+    for (const auto& e : g.edges)
+      if (e.in_graph && (e.to == worst->to || e.from == worst->to) && &e != worst) ++holders;
+    if (holders == 0) break;
+    worst->in_graph = false;
+    worst->rejected = true;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "disagrees with the graph (chi2 %.1f, %.3f m, %.2f deg)", worst->chi2,
+                  worst->residual_m, worst->residual_deg);
+    worst->rejected_reason = buf;
+  }
+  pg = optimise_pose_graph(T, g.edges, opt.robust_scale, true);
+  g.optimised = pg.converged;
+  g.solver_summary = pg.summary;
+  g.solver_iterations = pg.iterations;
+  g.cost_initial = pg.cost_initial;
+  g.cost_final = pg.cost_final;
+  if (pg.converged) {
+    for (std::size_t k = 0; k < n; ++k)
+      if (g.poses[k].placed) T[k] = pg.T[k];
+  } else if (n > 1) {
+    g.problems.push_back("pose graph: " + pg.summary + "; the chained estimate is kept");
+  }
+  for (std::size_t k = 0; k < n && k < pg.sigma.size(); ++k) g.poses[k].sigma = pg.sigma[k];
+  for (auto& e : g.edges) {
+    if (e.from < 0 || e.to < 0) continue;
+    const Vector6d err = edge_error(T[static_cast<std::size_t>(e.from)], T[static_cast<std::size_t>(e.to)], e.T_from_to);
+    e.residual_m = err.head<3>().norm();
+    e.residual_deg = err.tail<3>().norm() / kDeg;
+    e.chi2 = err.dot(e.information * err);
+  }
+
+  // 5. Pose status.
+  for (std::size_t k = 1; k < n; ++k) {
+    PoseStatus& p = g.poses[k];
+    int in = 0, good_in = 0, nondegenerate = 0, conflicts = 0;
+    const GraphEdge* seq = nullptr;
+    for (const auto& e : g.edges) {
+      if (e.to != static_cast<int>(k) && e.from != static_cast<int>(k)) continue;
+      if (e.kind == EdgeKind::kSequential && e.to == static_cast<int>(k)) seq = &e;
+      if (e.rejected && e.rejected_reason.rfind("disagrees", 0) == 0 && e.kind != EdgeKind::kLoop) ++conflicts;
+      if (!e.in_graph) continue;
+      ++in;
+      const bool is_good = e.kind == EdgeKind::kOdometry || good(e);
+      if (is_good) ++good_in;
+      const bool degenerate = std::find(e.flags.begin(), e.flags.end(), "degenerate") != e.flags.end();
+      if (is_good && (!degenerate || e.kind == EdgeKind::kOdometry)) ++nondegenerate;
+    }
+    p.edges = in;
+    if (!p.placed) {
+      p.flagged = true;
+      p.reasons.push_back(in == 0 && (!seq || !usable(*seq, opt)) ? "not placed: no overlap with the sweeps before it"
+                                                                     : "not placed: not connected to the first sweep");
+      continue;
+    }
+    if (good_in == 0) {
+      p.flagged = true;
+      std::string why = "held only by flagged edges";
+      if (seq && !seq->flags.empty()) {
+        why += " (";
+        for (std::size_t i = 0; i < seq->flags.size(); ++i) why += (i ? ", " : "") + seq->flags[i];
+        why += ")";
+      }
+      p.reasons.push_back(why);
+    } else if (nondegenerate == 0) {
+      p.flagged = true;
+      p.reasons.push_back("degenerate: the geometry leaves a direction free (along the weakest direction the pose is the motion prior's)");
+    }
+    (void)conflicts;
+  }
+  // A short-range edge (sequential or window) that the graph rejected means the constraints
+  // between its two sweeps disagree, and the graph cannot know which of them is wrong: every
+  // pose between them is in doubt. A rejected loop closure is more likely false itself
+  // (places alike far apart); it is reported, the poses are not flagged.
+  for (const auto& e : g.edges) {
+    if (!e.rejected || e.rejected_reason.rfind("disagrees", 0) != 0) continue;
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "%s edge %d->%d rejected: %s", edge_kind_name(e.kind), e.from, e.to,
+                  e.rejected_reason.c_str());
+    if (e.kind == EdgeKind::kLoop || e.kind == EdgeKind::kInjected) {
+      g.problems.push_back(buf);
+      continue;
+    }
+    for (int k = std::min(e.from, e.to) + 1; k <= std::max(e.from, e.to); ++k) {
+      PoseStatus& p = g.poses[static_cast<std::size_t>(k)];
+      p.flagged = true;
+      p.reasons.push_back(std::string("the constraints around it disagree (") + buf + ")");
+    }
+  }
+  if (n == 1) g.problems.push_back("one sweep: nothing to register; the map is that sweep");
+  std::size_t unplaced = 0;
+  for (const auto& p : g.poses) unplaced += !p.placed;
+  if (unplaced > 0)
+    g.problems.push_back(std::to_string(unplaced) + " sweeps could not be placed (no overlap with the rest); they are left out of the map");
+  return g;
+}
+
+}  // namespace lasercam::ws
