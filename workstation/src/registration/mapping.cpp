@@ -15,6 +15,8 @@
 #include "lasercam/ws/mapping.hpp"
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <deque>
 #include <limits>
@@ -78,6 +80,7 @@ struct Prior {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   Matrix6d covariance = Matrix6d::Identity();
   std::string source;  // "odometry", "motion", "estimate"
+  bool trusted = false;  // evidence of its own: odometry, or a verified previous step
 };
 
 Matrix6d motion_covariance(const MappingOptions& opt, double steps = 1.0) {
@@ -104,6 +107,7 @@ double mahalanobis(const Eigen::Isometry3d& T, const Prior& p) {
 Prior odometry_between(const OdometryPose& a, const OdometryPose& b, const MappingOptions& opt) {
   Prior p;
   p.source = "odometry";
+  p.trusted = true;
   p.T = a.T_odom_base.inverse() * b.T_odom_base;
   Matrix6d C = b.covariance - a.covariance;
   // Into a's frame (rotation of both blocks), then the nearest positive definite matrix.
@@ -180,6 +184,11 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to
     if (!merged) basins.push_back({T, score(T)});
   }
   e.evidence.hypotheses = basins.size();
+  if (std::getenv("LASERCAM_DEBUG_EDGES")) {
+    std::fprintf(stderr, "edge %d->%d: %zu starts%s\n", from, to, starts.size(), prior ? (" prior " + prior->source).c_str() : "");
+    for (const auto& st : starts) std::fprintf(stderr, "   start t=(%.2f %.2f %.2f)\n", st.translation().x(), st.translation().y(), st.translation().z());
+    for (const auto& b : basins) std::fprintf(stderr, "   basin t=(%.2f %.2f %.2f) score %.3f\n", b.T.translation().x(), b.T.translation().y(), b.T.translation().z(), b.score);
+  }
 
   // 1c. The points' choice; the full refinement from it when it is not the registration's.
   const auto refine_from = [&](const Eigen::Isometry3d& T0) {
@@ -203,29 +212,28 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to
     if (basins[i].score > basins[best].score + 1e-9) best = i;
   const double best_score = basins[best].score;
 
-  // 1d. Ambiguity: the best basin far from the best; with a prior, the prior ranks the
-  // basins that score nearly as well, and resolves them when it tells them apart.
-  std::vector<std::size_t> near_best;
-  for (std::size_t i = 0; i < basins.size(); ++i)
-    if (basins[i].score >= opt.ambiguity_ratio * best_score && best_score > 0.0) near_best.push_back(i);
+  // 1d. The choice. Without a prior: the points' best. With odometry: the best of the
+  // basins the odometry allows (within `prior_gate_sigmas`); none allowed is a conflict.
+  // With the previous step or the estimate: among the basins that score nearly as well as
+  // the best, the one nearest the prior. (Point scores favour the alias that puts both
+  // sweeps at the same place in a repeated structure, where the views, shadows included,
+  // coincide; only a prior can tell that alias from the truth.)
   std::size_t chosen = best;
-  bool resolved = false;
-  if (near_best.size() > 1 && prior) {
-    std::vector<double> d(basins.size(), std::numeric_limits<double>::infinity());
-    for (std::size_t i : near_best) d[i] = mahalanobis(basins[i].T, *prior);
-    chosen = *std::min_element(near_best.begin(), near_best.end(), [&](std::size_t a, std::size_t b) { return d[a] < d[b]; });
-    double other = std::numeric_limits<double>::infinity();
-    for (std::size_t i : near_best)
-      if (i != chosen) other = std::min(other, d[i]);
-    e.evidence.prior_sigmas = d[chosen];
-    e.evidence.alias_prior_sigmas = other;
+  std::vector<double> d(basins.size(), std::numeric_limits<double>::infinity());
+  if (prior) {
+    for (std::size_t i = 0; i < basins.size(); ++i) d[i] = mahalanobis(basins[i].T, *prior);
     e.evidence.ranked_by = prior->source;
-    // The estimate is not independent of the chain that made it: it ranks, never resolves.
-    resolved = prior->source != "estimate" && d[chosen] <= opt.resolve_sigmas &&
-               other >= d[chosen] + opt.resolve_sigmas;
-  } else if (prior) {
-    e.evidence.prior_sigmas = mahalanobis(basins[chosen].T, *prior);
-    e.evidence.ranked_by = prior->source;
+    if (prior->source == "odometry") {
+      std::size_t allowed = basins.size();
+      for (std::size_t i = 0; i < basins.size(); ++i)
+        if (d[i] <= opt.prior_gate_sigmas && (allowed == basins.size() || basins[i].score > basins[allowed].score))
+          allowed = i;
+      if (allowed < basins.size()) chosen = allowed;
+      else e.flags.push_back("disagrees_with_odometry");
+    } else {
+      for (std::size_t i = 0; i < basins.size(); ++i)
+        if (basins[i].score >= opt.ambiguity_ratio * best_score && d[i] < d[chosen]) chosen = i;
+    }
   }
   if (chosen != 0) {
     r = refine_from(basins[chosen].T);
@@ -237,10 +245,21 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to
     if (i == chosen || same_basin(basins[i].T, basins[chosen].T, opt)) continue;
     if (alias == basins.size() || basins[i].score > basins[alias].score) alias = i;
   }
+  bool resolved = false;
   if (alias < basins.size()) {
     e.evidence.alias_score = basins[alias].score;
     e.evidence.T_alias = basins[alias].T;
     e.evidence.ambiguity = e.evidence.score > 0 ? basins[alias].score / e.evidence.score : 1.0;
+    if (prior) {
+      e.evidence.prior_sigmas = mahalanobis(basins[chosen].T, *prior);
+      e.evidence.alias_prior_sigmas = mahalanobis(basins[alias].T, *prior);
+      // A prior resolves only when it is evidence of its own: odometry, or the previous
+      // step when that step was verified. The estimate is made of the chain it would judge.
+      resolved = prior->trusted && e.evidence.prior_sigmas <= opt.resolve_sigmas &&
+                 e.evidence.alias_prior_sigmas >= e.evidence.prior_sigmas + opt.resolve_sigmas;
+    }
+  } else if (prior) {
+    e.evidence.prior_sigmas = mahalanobis(basins[chosen].T, *prior);
   }
   if (!ro.measure) measure_alignment(src.cloud(), tgt.exact(), r.T_target_source, ro.inlier_distance_m, r);
   else if (chosen != 0) measure_alignment(src.cloud(), tgt.exact(), r.T_target_source, ro.inlier_distance_m, r);
@@ -250,8 +269,19 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to
   // 1e. Information: the alignment's, the motion prior's where the geometry is silent, a
   // floor for what the alignment cannot know (correlated residuals, the sweeps themselves).
   const double sigma_pt = std::max(opt.point_sigma_floor_m, r.inlier_rmse_m);
+  // Point normals carry noise that looks like information across a featureless corridor
+  // (a few hundredths of a radian over thousands of points); a point on a planar patch
+  // takes the patch's normal (fitted over all its points) instead.
+  std::vector<Eigen::Vector3f> patch_normals;
+  if (ro.method != RegistrationMethod::kIcp) {
+    const PlaneExtraction& pe = src.planes();
+    patch_normals.assign(src.cloud().size(), Eigen::Vector3f::Zero());
+    for (std::size_t i = 0; i < pe.label.size() && i < patch_normals.size(); ++i)
+      if (pe.label[i] >= 0) patch_normals[i] = pe.patches[static_cast<std::size_t>(pe.label[i])].normal.cast<float>();
+  }
   const Matrix6d H = alignment_information(src.cloud(), tgt.fine(), r.T_target_source, ro.inlier_distance_m,
-                                           sigma_pt, opt.information_points, &e.evidence.information_points);
+                                           sigma_pt, opt.information_points, &e.evidence.information_points,
+                                           patch_normals.empty() ? nullptr : &patch_normals);
   const Matrix6d prior_cov = (prior && prior->source == "odometry") ? prior->covariance : motion_covariance(opt);
   const Matrix6d C_geom = (H + prior_cov.inverse()).inverse();
   Matrix6d floor = Matrix6d::Zero();
@@ -392,6 +422,7 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
   // 1-2. Sequential and window edges; the chained estimate.
   std::vector<Eigen::Isometry3d>& T = g.T_map_base;
   std::vector<bool> placed(n, false);
+  std::vector<bool> verified(n, false);  // placed by a good edge (its step can be a trusted prior)
   placed[0] = true;
   const std::size_t total_steps = n;
   for (std::size_t k = 1; k < n; ++k) {
@@ -401,7 +432,7 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
     if (odo(k - 1) && odo(k)) {
       prior = odometry_between(*odo(k - 1), *odo(k), opt);
     } else if (k >= 2 && placed[k - 1] && placed[k - 2]) {
-      prior = Prior{T[k - 2].inverse() * T[k - 1], motion_covariance(opt), "motion"};
+      prior = Prior{T[k - 2].inverse() * T[k - 1], motion_covariance(opt), "motion", verified[k - 1]};
     }
     GraphEdge seq = placed[k - 1] ? register_edge(prepared[k], prepared[k - 1], ki - 1, ki, EdgeKind::kSequential, prior, opt)
                                   : GraphEdge{};
@@ -464,6 +495,7 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
       else if (odo(k) && odo(k - 1) && placed[k - 1]) T_k = T[k - 1] * odometry_between(*odo(k - 1), *odo(k), opt).T;
       else T_k.reset();
     }
+    verified[k] = (have_seq && usable(seq, opt) && good(seq)) || good_window != nullptr;
     if (T_k) {
       T[k] = *T_k;
       placed[k] = true;
@@ -531,11 +563,19 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
         GraphEdge e = register_edge(prepared[k], prepared[i], static_cast<int>(i), static_cast<int>(k), EdgeKind::kLoop, lp, opt);
         const Vector6d err = edge_error(T[i], T[k], e.T_from_to);
         const double gate_m = opt.loop_gate_m + opt.loop_gate_fraction * path;
+        const auto within_gate = [&](const Eigen::Isometry3d& Z) {
+          const Vector6d ez = edge_error(T[i], T[k], Z);
+          return ez.head<3>().norm() <= gate_m && ez.tail<3>().norm() <= opt.loop_gate_deg * kDeg;
+        };
+        // Ambiguous is acceptable here only when the gate excludes the alias: then the
+        // estimate (however it drifted) tells the two apart.
+        const bool only_ambiguous = e.flags.size() == 1 && e.flags[0] == "ambiguous";
         if (!usable(e, opt)) lc.outcome = "no overlap";
-        else if (e.verdict != Verdict::kOk) lc.outcome = "verdict " + std::string(verdict_name(e.verdict));
+        else if (e.verdict == Verdict::kFlagged && !only_ambiguous) lc.outcome = "verdict flagged";
         else if (e.evidence.overlap < opt.loop_min_overlap) lc.outcome = "overlap below the loop minimum";
         else if (err.head<3>().norm() > gate_m || err.tail<3>().norm() > opt.loop_gate_deg * kDeg)
           lc.outcome = "disagrees with the estimate beyond the gate";
+        else if (only_ambiguous && within_gate(e.evidence.T_alias)) lc.outcome = "ambiguous within the gate";
         else {
           lc.verified = true;
           lc.outcome = "accepted";
@@ -543,6 +583,9 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
         if (!lc.verified) {
           e.rejected = true;
           e.rejected_reason = lc.outcome;
+        } else if (only_ambiguous) {
+          e.verdict = Verdict::kResolved;
+          e.evidence.ranked_by = "loop gate";
         }
         g.loop_candidates.push_back(lc);
         g.edges.push_back(std::move(e));

@@ -81,7 +81,8 @@ double point_score(const Cloud& source, const IcpTarget& target, const Eigen::Is
 }
 
 Matrix6d alignment_information(const Cloud& source, const IcpTarget& target, const Eigen::Isometry3d& T,
-                               double gate_m, double sigma_m, std::size_t max_points, std::size_t* used) {
+                               double gate_m, double sigma_m, std::size_t max_points, std::size_t* used,
+                               const std::vector<Eigen::Vector3f>* source_normals) {
   Matrix6d H = Matrix6d::Zero();
   std::size_t n = 0;
   if (!source.empty()) {
@@ -92,7 +93,9 @@ Matrix6d alignment_information(const Cloud& source, const IcpTarget& target, con
       const Eigen::Vector3f q = R * source.xyz[i] + t;
       const int j = target.nearest(q, static_cast<float>(gate_m));
       if (j < 0) continue;
-      const Eigen::Vector3d nrm = target.normal(j).cast<double>();
+      Eigen::Vector3d nrm = target.normal(j).cast<double>();
+      if (source_normals && i < source_normals->size() && (*source_normals)[i].squaredNorm() > 0.5)
+        nrm = (R * (*source_normals)[i]).cast<double>();
       if (nrm.squaredNorm() < 0.5) continue;
       // r = n . (q - p_j); under q' = q + dw x q + dt: dr/dt = n, dr/dw = q x n.
       Eigen::Matrix<double, 6, 1> J;

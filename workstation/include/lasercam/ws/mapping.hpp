@@ -9,8 +9,10 @@
 //
 // Every pairwise result gets a verdict (docs/registration.md, "Verdicts"):
 //   ok        converged, overlapping, one clear hypothesis, constrained in every direction
-//   resolved  ambiguous (an alias scores nearly as well), but the motion prior (odometry, or
-//             the previous step) tells the hypotheses apart; the choice is recorded
+//   resolved  ambiguous (an alias scores at least half as well), but a prior with evidence
+//             of its own (odometry, or a verified previous step) tells the hypotheses
+//             apart, or a good window edge places the sweep where it says; the choice is
+//             recorded
 //   flagged   ambiguous and unresolved, degenerate (a direction the geometry leaves free),
 //             poorly overlapping, or not converged
 // Flagged edges still enter the graph (robustly) when nothing better links their sweeps;
@@ -47,7 +49,7 @@ struct MappingOptions {
   // Verdicts.
   double min_overlap = 0.35;        // below it: "low_overlap" (flagged)
   double min_overlap_to_use = 0.1;  // below it the edge never enters the graph
-  double ambiguity_ratio = 0.85;    // a far hypothesis scoring this share of the best: ambiguous
+  double ambiguity_ratio = 0.5;     // a far hypothesis scoring this share of the best: ambiguous
   double alias_distance_m = 0.4;    // hypotheses further apart than this (or the angle) are
   double alias_angle_deg = 5.0;     //   different basins, not one
   std::size_t score_samples = 3000;  // source points that vote for a hypothesis
@@ -62,6 +64,7 @@ struct MappingOptions {
   double motion_sigma_m = 0.5;
   double motion_sigma_deg = 10.0;
   double resolve_sigmas = 3.0;
+  double prior_gate_sigmas = 4.0;  // odometry allows the hypotheses within this distance
 
   // Edges in the graph: the alignment's information (sigma = max(inlier RMSE, floor)) is
   // optimistic (neighbouring residuals are correlated), so each edge gets at least these

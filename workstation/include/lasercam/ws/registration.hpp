@@ -215,11 +215,14 @@ class PreparedCloud {
 // even sample of at most max_points source points with a target point (and normal) within
 // gate_m, each residual weighted 1 / sigma_m^2. Tangent order [dt, dw] of the left
 // perturbation in the target frame (T' = exp([dt, dw]) T). `used` gets the points used.
+// source_normals (optional, per source point, source frame; zero = none): the normal to use
+// for that point instead of its target neighbour's (e.g. its planar patch's, less noisy).
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 [[nodiscard]] Matrix6d alignment_information(const Cloud& source, const IcpTarget& target,
                                              const Eigen::Isometry3d& T, double gate_m,
                                              double sigma_m, std::size_t max_points,
-                                             std::size_t* used = nullptr);
+                                             std::size_t* used = nullptr,
+                                             const std::vector<Eigen::Vector3f>* source_normals = nullptr);
 
 // The whole pair: planes, ICP, or planes then ICP, with the options' method.
 [[nodiscard]] RegistrationResult register_pair(const Cloud& source, const Cloud& target,
