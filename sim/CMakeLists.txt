@@ -10,7 +10,7 @@ target_include_directories(lasercam_sim PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/incl
 target_include_directories(lasercam_sim SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(lasercam_sim
   PUBLIC lasercam::common Threads::Threads
-  PRIVATE ${OpenCV_LIBS} lasercam::warnings)
+  PRIVATE ${OpenCV_LIBS} lasercam::lcmtypes PkgConfig::LCM lasercam::warnings)
 
 add_executable(lasercam-sim app/main.cpp)
 target_link_libraries(lasercam-sim PRIVATE lasercam::sim lasercam::warnings)

@@ -2,10 +2,13 @@
 //   lasercam-sim --scene FILE --sick PATH --powercube PATH --camera PATH
 //                [--truth DIR] [--save-frames DIR] [--fault SPEC]... [--duration S]
 //   lasercam-sim render --scene FILE --out DIR [--tilt DEG]... [--pose K]... [--supersample N]
+//   lasercam-sim record --scene FILE --out LOG.lcmlog [--truth DIR] [--sweeps N]
+//                [--tilt-speed DEG_S] [--no-images] [--start-utime US]
 #include <signal.h>
 #include <sys/signalfd.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -14,6 +17,7 @@
 
 #include "lasercam/sim/camera_render.hpp"
 #include "lasercam/sim/raycast.hpp"
+#include "lasercam/sim/recorder.hpp"
 #include "lasercam/sim/scene.hpp"
 #include "lasercam/sim/simulator.hpp"
 #include "lasercam/sim/truth.hpp"
@@ -24,9 +28,11 @@ constexpr const char* kUsage =
     "usage: lasercam-sim --scene FILE --sick PATH --powercube PATH --camera PATH\n"
     "                    [--truth DIR] [--save-frames DIR] [--fault SPEC]... [--duration SECONDS]\n"
     "                    [--powercube-baud 9600|38400] [--powercube-id N]... [--sick-boot S]\n"
-    "                    [--lenient-baud] [--quiet]\n"
+    "                    [--lenient-baud] [--lcm-url URL] [--quiet]\n"
     "       lasercam-sim render --scene FILE --out DIR [--pose K]... [--tilt DEG]...\n"
     "                    [--supersample N] [--format png|jpg]\n"
+    "       lasercam-sim record --scene FILE --out LOG.lcmlog [--truth DIR] [--sweeps N]\n"
+    "                    [--tilt-speed DEG_S] [--no-images] [--start-utime US] [--quiet]\n"
     "faults: corrupt:DEV:RATE drop:DEV:RATE garbage:DEV:EVERY_S:BYTES vanish:DEV:AT_S:FOR_S\n"
     "        powercube-error:AT_S camera-stall:AT_S:FOR_S   (DEV = sick | powercube)\n";
 
@@ -104,10 +110,64 @@ int render_main(int argc, char** argv) {
   return 0;
 }
 
+int record_main(int argc, char** argv) {
+  std::string scene_path;
+  lasercam::sim::RecordOptions opt;
+  bool quiet = false;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    const bool has_value = i + 1 < argc;
+    auto value = [&]() -> std::string { return has_value ? argv[++i] : ""; };
+    double v = 0;
+    if (a == "--scene") scene_path = value();
+    else if (a == "--out") opt.log_path = value();
+    else if (a == "--truth") opt.truth_dir = value();
+    else if (a == "--no-images") opt.images = false;
+    else if (a == "--quiet") quiet = true;
+    else if (a == "--sweeps") {
+      if (!number(value(), &v) || v < 1 || v > 100000 || v != std::floor(v)) {
+        return usage("record: --sweeps needs a whole number of sweeps >= 1");
+      }
+      opt.sweeps = static_cast<int>(v);
+    } else if (a == "--tilt-speed") {
+      if (!number(value(), &v) || !(v > 0) || v > 200) return usage("record: --tilt-speed needs degrees per second in (0, 200]");
+      opt.tilt_speed_rad_s = lasercam::deg_to_rad(v);
+    } else if (a == "--start-utime") {
+      if (!number(value(), &v) || !(v > 0) || v > 9e15 || v != std::floor(v)) {
+        return usage("record: --start-utime needs microseconds since the epoch");
+      }
+      opt.start_utime = static_cast<std::int64_t>(v);
+    } else if (a == "-h" || a == "--help") {
+      std::printf("%s", kUsage);
+      return 0;
+    } else {
+      return usage("record: bad argument '" + a + "'");
+    }
+  }
+  if (scene_path.empty() || opt.log_path.empty()) return usage("record needs --scene and --out");
+  auto scene = lasercam::sim::load_scene(scene_path);
+  if (!scene) {
+    std::fprintf(stderr, "lasercam-sim: %s\n", scene.error().message.c_str());
+    return 3;
+  }
+  auto r = lasercam::sim::record_offline(*scene, opt);
+  if (!r) {
+    std::fprintf(stderr, "lasercam-sim: %s\n", r.error().message.c_str());
+    return 1;
+  }
+  if (!quiet) {
+    std::printf("lasercam-sim: recorded %d sweeps, %.1f s of daemon time, %lld bytes to %s\n",
+                r->sweeps, r->duration_s, static_cast<long long>(r->log_bytes), opt.log_path.c_str());
+    for (const auto& [ch, n] : r->messages) std::printf("  %-18s %lld\n", ch.c_str(), static_cast<long long>(n));
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc >= 2 && std::string(argv[1]) == "render") return render_main(argc, argv);
+  if (argc >= 2 && std::string(argv[1]) == "record") return record_main(argc, argv);
   std::string scene_path;
   lasercam::sim::SimOptions opt;
   for (int i = 1; i < argc; ++i) {
@@ -121,6 +181,7 @@ int main(int argc, char** argv) {
     else if (a == "--truth") opt.truth_dir = value();
     else if (a == "--save-frames") opt.save_frames_dir = value();
     else if (a == "--lenient-baud") opt.strict_baud = false;
+    else if (a == "--lcm-url") opt.lcm_url = value();
     else if (a == "--quiet") opt.quiet = true;
     else if (a == "--duration") {
       if (!number(value(), &v) || v <= 0) return usage("--duration needs positive seconds");

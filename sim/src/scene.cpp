@@ -264,6 +264,29 @@ Result<Scene> parse_scene(const std::string& text, const std::string& name,
   s.background = colour_of(root, "background", s.background);
   if (auto l = root.optional_table("laser")) read_laser(*l, s.laser);
   if (auto im = root.optional_table("imaging")) read_imaging(*im, s.camera);
+  if (auto od = root.optional_table("odometry")) {
+    OdometryModel m;
+    m.rate_hz = od->number("rate_hz", m.rate_hz);
+    od->check(m.rate_hz > 0.0 && m.rate_hz <= 1000.0, "rate_hz", "must be in (0, 1000] Hz");
+    m.drift_translation = od->number("drift_translation", m.drift_translation);
+    od->check(m.drift_translation >= 0.0 && m.drift_translation < 0.5, "drift_translation",
+              "must be a fraction of the distance in [0, 0.5) (0.02 = 2 %)");
+    m.drift_yaw_rad_per_m =
+        deg_to_rad(od->number("drift_yaw_deg_per_m", rad_to_deg(m.drift_yaw_rad_per_m)));
+    od->check(m.drift_yaw_rad_per_m >= 0.0 && m.drift_yaw_rad_per_m < deg_to_rad(20.0),
+              "drift_yaw_deg_per_m", "must be in [0, 20) degrees per metre");
+    m.noise_m = od->number("noise_m", m.noise_m);
+    od->check(m.noise_m >= 0.0 && m.noise_m < 1.0, "noise_m", "must be in [0, 1) m");
+    m.noise_rad = deg_to_rad(od->number("noise_deg", rad_to_deg(m.noise_rad)));
+    od->check(m.noise_rad >= 0.0 && m.noise_rad < deg_to_rad(10.0), "noise_deg",
+              "must be in [0, 10) degrees");
+    const std::int64_t seed = od->integer("seed", static_cast<std::int64_t>(s.seed));
+    od->check(seed >= 0, "seed", "must not be negative");
+    m.seed = static_cast<std::uint64_t>(seed);
+    m.frame = od->string("frame", m.frame);
+    od->check(!m.frame.empty(), "frame", "must not be empty");
+    s.odometry = m;
+  }
 
   for (auto& t : root.tables("pose")) {
     RobotPose p;

@@ -175,19 +175,16 @@ void SickEmulator::handle(double t, const sick::Frame& f) {
   }
 }
 
-sick::Telegram SickEmulator::build_scan(std::int64_t i) {
-  const ScanGeometry& g = geometry_;
-  const std::uint8_t mode = config_.measuring_mode();
-  const bool mm = config_.units_mm();
+std::vector<std::uint16_t> cast_scan(const World& world, const ScanGeometry& g, std::uint8_t mode,
+                                     bool mm, double t0, std::mt19937_64& rng, ScanTruth& truth) {
   const double unit = mm ? 0.001 : 0.01;
   const double max_range = sick::max_range_m(mode, mm);
   const std::uint16_t first_code = sick::special_range(sick::BeamCode::kAboveMaximum, mode);
-  const double t0 = scan_start(i);
-  ScanTruth truth;
+  truth = ScanTruth{};
   truth.first_beam_time = t0;
   truth.mid_time = t0 + g.mid_time_s();
-  truth.tilt_mid = world_.tilt().position(truth.mid_time);
-  truth.sweep = world_.sweep_at(truth.mid_time);
+  truth.tilt_mid = world.tilt().position(truth.mid_time);
+  truth.sweep = world.sweep_at(truth.mid_time);
   truth.nbeams = g.nbeams;
   truth.true_range_m.resize(static_cast<std::size_t>(g.nbeams));
   truth.beam_time.resize(static_cast<std::size_t>(g.nbeams));
@@ -198,7 +195,7 @@ sick::Telegram SickEmulator::build_scan(std::int64_t i) {
   std::vector<std::uint16_t> values(static_cast<std::size_t>(g.nbeams));
   for (int j = 0; j < g.nbeams; ++j) {
     const double tj = t0 + g.beam_time_s(j);
-    const BeamSample b = world_.cast_beam(tj, g.angle_rad(j), max_range, rng_);
+    const BeamSample b = world.cast_beam(tj, g.angle_rad(j), max_range, rng);
     truth.true_range_m[static_cast<std::size_t>(j)] = b.true_range_m;
     truth.beam_time[static_cast<std::size_t>(j)] = tj;
     truth.mixed[static_cast<std::size_t>(j)] = b.mixed ? 1 : 0;
@@ -226,12 +223,19 @@ sick::Telegram SickEmulator::build_scan(std::int64_t i) {
     truth.reflect[static_cast<std::size_t>(j)] = high;
     values[static_cast<std::size_t>(j)] = sick::scan_value(range, high, mode);
   }
+  return values;
+}
+
+sick::Telegram SickEmulator::build_scan(std::int64_t i) {
+  ScanTruth truth;
+  const auto values = cast_scan(world_, geometry_, config_.measuring_mode(), config_.units_mm(),
+                                scan_start(i), rng_, truth);
   std::optional<std::uint16_t> rti;
   if (config_.availability() & sick::kAvailabilityRealTimeIndex) {
     rti = static_cast<std::uint16_t>(i & 0xFFFF);
   }
   if (on_scan) on_scan(truth);
-  return sick::scan_reply(values, mm, status_byte(), false, 0, rti);
+  return sick::scan_reply(values, config_.units_mm(), status_byte(), false, 0, rti);
 }
 
 void SickEmulator::tick(double t) {

@@ -21,13 +21,18 @@
 #include <sstream>
 #include <thread>
 
+#include <lcm/lcm-cpp.hpp>
+
 #include "lasercam/camera_socket.hpp"
+#include "lasercam/channels.hpp"
 #include "lasercam/clock.hpp"
+#include "lasercam/sim/odometry.hpp"
 #include "lasercam/sim/camera_render.hpp"
 #include "lasercam/sim/powercube_emulator.hpp"
 #include "lasercam/sim/pty.hpp"
 #include "lasercam/sim/truth.hpp"
 #include "lasercam/sim/world.hpp"
+#include "odometry_message.hpp"
 
 namespace lasercam::sim {
 
@@ -240,6 +245,12 @@ struct Simulator::Impl {
   double t0 = 0;
   double next_exposure = 0;
   std::uint32_t seq = 0;
+  // ODOMETRY: the drift model and the LCM instance it is published on (scene with [odometry]).
+  std::optional<OdometrySimulator> odometry;
+  std::unique_ptr<lcm::LCM> lcm;
+  std::vector<std::uint8_t> lcm_buffer;
+  double next_odometry = 0;
+  std::int64_t odometry_seq = 0;
   std::vector<double> next_garbage;  // per fault
   std::vector<int> fault_done;       // vanish: 0 pending, 1 gone, 2 back; error: 1 fired
 
@@ -344,6 +355,27 @@ struct Simulator::Impl {
     }
   }
 
+  // Publishes every odometry message due by t (on the same daemon clock as the truth).
+  void odometry_at(double t) {
+    if (!odometry) return;
+    const OdometryModel& om = odometry->model();
+    while (t >= next_odometry) {
+      const double at = next_odometry;
+      next_odometry = t0 + static_cast<double>(odometry_seq + 1) / om.rate_hz;
+      const OdometryPose p = odometry->sample(world.pose_index(at));
+      const Utime u = clock.from_monotonic_us(static_cast<std::int64_t>(std::llround(at * 1e6)));
+      const lasercam::odometry_t m = odometry_message(p, u, odometry_seq++, om.frame);
+      truth.odometry(at, p.T_odom_base);
+      const int size = m.getEncodedSize();
+      if (size <= 0) continue;
+      lcm_buffer.resize(static_cast<std::size_t>(size));
+      if (m.encode(lcm_buffer.data(), 0, size) != size) continue;
+      if (lcm->publish(channel::kOdometry, lcm_buffer.data(), static_cast<unsigned int>(size)) != 0) {
+        log("ODOMETRY: publish failed");
+      }
+    }
+  }
+
   bool camera_stalled(double t) const {
     const double rel = t - t0;
     for (const Fault& f : opt.faults) {
@@ -411,6 +443,15 @@ Result<void> Simulator::run(const std::atomic<bool>* stop) {
     std::filesystem::create_directories(m.opt.save_frames_dir, ec);
     if (ec) return fail(m.opt.save_frames_dir, ": ", ec.message());
   }
+  if (m.scene.odometry) {
+    m.lcm = std::make_unique<lcm::LCM>(m.opt.lcm_url);
+    if (!m.lcm->good()) {
+      return fail("LCM: cannot open '", m.opt.lcm_url.empty() ? "(default)" : m.opt.lcm_url,
+                  "' for ODOMETRY (for udpm, is there a multicast route?)");
+    }
+    m.odometry.emplace(m.scene, *m.scene.odometry);
+    m.next_odometry = m.t0;
+  }
   if (auto r = m.ports[0].open(m.opt.sick_path); !r) return r;
   if (auto r = m.ports[1].open(m.opt.powercube_path); !r) return r;
   if (auto r = m.open_camera(); !r) return r;
@@ -444,6 +485,7 @@ Result<void> Simulator::run(const std::atomic<bool>* stop) {
     m.write_line(0, t);
     m.write_line(1, t);
     m.camera_at(t);
+    m.odometry_at(t);
     m.truth.sweeps(m.world, t);
     if (t - last_flush > 0.5) {
       m.truth.flush();
@@ -456,6 +498,7 @@ Result<void> Simulator::run(const std::atomic<bool>* stop) {
     next = std::min(next, m.pc.line().next_due());
     next = std::min(next, m.sick.next_event(t));
     next = std::min(next, m.next_exposure + m.scene.camera.exposure_us * 1e-6);
+    if (m.odometry) next = std::min(next, m.next_odometry);
     std::vector<pollfd> fds;
     fds.push_back({m.ports[0].fd(), POLLIN, 0});
     fds.push_back({m.ports[1].fd(), POLLIN, 0});

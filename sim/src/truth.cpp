@@ -41,7 +41,7 @@ Result<void> write_rig_yaml(const std::string& path, const Scene& s) {
 }
 
 TruthWriter::~TruthWriter() {
-  for (std::FILE* f : {scans_, sweeps_, poses_}) {
+  for (std::FILE* f : {scans_, sweeps_, poses_, odometry_}) {
     if (f) std::fclose(f);
   }
 }
@@ -63,6 +63,12 @@ Result<void> TruthWriter::open(const std::string& dir, const Scene& scene, const
   if (!scans_ || !sweeps_ || !poses_) return fail(dir, ": cannot create the truth files");
   std::fprintf(scans_, "utime_first_beam,tilt_mid_rad,sweep\n");
   std::fprintf(sweeps_, "sweep,start_utime,end_utime,start_tilt_rad,end_tilt_rad,pose\n");
+  if (scene.odometry) {
+    odometry_ = std::fopen((dir + "/odometry.tum").c_str(), "w");
+    if (!odometry_) return fail(dir, "/odometry.tum: cannot create");
+    std::fprintf(odometry_, "# utime (s, daemon clock) tx ty tz qx qy qz qw: each ODOMETRY message, base in the '%s' frame (the first pose's base frame)\n",
+                 scene.odometry->frame.c_str());
+  }
   std::fprintf(poses_, "# sweep start (s, daemon clock) tx ty tz qx qy qz qw: base in the first sweep's base frame\n");
   return ok();
 }
@@ -91,8 +97,16 @@ void TruthWriter::sweeps(const World& world, double t) {
   }
 }
 
+void TruthWriter::odometry(double t, const Isometry& T) {
+  if (!odometry_) return;
+  const Eigen::Quaterniond q(T.linear());
+  const Eigen::Vector3d p = T.translation();
+  std::fprintf(odometry_, "%.6f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n",
+               static_cast<double>(utime(t)) * 1e-6, p.x(), p.y(), p.z(), q.x(), q.y(), q.z(), q.w());
+}
+
 void TruthWriter::flush() {
-  for (std::FILE* f : {scans_, sweeps_, poses_}) {
+  for (std::FILE* f : {scans_, sweeps_, poses_, odometry_}) {
     if (f) std::fflush(f);
   }
 }

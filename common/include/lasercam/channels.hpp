@@ -10,5 +10,6 @@ inline constexpr const char* kCameraImage = "CAMERA_IMAGE";      // image_t
 inline constexpr const char* kSweep = "SWEEP";                   // sweep_t
 inline constexpr const char* kStatus = "LASERCAMD_STATUS";       // status_t
 inline constexpr const char* kRig = "LASERCAM_RIG";              // rig_t
+inline constexpr const char* kOdometry = "ODOMETRY";             // odometry_t (any robot process)
 
 }  // namespace lasercam::channel

@@ -106,6 +106,22 @@ struct SweepLight {
   Colour white_balance = Colour(1, 1, 1);
 };
 
+// [odometry] (docs/odometry.md): what a wheel odometry would report of the scene's poses.
+// Each switch from pose k-1 to pose k (a step of length L, turning by theta) adds an increment
+// error: a scale error ~ N(0, drift_translation) along the step, a lateral error
+// ~ N(0, drift_translation * L), a heading error ~ N(0, drift_yaw * L (+) drift_translation *
+// |theta|); the errors accumulate (a random walk over the distance travelled). Each message
+// adds white noise (noise_m on x y z, noise_deg on each rotation axis) that does not.
+struct OdometryModel {
+  double rate_hz = 10.0;
+  double drift_translation = 0.02;    // fraction of the distance travelled (1 sigma)
+  double drift_yaw_rad_per_m = 0.0043633231299858239;  // 0.25 deg per metre (1 sigma)
+  double noise_m = 0.003;             // per message, 1 sigma
+  double noise_rad = 0.0017453292519943296;  // 0.1 deg per message, 1 sigma
+  std::uint64_t seed = 1;             // default: the scene's seed
+  std::string frame = "odom";
+};
+
 struct RobotPose {
   Isometry T_world_base = Isometry::Identity();
   SweepLight light;
@@ -123,6 +139,7 @@ struct Scene {
   std::vector<RobotPose> poses;  // at least one
   std::uint64_t seed = 1;
   Colour background = Colour(0.05, 0.05, 0.08);  // what the camera sees where nothing is hit
+  std::optional<OdometryModel> odometry;          // [odometry]; none: no odometry published
 
   [[nodiscard]] const RobotPose& pose(int k) const {
     if (k < 0) k = 0;

@@ -47,6 +47,14 @@ struct ScanTruth {
   bool units_mm = false;
 };
 
+// One scan as the scanner measures it: beam j cast at t0 + g.beam_time_s(j) from the laser's
+// true pose then (footprint, noise, reflectivity of the scene's laser), quantised to the
+// units and coded for the measuring mode; returns the raw values (sick::scan_value each) and
+// fills `truth`. The emulator's scans and the offline recorder's both come from here.
+std::vector<std::uint16_t> cast_scan(const World& world, const ScanGeometry& g, std::uint8_t mode,
+                                     bool units_mm, double t0, std::mt19937_64& rng,
+                                     ScanTruth& truth);
+
 struct SickCounters {
   std::uint64_t scans_sent = 0;
   std::uint64_t scans_skipped = 0;  // completed while the line was busy

@@ -46,6 +46,8 @@ struct SimOptions {
   double sick_boot_s = 2.0;
   int signal_fd = -1;            // a signalfd to poll (main); -1: none
   bool quiet = false;
+  // ODOMETRY (only when the scene has [odometry]) goes to this LCM URL; "" = LCM's default.
+  std::string lcm_url;
 };
 
 class Simulator {

@@ -1,5 +1,5 @@
 // Ground truth files (--truth DIR; docs/simulator.md): rig.yaml (OpenCV FileStorage),
-// poses.tum, scans.csv, sweeps.csv. Times are utime on a DaemonClock (monotonic + offset).
+// poses.tum, scans.csv, sweeps.csv, and odometry.tum when the scene has [odometry]. Times are utime on a DaemonClock (monotonic + offset).
 #pragma once
 
 #include <cstdio>
@@ -27,6 +27,8 @@ class TruthWriter {
   void scan(const ScanTruth& s);
   // Writes the sweeps that have ended by t.
   void sweeps(const World& world, double t);
+  // One published odometry message at t (odometry.tum; only when the scene has [odometry]).
+  void odometry(double t, const Isometry& T_odom_base);
   void flush();
 
  private:
@@ -36,6 +38,7 @@ class TruthWriter {
   std::FILE* scans_ = nullptr;
   std::FILE* sweeps_ = nullptr;
   std::FILE* poses_ = nullptr;
+  std::FILE* odometry_ = nullptr;
   std::size_t written_ = 0;
 };
 
