@@ -271,7 +271,7 @@ Result<RecordSummary> record_offline(const Scene& scene, const RecordOptions& o)
     const sick::Telegram tg = sick::scan_reply(values, mm, kSickStatusByte, false, 0,
                                                static_cast<std::uint16_t>(i & 0xFFFF));
     const double arrival = last_beam + wire_s(tg.bytes().size(), o.sick_baud);
-    if (arrival + kScanHoldS > t_end) break;
+    if (arrival > t_end) break;
     bool got = false;
     std::optional<sick::ScanError> err;
     framer.feed(tg.bytes(), [&](const sick::Event& ev) {

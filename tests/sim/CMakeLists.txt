@@ -20,3 +20,16 @@ if(TARGET lasercam::sim AND OpenCV_FOUND)
     LIBS lasercam::sim ${OpenCV_LIBS})
   target_include_directories(test_sim_chessboard SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 endif()
+if(TARGET lasercam::sim)
+  # Every scene of sim/scenes/ parses and its poses stand in free space; the odometry model.
+  lasercam_add_gtest(test_sim_scenes
+    SOURCES test_scenes_all.cpp test_odometry.cpp
+    LIBS lasercam::sim)
+endif()
+# The offline recorder, read back with lcm::LogFile and by the workstation's reader and sweep
+# assembler (lasercam::ws_core, linked here only).
+if(TARGET lasercam::sim AND TARGET lasercam::ws_core)
+  lasercam_add_gtest(test_sim_record
+    SOURCES test_record.cpp
+    LIBS lasercam::sim lasercam::ws_core lasercam::lcmtypes PkgConfig::LCM)
+endif()
