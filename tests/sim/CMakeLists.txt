@@ -10,7 +10,7 @@ if(TARGET lasercam::sim)
     LIBS lasercam::sim)
   lasercam_add_gtest(test_sim_cli
     SOURCES test_sim_cli.cpp
-    LIBS lasercam::common)
+    LIBS lasercam::common lasercam::lcmtypes PkgConfig::LCM)
   target_compile_definitions(test_sim_cli PRIVATE LASERCAM_SIM_EXE="$<TARGET_FILE:lasercam-sim>")
   add_dependencies(test_sim_cli lasercam-sim)
 endif()

@@ -10,6 +10,10 @@
 #include <fstream>
 #include <string>
 
+#include <lcm/lcm-cpp.hpp>
+
+#include "lasercam/odometry_t.hpp"
+
 namespace {
 const std::string kSim = LASERCAM_SIM_EXE;
 const std::string kScenes = std::string(LASERCAM_SOURCE_DIR) + "/sim/scenes";
@@ -82,5 +86,82 @@ TEST(SimCli, ErrorsAndExitCodes) {
   EXPECT_TRUE(std::filesystem::exists(dir / "frames" / "pose000_tilt+005.0.png"));
   EXPECT_TRUE(std::filesystem::exists(dir / "frames" / "pose001_tilt+005.0.png"));
   EXPECT_TRUE(std::filesystem::exists(dir / "frames" / "rig.yaml"));
+  std::filesystem::remove_all(dir);
+}
+
+// The real-time simulator publishes ODOMETRY on --lcm-url when the scene has [odometry] (here
+// LCM's file provider, which writes what is published to a log), and odometry.tum says what.
+TEST(SimCli, RealTimeOdometryOverLcm) {
+  const auto dir = std::filesystem::temp_directory_path() / ("lasercam-simcli-odo-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string d = dir.string();
+  const std::string log = d + "/odo.lcmlog";
+  const Outcome r = run("--scene " + kScenes + "/loop.toml --sick " + d + "/sick --powercube " + d + "/pc --camera " +
+                        d + "/cam.sock --truth " + d + "/truth --duration 1.5 --quiet --lcm-url 'file://" + log +
+                        "?mode=w'");
+  ASSERT_EQ(r.code, 0) << r.out;
+  int odometry = 0, other = 0;
+  std::int64_t first = 0, last = 0;
+  {
+    lcm::LogFile f(log, "r");
+    ASSERT_TRUE(f.good());
+    while (const lcm::LogEvent* e = f.readNextEvent()) {
+      if (e->channel != "ODOMETRY") {
+        ++other;
+        continue;
+      }
+      lasercam::odometry_t m;
+      ASSERT_EQ(m.decode(e->data, 0, e->datalen), e->datalen);
+      EXPECT_EQ(m.seq, odometry);
+      EXPECT_EQ(m.frame, "odom");
+      if (odometry == 0) first = m.utime;
+      last = m.utime;
+      ++odometry;
+    }
+  }
+  EXPECT_EQ(other, 0);
+  EXPECT_GE(odometry, 13);  // 10 Hz for 1.5 s
+  EXPECT_LE(odometry, 17);
+  EXPECT_NEAR(static_cast<double>(last - first), (odometry - 1) * 1e5, 1.0);
+  std::ifstream tum(dir / "truth" / "odometry.tum");
+  int rows = 0;
+  for (std::string line; std::getline(tum, line);) rows += !line.empty() && line[0] != '#';
+  EXPECT_EQ(rows, odometry);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(SimCli, RecordWritesALogAndRejectsBadArguments) {
+  const auto dir = std::filesystem::temp_directory_path() / ("lasercam-simcli-rec-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string d = dir.string();
+  Outcome r = run("record --scene " + kScenes + "/long-corridor.toml --out " + d + "/c.lcmlog --truth " + d +
+                  "/truth --sweeps 1 --no-images --tilt-speed 40");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("recorded 1 sweeps"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("LASER_SCAN"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("CAMERA_IMAGE"), std::string::npos) << r.out;
+  EXPECT_GT(std::filesystem::file_size(dir / "c.lcmlog"), 10000u);
+  for (const char* f : {"rig.yaml", "poses.tum", "scans.csv", "sweeps.csv"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / "truth" / f)) << f;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "truth" / "odometry.tum")) << "long-corridor has no [odometry]";
+  r = run("record --scene " + kScenes + "/loop.toml");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("--out"), std::string::npos) << r.out;
+  r = run("record --scene " + kScenes + "/loop.toml --out " + d + "/x.lcmlog --sweeps 0");
+  EXPECT_EQ(r.code, 2) << r.out;
+  r = run("record --scene " + kScenes + "/loop.toml --out " + d + "/x.lcmlog --tilt-speed fast");
+  EXPECT_EQ(r.code, 2) << r.out;
+  r = run("record --scene " + kScenes + "/loop.toml --out " + d + "/x.lcmlog --tilt-speed 150");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("max_velocity"), std::string::npos) << r.out;
+  r = run("record --scene " + d + "/missing.toml --out " + d + "/x.lcmlog");
+  EXPECT_EQ(r.code, 3) << r.out;
+  EXPECT_NE(r.out.find("missing.toml"), std::string::npos) << r.out;
+  r = run("record --scene " + kScenes + "/loop.toml --out /proc/lasercam/x.lcmlog --sweeps 1 --no-images");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("/proc/lasercam/x.lcmlog"), std::string::npos) << r.out;
   std::filesystem::remove_all(dir);
 }
