@@ -301,16 +301,17 @@ def repeated_hall():
     s = Scene("repeated-hall",
               """A 30 x 12 m hall whose structure repeats every 3.2 m: two rows of pillars (y = 4 and
 y = 8) and shelf bays along both long walls, all alike, at a period close to the 2 m step
-between sweeps. The end walls are plain and, from the middle of the hall, beyond the
-laser's 16 m (mode 0x03 in mm), so the period dominates what each sweep sees. 14 sweeps
-along the hall, steps of 2 m with a little weave.""", 41, 5.0)
+between sweeps. The robot drives east and the laser looks forward (180 deg), so the plain
+west wall stays behind it; the east end opens onto an empty loading bay whose far wall
+(x = 48) is beyond the laser's 16 m (mode 0x03 in mm) from every pose: along the hall the
+period is all the sweeps see. 14 sweeps along the hall, steps of 2 m with a little weave.""", 41, 5.0)
     grey = (0.62, 0.62, 0.60)
-    floor_and_ceiling(s, 0, 0, 30, 12, (0.45, 0.45, 0.44), (0.85, 0.85, 0.85))
+    floor_and_ceiling(s, 0, 0, 48, 12, (0.45, 0.45, 0.44), (0.85, 0.85, 0.85))
     s.wall("west", 0, 12, 0, 0, grey)
-    s.wall("east", 30, 0, 30, 12, grey)
-    s.wall("south", 0, 0, 30, 0, grey)
-    s.wall("north", 30, 12, 0, 12, grey)
-    for i in range(9):
+    s.wall("bay-east", 48, 0, 48, 12, grey)
+    s.wall("south", 0, 0, 48, 0, grey)
+    s.wall("north", 48, 12, 0, 12, grey)
+    for i in range(10):
         x = 1.6 + 3.2 * i
         for row, y in (("s", 4.0), ("n", 8.0)):
             s.box("pillar-%s%d" % (row, i), x, y, 0.4, 0.4, 5.0, (0.55, 0.55, 0.58))
