@@ -330,7 +330,8 @@ def long_corridor():
     s = Scene("long-corridor",
               """A 50 m corridor, 2.5 m wide and 2.6 m high, with almost nothing along it: plain walls and
 two door recesses (1.1 m wide, 0.35 m deep) at x = 17 and x = 34 on the north side.
-20 sweeps along it, 2.2 m apart: along the corridor the sweeps constrain little.
+20 sweeps along it heading east, 2.2 m apart: along the corridor the sweeps constrain
+little; the east end wall comes within the laser's 16 m only for the last six (x >= 34).
 No odometry.""", 43, 2.6)
     floor_and_ceiling(s, 0, 0, 50, 2.5, (0.48, 0.46, 0.42), (0.90, 0.90, 0.90))
     wallc = (0.70, 0.68, 0.62)
