@@ -15,4 +15,4 @@ target_link_libraries(lasercam_sim
 add_executable(lasercam-sim app/main.cpp)
 target_link_libraries(lasercam-sim PRIVATE lasercam::sim lasercam::warnings)
 install(TARGETS lasercam-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/lasercam/scenes)
+install(DIRECTORY scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/lasercam/scenes PATTERN gen EXCLUDE)
