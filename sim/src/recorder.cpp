@@ -306,9 +306,12 @@ Result<RecordSummary> record_offline(const Scene& scene, const RecordOptions& o)
     ScanOut so;
     so.mid_us = first_us + us(g.mid_time_s());
     m.tilt_mid_rad = static_cast<float>(world.tilt().position(static_cast<double>(so.mid_us) * 1e-6));
+    // The daemon labels a scan while the sweep is open: from its decision to start the sweep
+    // (before the FRAMP has even gone out) to the move's end.
     m.sweep_id = -1;
     for (const SweepRecord& s : sweeps) {
-      if (so.mid_us >= us(s.start) && so.mid_us <= us(s.end)) m.sweep_id = s.index;
+      const Planned& p = planned[static_cast<std::size_t>(s.index)];
+      if (so.mid_us >= us(p.command) && so.mid_us <= us(s.end)) m.sweep_id = s.index;
     }
     // Published once the tilt reading after its middle has arrived (or after the hold).
     while (next_reading < readings.size() && readings[next_reading].stamp_us < so.mid_us) ++next_reading;

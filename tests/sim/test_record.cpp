@@ -266,7 +266,11 @@ TEST(Record, EveryBeamAgreesWithARayCastFromTheTruthPose) {
       const std::size_t pose = std::min<std::size_t>(k, 2);
       const std::size_t m = std::min<std::size_t>(static_cast<std::size_t>(scan.sweep_id), 2);
       if (pose != m) ++straddling;
-      const Isometry T = T_world_base[pose] * s.rig.T_base_arm(motion[m].position(tj)) * s.rig.T_arm_laser;
+      // Before the move starts (the daemon opens the sweep when it decides on the FRAMP) the
+      // arm rests at the start tilt.
+      const double t_move = (sweeps[m][1] - static_cast<double>(kStart)) * 1e-6;
+      const Isometry T = T_world_base[pose] * s.rig.T_base_arm(motion[m].position(std::max(tj, t_move))) *
+                         s.rig.T_arm_laser;
       const double a = static_cast<double>(scan.start_angle_rad) + j * static_cast<double>(scan.angle_step_rad);
       auto ray = [&](double da, double de) {
         return Eigen::Vector3d(T.linear() * Eigen::Vector3d(std::cos(a + da) * std::cos(de),

@@ -122,3 +122,21 @@ TEST(Scenes, MappingScenesHaveRealisticPaths) {
   }
   EXPECT_GT(hi - lo, 0.3);
 }
+
+// repeated-hall: straight ahead, along the hall, nothing is within the laser's 16 m from any
+// pose (no end wall pins the motion along the hall); sideways the repeated bays are.
+TEST(Scenes, RepeatedHallHasNoEndWallInRange) {
+  auto s = sim::load_scene(kScenes + "/repeated-hall.toml");
+  ASSERT_TRUE(s) << s.error().message;
+  const sim::RayCaster caster(*s);
+  for (std::size_t k = 0; k < s->poses.size(); ++k) {
+    const auto& T = s->poses[k].T_world_base;
+    const Eigen::Vector3d o = T * Eigen::Vector3d(0, 0, 0.1);
+    const auto ahead = caster.cast(o, T.linear() * Eigen::Vector3d::UnitX(), 80.0);
+    ASSERT_TRUE(ahead) << k;
+    EXPECT_GT(ahead->distance, 16.0) << "pose " << k;
+    const auto left = caster.cast(o, T.linear() * Eigen::Vector3d::UnitY(), 80.0);
+    ASSERT_TRUE(left) << k;
+    EXPECT_LT(left->distance, 6.5) << "pose " << k;
+  }
+}

@@ -320,7 +320,7 @@ period is all the sweeps see. 14 sweeps along the hall, steps of 2 m with a litt
                 s.box("shelf-%s%d" % (side, i), x, y, 2.4, 0.6, 2.2, (0.35, 0.38, 0.45),
                       texture='{ kind = "stripes", period = 0.4, colour2 = [0.30, 0.33, 0.40] }')
     weave = [0.0, 0.12, -0.08, 0.1, -0.12, 0.05, 0.1, -0.1, 0.08, -0.05, 0.12, -0.1, 0.05, 0.0]
-    wps = [(2.0 + 2.0 * k, 6.0 + weave[k]) for k in range(14)]
+    wps = [(2.0 + 2.0 * k, 6.0 + 0.5 * weave[k]) for k in range(14)]
     s.path(wps, step=2.0, lights=lambda i, x, y: (1.0 + 0.08 * math.sin(i * 0.9),
                                                    (1.0, 1.0, 1.0)))
     return s
