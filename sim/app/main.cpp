@@ -3,7 +3,7 @@
 //                [--truth DIR] [--save-frames DIR] [--fault SPEC]... [--duration S]
 //   lasercam-sim render --scene FILE --out DIR [--tilt DEG]... [--pose K]... [--supersample N]
 //   lasercam-sim record --scene FILE --out LOG.lcmlog [--truth DIR] [--sweeps N]
-//                [--tilt-speed DEG_S] [--no-images] [--start-utime US]
+//                [--tilt-speed DEG_S] [--tilt-accel DEG_S2] [--no-images] [--start-utime US]
 #include <signal.h>
 #include <sys/signalfd.h>
 #include <unistd.h>
@@ -32,7 +32,8 @@ constexpr const char* kUsage =
     "       lasercam-sim render --scene FILE --out DIR [--pose K]... [--tilt DEG]...\n"
     "                    [--supersample N] [--format png|jpg]\n"
     "       lasercam-sim record --scene FILE --out LOG.lcmlog [--truth DIR] [--sweeps N]\n"
-    "                    [--tilt-speed DEG_S] [--no-images] [--start-utime US] [--quiet]\n"
+    "                    [--tilt-speed DEG_S] [--tilt-accel DEG_S2] [--no-images]\n"
+    "                    [--start-utime US] [--quiet]\n"
     "faults: corrupt:DEV:RATE drop:DEV:RATE garbage:DEV:EVERY_S:BYTES vanish:DEV:AT_S:FOR_S\n"
     "        powercube-error:AT_S camera-stall:AT_S:FOR_S   (DEV = sick | powercube)\n";
 
@@ -132,6 +133,9 @@ int record_main(int argc, char** argv) {
     } else if (a == "--tilt-speed") {
       if (!number(value(), &v) || !(v > 0) || v > 200) return usage("record: --tilt-speed needs degrees per second in (0, 200]");
       opt.tilt_speed_rad_s = lasercam::deg_to_rad(v);
+    } else if (a == "--tilt-accel") {
+      if (!number(value(), &v) || !(v > 0) || v > 2000) return usage("record: --tilt-accel needs degrees per second squared in (0, 2000]");
+      opt.tilt_accel_rad_s2 = lasercam::deg_to_rad(v);
     } else if (a == "--start-utime") {
       if (!number(value(), &v) || !(v > 0) || v > 9e15 || v != std::floor(v)) {
         return usage("record: --start-utime needs microseconds since the epoch");

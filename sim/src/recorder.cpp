@@ -91,6 +91,10 @@ Result<RecordSummary> record_offline(const Scene& scene, const RecordOptions& o)
     return fail("record: --tilt-speed must be in (0, ", std::to_string(rad_to_deg(scene.powercube.max_velocity)),
                 "] deg/s (the module's max_velocity)");
   }
+  if (o.tilt_accel_rad_s2 < 0.0 || o.tilt_accel_rad_s2 > scene.powercube.max_acceleration) {
+    return fail("record: --tilt-accel must be in (0, ", std::to_string(rad_to_deg(scene.powercube.max_acceleration)),
+                "] deg/s^2 (the module's max_acceleration)");
+  }
   if (!(o.poll_hz > 0.0) || !(o.dwell_s >= 0.0) || !(o.status_period_s > 0.0)) {
     return fail("record: poll_hz, dwell_s and status_period_s must be positive");
   }
@@ -102,7 +106,7 @@ Result<RecordSummary> record_offline(const Scene& scene, const RecordOptions& o)
   const bool mm = rig.units_mm;
   const int nsweeps = o.sweeps > 0 ? o.sweeps : static_cast<int>(scene.poses.size());
   const double v = o.tilt_speed_rad_s > 0.0 ? o.tilt_speed_rad_s : scene.powercube.ramp_velocity;
-  const double a = scene.powercube.ramp_acceleration;
+  const double a = o.tilt_accel_rad_s2 > 0.0 ? o.tilt_accel_rad_s2 : scene.powercube.ramp_acceleration;
   const auto lo = static_cast<double>(static_cast<float>(rig.tilt_min_rad));
   const auto hi = static_cast<double>(static_cast<float>(rig.tilt_max_rad));
   if (lo < scene.powercube.min_position || hi > scene.powercube.max_position) {

@@ -157,6 +157,9 @@ TEST(SimCli, RecordWritesALogAndRejectsBadArguments) {
   r = run("record --scene " + kScenes + "/loop.toml --out " + d + "/x.lcmlog --tilt-speed 150");
   EXPECT_EQ(r.code, 1) << r.out;
   EXPECT_NE(r.out.find("max_velocity"), std::string::npos) << r.out;
+  r = run("record --scene " + kScenes + "/loop.toml --out " + d + "/x.lcmlog --tilt-accel 1000");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("max_acceleration"), std::string::npos) << r.out;
   r = run("record --scene " + d + "/missing.toml --out " + d + "/x.lcmlog");
   EXPECT_EQ(r.code, 3) << r.out;
   EXPECT_NE(r.out.find("missing.toml"), std::string::npos) << r.out;

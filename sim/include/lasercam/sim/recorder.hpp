@@ -23,6 +23,7 @@ struct RecordOptions {
   std::string truth_dir;            // empty: no truth files
   int sweeps = 0;                   // 0: one per scene pose
   double tilt_speed_rad_s = 0.0;    // 0: the scene's powercube ramp_velocity
+  double tilt_accel_rad_s2 = 0.0;   // 0: the scene's powercube ramp_acceleration
   bool images = true;               // false: no camera (as the daemon without one)
   std::int64_t start_utime = 0;     // daemon-clock utime of the recording's start; 0: now
   // The daemon's behaviour (sim/lasercamd-sim.toml's values).
