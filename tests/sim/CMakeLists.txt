@@ -33,3 +33,9 @@ if(TARGET lasercam::sim AND TARGET lasercam::ws_core)
     SOURCES test_record.cpp
     LIBS lasercam::sim lasercam::ws_core lasercam::lcmtypes PkgConfig::LCM)
 endif()
+# The generated scenes are what their generator writes (edit the script, then rerun it).
+find_program(LASERCAM_PYTHON3 python3)
+if(LASERCAM_PYTHON3)
+  add_test(NAME SimScenes.GeneratedFilesMatchTheGenerator
+           COMMAND ${LASERCAM_PYTHON3} ${PROJECT_SOURCE_DIR}/sim/scenes/gen/gen_scenes.py --check)
+endif()
