@@ -44,6 +44,7 @@ struct Opts {
   bool no_gain_compensation = false;
   int window = 3;
   bool no_loop_closure = false;
+  bool no_odometry = false;
 } opts;
 
 struct SweepInfo {
@@ -140,7 +141,29 @@ int run(const GlobalOptions& g) {
   mo.registration.method = *method;
   mo.window = opts.window;
   mo.loop_closure = !opts.no_loop_closure;
-  std::vector<std::optional<ws::OdometryPose>> odometry;  // none in this log
+  // Odometry (ODOMETRY, docs/odometry.md): for each sweep, the last reading at or before
+  // the middle of the sweep, when one lies within a second of it.
+  std::vector<std::optional<ws::OdometryPose>> odometry;
+  if (!opts.no_odometry && !log->odometry.empty()) {
+    for (const auto& sw : set->sweeps) {
+      const std::int64_t mid = (sw.start_utime + sw.end_utime) / 2;
+      const lasercam::odometry_t* at = nullptr;
+      for (const auto& o : log->odometry)
+        if (o.utime <= mid && (!at || o.utime > at->utime)) at = &o;
+      if (!at || mid - at->utime > 1000000) {
+        odometry.emplace_back();
+        continue;
+      }
+      ws::OdometryPose p;
+      p.T_odom_base.linear() =
+          Eigen::Quaterniond(at->orientation[0], at->orientation[1], at->orientation[2], at->orientation[3])
+              .normalized()
+              .toRotationMatrix();
+      p.T_odom_base.translation() = Eigen::Vector3d(at->position[0], at->position[1], at->position[2]);
+      for (int i = 0; i < 36; ++i) p.covariance(i / 6, i % 6) = at->covariance[i];
+      odometry.push_back(p);
+    }
+  }
   struct ProgressState {
     const GlobalOptions* g;
     std::unique_ptr<Progress> bar;
@@ -208,6 +231,8 @@ int run(const GlobalOptions& g) {
     j.key("calibration").value(opts.calib);
     j.key("method").value(ws::method_name(mo.registration.method));
     j.key("rig_source").value(set->rig_source);
+    j.key("odometry_messages").value(static_cast<double>(log->odometry.size()));
+    j.key("odometry_used").value(graph.odometry);
     j.key("map_points").value(static_cast<double>(map.size()));
     j.key("fused").value(fused);
     j.key("gain_compensated").value(gain_compensated);
@@ -310,6 +335,7 @@ const Registration reg{{
       c.add_option("--window", opts.window, "Register each sweep against this many earlier sweeps")
           ->capture_default_str()->check(CLI::Range(1, 20));
       c.add_flag("--no-loop-closure", opts.no_loop_closure, "Do not look for loop closures");
+      c.add_flag("--no-odometry", opts.no_odometry, "Ignore the log's ODOMETRY (register from the sweeps alone)");
       c.add_flag("--no-gain-compensation", opts.no_gain_compensation,
                  "Do not equalise the captures' lighting before fusion");
     },

@@ -153,6 +153,17 @@ std::string implausible(const lasercam::laser_scan_t& s) {
 std::string implausible(const lasercam::tilt_state_t& t) {
   return std::isfinite(t.position_rad) && std::abs(t.position_rad) < 10.0f ? "" : "tilt position not finite or beyond 10 rad";
 }
+std::string implausible(const lasercam::odometry_t& o) {
+  double qn = 0.0;
+  for (double q : o.orientation) qn += q * q;
+  for (double p : o.position)
+    if (!std::isfinite(p)) return "a position that is not finite";
+  if (!(std::abs(qn - 1.0) < 1e-3)) return "an orientation that is not a unit quaternion";
+  for (int i = 0; i < 6; ++i)
+    if (!(o.covariance[i * 7] >= 0.0)) return "a covariance with a negative or non-finite variance";
+  return "";
+}
+
 std::string implausible(const lasercam::image_t& m) {
   if (m.size != static_cast<std::int32_t>(m.data.size())) return "size disagrees with data";
   if (m.width <= 0 || m.height <= 0 || m.width > 100000 || m.height > 100000) return "image size impossible";
@@ -320,6 +331,8 @@ class Parser {
       ok = decode_into(data, n, log_.statuses, why);
     } else if (h.channel == channel::kRig) {
       ok = decode_into(data, n, log_.rigs, why);
+    } else if (h.channel == channel::kOdometry) {
+      ok = decode_into(data, n, log_.odometry, why);
     } else {
       known = false;
     }
@@ -345,6 +358,7 @@ class Parser {
     if (ch == channel::kCameraImage) return "lasercam.image_t";
     if (ch == channel::kSweep) return "lasercam.sweep_t";
     if (ch == channel::kStatus) return "lasercam.status_t";
+    if (ch == channel::kOdometry) return "lasercam.odometry_t";
     return "lasercam.rig_t";
   }
 

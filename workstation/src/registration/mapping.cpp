@@ -110,11 +110,16 @@ Prior odometry_between(const OdometryPose& a, const OdometryPose& b, const Mappi
   p.trusted = true;
   p.T = a.T_odom_base.inverse() * b.T_odom_base;
   Matrix6d C = b.covariance - a.covariance;
-  // Into a's frame (rotation of both blocks), then the nearest positive definite matrix.
+  // Into a's frame: Ad(T_a^-1) for a left perturbation [rho; phi], Ad(T) = [R, [t]x R; 0, R];
+  // then the nearest positive definite matrix.
+  const Eigen::Isometry3d Ti = a.T_odom_base.inverse();
+  const Eigen::Vector3d t = Ti.translation();
+  Eigen::Matrix3d tx;
+  tx << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
   Matrix6d Ad = Matrix6d::Zero();
-  const Eigen::Matrix3d Rt = a.T_odom_base.linear().transpose();
-  Ad.block<3, 3>(0, 0) = Rt;
-  Ad.block<3, 3>(3, 3) = Rt;
+  Ad.block<3, 3>(0, 0) = Ti.linear();
+  Ad.block<3, 3>(0, 3) = tx * Ti.linear();
+  Ad.block<3, 3>(3, 3) = Ti.linear();
   C = Ad * C * Ad.transpose();
   Eigen::SelfAdjointEigenSolver<Matrix6d> es(0.5 * (C + C.transpose()));
   Vector6d ev = es.eigenvalues();
@@ -147,6 +152,46 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to
     const RegistrationResult free = register_planes(src.planes().patches, tgt.planes().patches, std::nullopt, mo);
     if (free.converged) starts.push_back(free.T_target_source);
     for (const auto& a : free.alternatives) starts.push_back(a);
+  }
+
+  // 1a'. Aliases that no plane hypothesis proposes (repeated pillars or shelves: every
+  // triplet of planes gives the same solution): the points' score over a grid of horizontal
+  // shifts around the result (and around the prior), coarse gate; its local maxima far from
+  // the centre become starts.
+  for (const Eigen::Isometry3d& centre : {r.T_target_source, prior ? prior->T : r.T_target_source}) {
+    const int half = static_cast<int>(std::lround(opt.alias_search_m / opt.alias_search_step_m));
+    const int side = 2 * half + 1;
+    std::vector<double> grid(static_cast<std::size_t>(side * side), 0.0);
+    for (int a = 0; a < side; ++a)
+      for (int b = 0; b < side; ++b) {
+        Eigen::Isometry3d T = centre;
+        T.pretranslate(Eigen::Vector3d((a - half) * opt.alias_search_step_m, (b - half) * opt.alias_search_step_m, 0.0));
+        grid[static_cast<std::size_t>(a * side + b)] =
+            point_score(src.cloud(), tgt.fine(), T, 0.6 * opt.alias_search_step_m, opt.alias_search_samples);
+      }
+    const double peak = *std::max_element(grid.begin(), grid.end());
+    std::vector<std::pair<double, Eigen::Isometry3d>> maxima;
+    for (int a = 0; a < side; ++a)
+      for (int b = 0; b < side; ++b) {
+        const double v = grid[static_cast<std::size_t>(a * side + b)];
+        if (v < opt.ambiguity_ratio * 0.8 * peak) continue;
+        bool is_max = true;
+        for (int da = -1; da <= 1 && is_max; ++da)
+          for (int db = -1; db <= 1; ++db) {
+            const int aa = a + da, bb = b + db;
+            if ((da || db) && aa >= 0 && bb >= 0 && aa < side && bb < side && grid[static_cast<std::size_t>(aa * side + bb)] > v) {
+              is_max = false;
+              break;
+            }
+          }
+        if (!is_max) continue;
+        Eigen::Isometry3d T = centre;
+        T.pretranslate(Eigen::Vector3d((a - half) * opt.alias_search_step_m, (b - half) * opt.alias_search_step_m, 0.0));
+        maxima.emplace_back(v, T);
+      }
+    std::sort(maxima.begin(), maxima.end(), [](const auto& x, const auto& y) { return x.first > y.first; });
+    for (std::size_t m = 0; m < maxima.size() && m < 4; ++m) starts.push_back(maxima[m].second);
+    if (!prior) break;
   }
 
   // 1b. Each start refined (coarse then fine, briefly) into a basin, scored by the points.
@@ -282,8 +327,27 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to
   const Matrix6d H = alignment_information(src.cloud(), tgt.fine(), r.T_target_source, ro.inlier_distance_m,
                                            sigma_pt, opt.information_points, &e.evidence.information_points,
                                            patch_normals.empty() ? nullptr : &patch_normals);
+  // Directions whose information is below `information_floor_ratio` of the strongest (with
+  // rotations scaled by the points' spread) are noise: dropped, so the prior fills them.
+  Matrix6d H_kept = H;
+  {
+    double spread2 = 0.0;
+    std::size_t cnt = 0;
+    for (std::size_t i = 0; i < src.cloud().size(); i += 97, ++cnt) spread2 += src.cloud().xyz[i].cast<double>().squaredNorm();
+    const double L = cnt ? std::max(1.0, std::sqrt(spread2 / static_cast<double>(cnt))) : 1.0;
+    Vector6d sc;
+    sc << 1, 1, 1, 1 / L, 1 / L, 1 / L;
+    const Matrix6d Hs = sc.asDiagonal() * H * sc.asDiagonal();
+    Eigen::SelfAdjointEigenSolver<Matrix6d> es(0.5 * (Hs + Hs.transpose()));
+    Vector6d ev = es.eigenvalues();
+    const double top = ev.maxCoeff();
+    for (int i = 0; i < 6; ++i) ev[i] = ev[i] < opt.information_floor_ratio * top ? 0.0 : ev[i];
+    const Matrix6d Hk = es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
+    const Vector6d inv = sc.cwiseInverse();
+    H_kept = inv.asDiagonal() * Hk * inv.asDiagonal();
+  }
   const Matrix6d prior_cov = (prior && prior->source == "odometry") ? prior->covariance : motion_covariance(opt);
-  const Matrix6d C_geom = (H + prior_cov.inverse()).inverse();
+  const Matrix6d C_geom = (H_kept + prior_cov.inverse()).inverse();
   Matrix6d floor = Matrix6d::Zero();
   floor.diagonal().head<3>().setConstant(opt.edge_sigma_floor_m * opt.edge_sigma_floor_m);
   floor.diagonal().tail<3>().setConstant(std::pow(opt.edge_sigma_floor_deg * kDeg, 2));

@@ -24,6 +24,7 @@
 #include "lasercam/channels.hpp"
 #include "lasercam/image_t.hpp"
 #include "lasercam/laser_scan_t.hpp"
+#include "lasercam/odometry_t.hpp"
 #include "lasercam/result.hpp"
 #include "lasercam/rig_t.hpp"
 #include "lasercam/status_t.hpp"
@@ -74,6 +75,7 @@ struct Log {
   std::vector<lasercam::sweep_t> sweeps;
   std::vector<lasercam::status_t> statuses;
   std::vector<lasercam::rig_t> rigs;
+  std::vector<lasercam::odometry_t> odometry;  // ODOMETRY, from any process on the robot
   std::map<std::string, ChannelStats> channels;  // every channel seen, lasercam's or not
   std::vector<LogProblem> problems;
 

@@ -53,6 +53,10 @@ struct MappingOptions {
   double alias_distance_m = 0.4;    // hypotheses further apart than this (or the angle) are
   double alias_angle_deg = 5.0;     //   different basins, not one
   std::size_t score_samples = 3000;  // source points that vote for a hypothesis
+  double alias_search_m = 4.0;       // horizontal shifts probed for aliases, +- this
+  double alias_search_step_m = 0.3;  //   at this step
+  std::size_t alias_search_samples = 600;
+  double information_floor_ratio = 2e-3;  // information below this share of the strongest: none
   double score_gate_m = 0.08;        // their distance gate
   // A direction is degenerate when the pair's standard deviation along it (from the
   // alignment's information plus the motion prior) exceeds these.
