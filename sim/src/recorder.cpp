@@ -395,7 +395,6 @@ Result<RecordSummary> record_offline(const Scene& scene, const RecordOptions& o)
 
   // ---------------------------------------------------------------------------------------
   // 4. Odometry at its rate from the pose in force, status and rig once a second.
-  std::int64_t odometry_count = 0;
   if (scene.odometry) {
     OdometrySimulator odo(scene, *scene.odometry);
     for (std::int64_t k = 0;; ++k) {
@@ -406,7 +405,6 @@ Result<RecordSummary> record_offline(const Scene& scene, const RecordOptions& o)
       if (auto e = push(t, channel::kOdometry, encode(odometry_message(p, utime(t), k, scene.odometry->frame))); !e) {
         return fail(e.error().message);
       }
-      ++odometry_count;
     }
   }
   lasercam::rig_t rig_msg{};
@@ -491,7 +489,6 @@ Result<RecordSummary> record_offline(const Scene& scene, const RecordOptions& o)
   sum.duration_s = t_end;
   std::error_code ec;
   sum.log_bytes = static_cast<std::int64_t>(std::filesystem::file_size(o.log_path, ec));
-  (void)odometry_count;
   return sum;
 }
 
