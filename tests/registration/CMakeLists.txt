@@ -15,3 +15,21 @@ if(TARGET lasercam_sim AND TARGET lasercam)
   gtest_discover_tests(test_corridor_loop DISCOVERY_TIMEOUT 60
                        PROPERTIES FIXTURES_REQUIRED log_corridor_loop LABELS "registration;e2e")
 endif()
+
+# The mapping scenes (repeated hall, long corridor, loop, floor) recorded once per test run
+# by the simulator's offline recorder, then the map graph against their truth.
+if(TARGET lasercam-sim)
+  add_test(NAME record_mapping_scenes
+           COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/record_scenes.sh" "${PROJECT_SOURCE_DIR}"
+                   "$<TARGET_FILE:lasercam-sim>" "${PROJECT_BINARY_DIR}/offline"
+                   repeated-hall long-corridor loop floor)
+  set_tests_properties(record_mapping_scenes PROPERTIES FIXTURES_SETUP offline_scene_logs
+                       LABELS "registration;offline" TIMEOUT 900)
+  add_executable(test_mapping_scenes test_mapping_scenes.cpp)
+  target_link_libraries(test_mapping_scenes PRIVATE lasercam::ws_registration GTest::gtest_main
+                        lasercam::warnings)
+  target_compile_definitions(test_mapping_scenes PRIVATE LASERCAM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(test_mapping_scenes DISCOVERY_TIMEOUT 60
+                       PROPERTIES FIXTURES_REQUIRED offline_scene_logs LABELS "registration;offline"
+                                  TIMEOUT 1500)
+endif()

@@ -141,29 +141,9 @@ int run(const GlobalOptions& g) {
   mo.registration.method = *method;
   mo.window = opts.window;
   mo.loop_closure = !opts.no_loop_closure;
-  // Odometry (ODOMETRY, docs/odometry.md): for each sweep, the last reading at or before
-  // the middle of the sweep, when one lies within a second of it.
-  std::vector<std::optional<ws::OdometryPose>> odometry;
-  if (!opts.no_odometry && !log->odometry.empty()) {
-    for (const auto& sw : set->sweeps) {
-      const std::int64_t mid = (sw.start_utime + sw.end_utime) / 2;
-      const lasercam::odometry_t* at = nullptr;
-      for (const auto& o : log->odometry)
-        if (o.utime <= mid && (!at || o.utime > at->utime)) at = &o;
-      if (!at || mid - at->utime > 1000000) {
-        odometry.emplace_back();
-        continue;
-      }
-      ws::OdometryPose p;
-      p.T_odom_base.linear() =
-          Eigen::Quaterniond(at->orientation[0], at->orientation[1], at->orientation[2], at->orientation[3])
-              .normalized()
-              .toRotationMatrix();
-      p.T_odom_base.translation() = Eigen::Vector3d(at->position[0], at->position[1], at->position[2]);
-      for (int i = 0; i < 36; ++i) p.covariance(i / 6, i % 6) = at->covariance[i];
-      odometry.push_back(p);
-    }
-  }
+  // Odometry (ODOMETRY, docs/odometry.md): the reading at each sweep's middle.
+  const std::vector<std::optional<ws::OdometryPose>> odometry =
+      opts.no_odometry ? std::vector<std::optional<ws::OdometryPose>>{} : ws::odometry_at_sweeps(*log, set->sweeps);
   struct ProgressState {
     const GlobalOptions* g;
     std::unique_ptr<Progress> bar;

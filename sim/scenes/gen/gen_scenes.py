@@ -323,6 +323,11 @@ period is all the sweeps see. 14 sweeps along the hall, steps of 2 m with a litt
     wps = [(2.0 + 2.0 * k, 6.0 + 0.5 * weave[k]) for k in range(14)]
     s.path(wps, step=2.0, lights=lambda i, x, y: (1.0 + 0.08 * math.sin(i * 0.9),
                                                    (1.0, 1.0, 1.0)))
+    # Odometry at 2 %, for the case with a motion prior (lasercam map --no-odometry for the
+    # case without).
+    s.odometry = [("rate_hz", "10.0"), ("drift_translation", "0.02"),
+                  ("drift_yaw_deg_per_m", "0.25"), ("noise_m", "0.003"), ("noise_deg", "0.1"),
+                  ("seed", "4702")]
     return s
 
 

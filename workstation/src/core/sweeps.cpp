@@ -1,5 +1,6 @@
 // Sweep assembly (ws/sweeps.hpp): scans + tilt readings + rig -> arm-frame clouds.
 #include "lasercam/ws/sweeps.hpp"
+#include "lasercam/ws/odometry.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -530,6 +531,31 @@ Cloud in_base_frame(const Sweep& sweep, Cloud cloud) {
   const Eigen::Matrix4f T = sweep.rig.T_base_arm(sweep.reference_tilt_rad).matrix().cast<float>();
   for (auto& q : cloud.xyz) q = (T * q.homogeneous()).head<3>();
   return cloud;
+}
+
+std::vector<std::optional<OdometryPose>> odometry_at_sweeps(const Log& log, const std::vector<Sweep>& sweeps,
+                                                            std::int64_t max_age_us) {
+  std::vector<std::optional<OdometryPose>> out;
+  if (log.odometry.empty()) return out;
+  for (const auto& sw : sweeps) {
+    const std::int64_t mid = sw.start_utime + (sw.end_utime - sw.start_utime) / 2;
+    const lasercam::odometry_t* at = nullptr;
+    for (const auto& o : log.odometry)
+      if (o.utime <= mid && (!at || o.utime > at->utime)) at = &o;
+    if (!at || mid - at->utime > max_age_us) {
+      out.emplace_back();
+      continue;
+    }
+    OdometryPose p;
+    p.T_odom_base.linear() =
+        Eigen::Quaterniond(at->orientation[0], at->orientation[1], at->orientation[2], at->orientation[3])
+            .normalized()
+            .toRotationMatrix();
+    p.T_odom_base.translation() = Eigen::Vector3d(at->position[0], at->position[1], at->position[2]);
+    for (int i = 0; i < 36; ++i) p.covariance(i / 6, i % 6) = at->covariance[i];
+    out.push_back(p);
+  }
+  return out;
 }
 
 }  // namespace lasercam::ws

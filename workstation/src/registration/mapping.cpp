@@ -98,7 +98,12 @@ bool same_basin(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B, const Ma
 
 double mahalanobis(const Eigen::Isometry3d& T, const Prior& p) {
   const Vector6d e = edge_error(Eigen::Isometry3d::Identity(), T, p.T);
-  const Matrix6d C = 0.5 * (p.covariance + p.covariance.transpose());
+  // The prior's covariance, plus what a registration itself may be off by (2 cm, 0.5 deg):
+  // an odometry that is sure of its roll and pitch must not reject a hypothesis for a
+  // tenth of a degree.
+  Matrix6d C = 0.5 * (p.covariance + p.covariance.transpose());
+  C.diagonal().head<3>().array() += 0.02 * 0.02;
+  C.diagonal().tail<3>().array() += std::pow(0.5 * kDeg, 2);
   return std::sqrt(std::max(0.0, e.dot(C.ldlt().solve(e))));
 }
 
@@ -158,7 +163,8 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to
   // triplet of planes gives the same solution): the points' score over a grid of horizontal
   // shifts around the result (and around the prior), coarse gate; its local maxima far from
   // the centre become starts.
-  for (const Eigen::Isometry3d& centre : {r.T_target_source, prior ? prior->T : r.T_target_source}) {
+  const bool prior_elsewhere = prior && !same_basin(prior->T, r.T_target_source, opt);
+  for (const Eigen::Isometry3d& centre : {r.T_target_source, prior_elsewhere ? prior->T : r.T_target_source}) {
     const int half = static_cast<int>(std::lround(opt.alias_search_m / opt.alias_search_step_m));
     const int side = 2 * half + 1;
     std::vector<double> grid(static_cast<std::size_t>(side * side), 0.0);
@@ -191,7 +197,7 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to
       }
     std::sort(maxima.begin(), maxima.end(), [](const auto& x, const auto& y) { return x.first > y.first; });
     for (std::size_t m = 0; m < maxima.size() && m < 4; ++m) starts.push_back(maxima[m].second);
-    if (!prior) break;
+    if (!prior_elsewhere) break;
   }
 
   // 1b. Each start refined (coarse then fine, briefly) into a basin, scored by the points.
@@ -606,17 +612,23 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
       std::vector<std::size_t> order(cands.size());
       std::iota(order.begin(), order.end(), 0);
       std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cands[a].desc < cands[b].desc; });
-      for (std::size_t o = 0; o < order.size() && static_cast<int>(pick.size()) < opt.loop_candidates; ++o)
+      for (std::size_t o = 0; o < order.size() && static_cast<int>(pick.size()) < (opt.loop_candidates + 1) / 2; ++o)
         if (cands[order[o]].desc <= opt.loop_descriptor_max) pick.push_back(order[o]);
       std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cands[a].dist < cands[b].dist; });
-      int near = 0;
-      for (std::size_t o = 0; o < order.size() && near < 2; ++o) {
+      for (std::size_t o = 0; o < order.size() && static_cast<int>(pick.size()) < opt.loop_candidates; ++o) {
         if (cands[order[o]].dist > opt.loop_search_radius_m) break;
         if (std::find(pick.begin(), pick.end(), order[o]) == pick.end()) pick.push_back(order[o]);
-        ++near;
       }
+      if (pick.size() > static_cast<std::size_t>(opt.loop_candidates)) pick.resize(static_cast<std::size_t>(opt.loop_candidates));
       for (std::size_t p : pick) {
         const std::size_t i = cands[p].i;
+        // A closure next to one already accepted (the previous sweep to a neighbour of i)
+        // adds little: the window carries it.
+        bool redundant = false;
+        for (const auto& lc0 : g.loop_candidates)
+          redundant = redundant || (lc0.verified && lc0.to == static_cast<int>(k) - 1 &&
+                                    std::abs(lc0.from - static_cast<int>(i)) <= 1);
+        if (redundant) continue;
         LoopCandidate lc;
         lc.from = static_cast<int>(i);
         lc.to = static_cast<int>(k);
@@ -773,7 +785,9 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
       if (e.rejected && e.rejected_reason.rfind("disagrees", 0) == 0 && e.kind != EdgeKind::kLoop) ++conflicts;
       if (!e.in_graph) continue;
       ++in;
-      const bool is_good = e.kind == EdgeKind::kOdometry || good(e);
+      // A loop closure resolved by the gate alone leans on the estimate it would check:
+      // it holds the graph together but is no evidence for the pose.
+      const bool is_good = e.kind == EdgeKind::kOdometry || (good(e) && e.evidence.ranked_by != "loop gate");
       if (is_good) ++good_in;
       const bool degenerate = std::find(e.flags.begin(), e.flags.end(), "degenerate") != e.flags.end();
       if (is_good && (!degenerate || e.kind == EdgeKind::kOdometry)) ++nondegenerate;

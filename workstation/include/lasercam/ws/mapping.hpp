@@ -29,18 +29,12 @@
 
 #include "lasercam/ws/cloud.hpp"
 #include "lasercam/ws/json.hpp"
+#include "lasercam/ws/odometry.hpp"
 #include "lasercam/ws/registration.hpp"
 
 namespace lasercam::ws {
 
 using Vector6d = Eigen::Matrix<double, 6, 1>;
-
-// One odometry reading at a sweep's time: the base in the odometry frame, with the
-// covariance of that pose (tangent [x y z rx ry rz], odometry frame), as ODOMETRY carries it.
-struct OdometryPose {
-  Eigen::Isometry3d T_odom_base = Eigen::Isometry3d::Identity();
-  Matrix6d covariance = Matrix6d::Identity() * 1e-6;
-};
 
 struct MappingOptions {
   RegistrationOptions registration;
@@ -55,7 +49,7 @@ struct MappingOptions {
   std::size_t score_samples = 3000;  // source points that vote for a hypothesis
   double alias_search_m = 4.0;       // horizontal shifts probed for aliases, +- this
   double alias_search_step_m = 0.3;  //   at this step
-  std::size_t alias_search_samples = 600;
+  std::size_t alias_search_samples = 400;
   double information_floor_ratio = 2e-3;  // information below this share of the strongest: none
   double score_gate_m = 0.08;        // their distance gate
   // A direction is degenerate when the pair's standard deviation along it (from the
@@ -80,7 +74,8 @@ struct MappingOptions {
 
   // Loop closure.
   bool loop_closure = true;
-  int loop_candidates = 3;             // best descriptor matches verified per sweep
+  int loop_candidates = 3;             // candidates verified per sweep: the best descriptor
+                                       // matches, then the nearest in the estimate
   double loop_descriptor_max = 0.40;   // Scan-Context-like distance (0 same, 1 unrelated)
   double loop_search_radius_m = 5.0;   // also verify sweeps this close in the current estimate
   double loop_min_overlap = 0.45;      // a loop closure needs more overlap than a step

@@ -1,0 +1,208 @@
+// The map graph on the buildings that broke chained registration (issue 15), recorded by the
+// simulator's offline recorder (fixture offline_scene_logs, tests/registration/record_scenes.sh)
+// and checked against the truth:
+//   - without odometry, on every scene: ATE (aligned) within 5 cm, and not one consecutive
+//     pair off by more than 10 cm or 1 degree without a flag (zero silent failures);
+//   - with odometry (2 % drift) where the scene has it: every pair right;
+//   - the loop: loop closures found, the end point within 2 cm after optimisation, and a
+//     deliberately injected false loop closure rejected or harmless.
+// Figures are recorded as test properties (docs/registration.md, "Maps of new buildings").
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "lasercam/ws/log.hpp"
+#include "lasercam/ws/mapping.hpp"
+#include "lasercam/ws/odometry.hpp"
+#include "lasercam/ws/sweeps.hpp"
+#include "lasercam/ws/trajectory.hpp"
+
+namespace lasercam::ws {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr double kAteBoundM = 0.05;   // issue 15: ATE at most 5 cm without odometry
+constexpr double kPairBoundM = 0.10;  // a pair beyond these must be flagged
+constexpr double kPairBoundDeg = 1.0;
+
+struct Scene {
+  std::vector<Cloud> clouds;
+  std::vector<std::optional<OdometryPose>> odometry;
+  std::vector<Eigen::Isometry3d> truth;  // per sweep, matched by time
+  bool ok = false;
+  std::string why;
+};
+
+Scene load(const std::string& name) {
+  Scene s;
+  const fs::path dir = fs::path(LASERCAM_BINARY_DIR) / "offline" / name;
+  if (!fs::exists(dir / "lasercam.lcmlog")) {
+    s.why = "no offline log at " + dir.string() + " (fixture offline_scene_logs)";
+    return s;
+  }
+  auto log = read_log((dir / "lasercam.lcmlog").string());
+  if (!log) {
+    s.why = log.error().message;
+    return s;
+  }
+  auto set = assemble_sweeps(*log);
+  if (!set) {
+    s.why = set.error().message;
+    return s;
+  }
+  auto truth = read_tum((dir / "truth" / "poses.tum").string());
+  if (!truth) {
+    s.why = truth.error().message;
+    return s;
+  }
+  for (const auto& sw : set->sweeps) {
+    const StampedPose* best = nullptr;
+    for (const auto& p : *truth)
+      if (!best || std::abs(p.t_s - sw.start_utime * 1e-6) < std::abs(best->t_s - sw.start_utime * 1e-6)) best = &p;
+    if (!best || std::abs(best->t_s - sw.start_utime * 1e-6) > 0.5) {
+      s.why = "sweep " + std::to_string(sw.id) + " has no truth pose";
+      return s;
+    }
+    s.truth.push_back(best->T);
+    s.clouds.push_back(in_base_frame(sw, sw.cloud));
+  }
+  s.odometry = odometry_at_sweeps(*log, set->sweeps);
+  s.ok = true;
+  return s;
+}
+
+struct Check {
+  int wrong = 0, silent = 0;
+  double worst_m = 0, worst_deg = 0;
+  double ate_aligned_m = 0;
+};
+
+Check check(const MapGraph& g, const std::vector<Eigen::Isometry3d>& truth) {
+  Check c;
+  Trajectory est, ref;
+  for (std::size_t k = 0; k < truth.size(); ++k) {
+    if (g.poses[k].placed) {
+      est.push_back({static_cast<double>(k), g.T_map_base[k]});
+      ref.push_back({static_cast<double>(k), truth[k]});
+    }
+    if (k == 0) continue;
+    if (!g.poses[k].placed || !g.poses[k - 1].placed) {
+      EXPECT_TRUE(g.pair_flagged(k));
+      ++c.wrong;
+      continue;
+    }
+    const Eigen::Isometry3d e = g.T_map_base[k - 1].inverse() * g.T_map_base[k];
+    const Eigen::Isometry3d t = truth[k - 1].inverse() * truth[k];
+    const double em = (e.translation() - t.translation()).norm();
+    const double ed = Eigen::AngleAxisd(e.linear().transpose() * t.linear()).angle() * 180.0 / M_PI;
+    c.worst_m = std::max(c.worst_m, em);
+    c.worst_deg = std::max(c.worst_deg, ed);
+    if (em > kPairBoundM || ed > kPairBoundDeg) {
+      ++c.wrong;
+      if (!g.pair_flagged(k)) ++c.silent;
+      std::printf("  pair %zu: off by %.3f m %.2f deg, %s\n", k, em, ed, g.pair_flagged(k) ? "flagged" : "NOT FLAGGED");
+    }
+  }
+  auto te = compare_trajectories(est, ref, 0.1);
+  c.ate_aligned_m = te ? te->ate_aligned_rmse_m : NAN;
+  return c;
+}
+
+void report(const char* name, const MapGraph& g, const Check& c) {
+  std::printf("%s: %zu sweeps, %zu placed, %zu flagged; %zu window, %zu loop, %zu odometry edges; ATE (aligned) "
+              "%.2f cm; worst pair %.2f cm %.3f deg; %d pairs beyond 10 cm / 1 deg, %d of them silent\n",
+              name, g.poses.size(), g.placed_poses(), g.flagged_poses(), g.count(EdgeKind::kWindow, true),
+              g.count(EdgeKind::kLoop, true), g.count(EdgeKind::kOdometry, true), 100 * c.ate_aligned_m,
+              100 * c.worst_m, c.worst_deg, c.wrong, c.silent);
+  for (std::size_t k = 0; k < g.poses.size(); ++k)
+    for (const auto& r : g.poses[k].reasons) std::printf("    pose %zu: %s\n", k, r.c_str());
+  ::testing::Test::RecordProperty("ate_aligned_cm", std::to_string(100 * c.ate_aligned_m));
+  ::testing::Test::RecordProperty("worst_pair_cm", std::to_string(100 * c.worst_m));
+  ::testing::Test::RecordProperty("flagged_poses", std::to_string(g.flagged_poses()));
+  ::testing::Test::RecordProperty("silent_failures", std::to_string(c.silent));
+}
+
+class MappingScene : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(MappingScene, WithoutOdometryNoSilentFailureAndAteWithin5cm) {
+  const Scene s = load(GetParam());
+  if (!s.ok) GTEST_SKIP() << s.why;
+  const MapGraph g = build_map_graph(s.clouds, {}, MappingOptions{});
+  const Check c = check(g, s.truth);
+  report(GetParam(), g, c);
+  EXPECT_EQ(c.silent, 0) << "pairs wrong beyond 10 cm / 1 deg without a flag";
+  EXPECT_LE(c.ate_aligned_m, kAteBoundM);
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, MappingScene,
+                         ::testing::Values("repeated-hall", "long-corridor", "loop", "floor"),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           for (auto& ch : n)
+                             if (ch == '-') ch = '_';
+                           return n;
+                         });
+
+class MappingSceneWithOdometry : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(MappingSceneWithOdometry, EveryPairRight) {
+  const Scene s = load(GetParam());
+  if (!s.ok) GTEST_SKIP() << s.why;
+  ASSERT_FALSE(s.odometry.empty()) << GetParam() << " has no [odometry]";
+  const MapGraph g = build_map_graph(s.clouds, s.odometry, MappingOptions{});
+  const Check c = check(g, s.truth);
+  report(GetParam(), g, c);
+  EXPECT_TRUE(g.odometry);
+  EXPECT_EQ(c.wrong, 0) << "worst pair " << c.worst_m << " m, " << c.worst_deg << " deg";
+  EXPECT_EQ(c.silent, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, MappingSceneWithOdometry, ::testing::Values("repeated-hall", "loop", "floor"),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           for (auto& ch : n)
+                             if (ch == '-') ch = '_';
+                           return n;
+                         });
+
+TEST(MappingLoop, ClosesWithin2cmAndAFalseClosureIsHarmless) {
+  const Scene s = load("loop");
+  if (!s.ok) GTEST_SKIP() << s.why;
+  MappingOptions opt;
+  const MapGraph g = build_map_graph(s.clouds, {}, opt);
+  const Check c = check(g, s.truth);
+  report("loop", g, c);
+  EXPECT_GE(g.count(EdgeKind::kLoop, true), 1u);
+  const auto end_error = [&](const MapGraph& m) {
+    return ((m.T_map_base.front().inverse() * m.T_map_base.back()).translation() -
+            (s.truth.front().inverse() * s.truth.back()).translation())
+        .norm();
+  };
+  const double end = end_error(g);
+  std::printf("loop: end point %.2f cm off the truth after optimisation\n", 100 * end);
+  RecordProperty("end_point_cm", std::to_string(100 * end));
+  EXPECT_LE(end, 0.02);
+
+  // A false closure: the last sweep said to be 3 m and 20 degrees from where it is, relative
+  // to a sweep in the middle of the loop.
+  const int mid = static_cast<int>(s.clouds.size() / 2), last = static_cast<int>(s.clouds.size()) - 1;
+  Eigen::Isometry3d wrong = s.truth[static_cast<std::size_t>(mid)].inverse() * s.truth[static_cast<std::size_t>(last)];
+  wrong = wrong * Eigen::Translation3d(3.0, 0.0, 0.0) * Eigen::AngleAxisd(20.0 * M_PI / 180, Eigen::Vector3d::UnitZ());
+  opt.inject_loop_closures.push_back({mid, last, wrong});
+  const MapGraph h = build_map_graph(s.clouds, {}, opt);
+  const Check ch = check(h, s.truth);
+  report("loop + false closure", h, ch);
+  bool rejected = false;
+  for (const auto& e : h.edges)
+    if (e.kind == EdgeKind::kInjected) rejected = e.rejected || !e.in_graph;
+  std::printf("loop + false closure: %s, end point %.2f cm\n", rejected ? "rejected" : "kept", 100 * end_error(h));
+  EXPECT_TRUE(rejected || (end_error(h) <= 0.02 && ch.ate_aligned_m <= kAteBoundM));
+  EXPECT_EQ(ch.silent, 0);
+}
+
+}  // namespace
+}  // namespace lasercam::ws
