@@ -440,16 +440,18 @@ def markdown_table(rows) -> str:
 
 
 def our_pair_seconds(pairs_jsonl: Path):
-    """Registration seconds of the consecutive edges in lasercam map's pairs.jsonl."""
+    """seconds_planes + seconds_icp of the consecutive edges (source = target + 1) in lasercam
+    map's pairs.jsonl: the registration of a pair as lasercam times it itself."""
     secs = []
     for line in pairs_jsonl.read_text().splitlines():
         if not line.strip():
             continue
         e = json.loads(line)
-        src, tgt = e.get("source"), e.get("target")
-        if src is not None and tgt is not None and src != tgt + 1:
-            continue  # window edges and loop closures: not a consecutive pair
-        secs.append(float(e.get("seconds_planes", 0.0)) + float(e.get("seconds_icp", 0.0)))
+        src, tgt = e.get("source_sweep"), e.get("target_sweep")
+        r = e.get("result", {})
+        if src is None or tgt is None or src != tgt + 1 or "seconds_planes" not in r:
+            continue  # window edges and loop closures are not consecutive pairs
+        secs.append(float(r["seconds_planes"]) + float(r.get("seconds_icp", 0.0)))
     return secs
 
 
@@ -463,11 +465,15 @@ def main(argv=None) -> int:
     ap.add_argument("--ours-seconds", action="append", default=[], metavar="LABEL=SECONDS",
                     help="wall time of the command that made LABEL (kept in the JSON)")
     ap.add_argument("--tum-dir", type=Path, help="also write each peer trajectory here as TUM")
-    ap.add_argument("--time-tolerance", type=float, default=0.05, help="seconds, matching poses to the truth")
-    ap.add_argument("--kiss-voxel", default="1.0,0.5",
-                    help="KISS-ICP voxel_size(s), comma-separated, one set of rows each (default: "
-                         "1.0, KISS-ICP's default config, and 0.5)")
-    ap.add_argument("--gicp-downsampling", type=float, default=GicpParams.downsampling_resolution)
+    ap.add_argument("--time-tolerance", type=float, default=0.5,
+                    help="seconds, matching poses to the truth (sweeps are 2.5 s or more apart; "
+                         "a sweep's start in sweeps.json can differ from the truth's by 0.1 s)")
+    ap.add_argument("--kiss-voxel", default="1.0,0.5,0.25",
+                    help="KISS-ICP voxel_size(s), comma-separated, one set of rows each (1.0 is "
+                         "KISS-ICP's default config)")
+    ap.add_argument("--gicp-downsampling", default="0.1,0.25",
+                    help="small_gicp downsampling_resolution(s), comma-separated (0.1 as PCL's "
+                         "GICP in bench_registration, 0.25 small_gicp's default)")
     ap.add_argument("--gicp-max-correspondence", type=float, default=GicpParams.max_correspondence_distance)
     ap.add_argument("--gicp-max-iterations", type=int, default=GicpParams.max_iterations)
     ap.add_argument("--methods", default="kiss_icp_map,kiss_icp_pair,small_gicp",
@@ -503,11 +509,12 @@ def main(argv=None) -> int:
     kiss_max_range = float(math.ceil(max_range))  # the map drops points beyond it: keep every one
     try:
         voxels = [float(v) for v in args.kiss_voxel.split(",") if v.strip()]
+        downs = [float(v) for v in args.gicp_downsampling.split(",") if v.strip()]
     except ValueError:
-        print(f"peers.py: --kiss-voxel {args.kiss_voxel!r}: expected numbers, comma-separated", file=sys.stderr)
+        print("peers.py: --kiss-voxel and --gicp-downsampling take numbers, comma-separated", file=sys.stderr)
         return 2
     kps = [KissParams(voxel_size=v, max_range=kiss_max_range) for v in voxels]
-    gp = GicpParams(args.gicp_downsampling, args.gicp_max_correspondence, args.gicp_max_iterations)
+    gps = [GicpParams(d, args.gicp_max_correspondence, args.gicp_max_iterations) for d in downs]
     # name -> (label, runner(sweeps, use_prior) -> (poses, seconds, info))
     runners = {}
     for kp in kps:
@@ -520,9 +527,11 @@ def main(argv=None) -> int:
         runners[f"kiss_icp_pair@{v}"] = (
             f"KISS-ICP pairwise, voxel {v} m",
             lambda sw, prior, kp=kp: run_sequence(sw, lambda: KissPair(kp), prior))
-    runners["small_gicp"] = (
-        f"small_gicp GICP, {gp.downsampling_resolution:g} m",
-        lambda sw, prior: run_sequence(sw, lambda: GicpPair(gp), prior))
+    for gp in gps:
+        d = f"{gp.downsampling_resolution:g}"
+        runners[f"small_gicp@{d}"] = (
+            f"small_gicp GICP, downsampling {d} m",
+            lambda sw, prior, gp=gp: run_sequence(sw, lambda: GicpPair(gp), prior))
     wanted = [m.strip() for m in args.methods.split(",") if m.strip()]
     chosen = []
     for m in wanted:
@@ -535,7 +544,7 @@ def main(argv=None) -> int:
 
     rows = []
     for label, traj, pairs in ours:
-        row = {"method": label, "mode": "lasercam", "score": score(traj, truth, args.time_tolerance)}
+        row = {"method": label, "mode": "as shipped", "score": score(traj, truth, args.time_tolerance)}
         if pairs is not None and pairs.exists():
             secs = our_pair_seconds(pairs)
             if secs:
@@ -557,7 +566,7 @@ def main(argv=None) -> int:
                    "ms_per_pair_median": 1000 * float(np.median(secs)),
                    "ms_per_pair_mean": 1000 * float(np.mean(secs)),
                    "seconds": secs, "info": info}
-            if m == "small_gicp":
+            if m.startswith("small_gicp"):
                 row["not_converged"] = sum(1 for i in info if not i["converged"])
             rows.append(row)
             if args.tum_dir:
@@ -577,7 +586,7 @@ def main(argv=None) -> int:
         "sweeps_dir": str(args.sweeps), "truth": str(args.truth),
         "sweeps": len(sweeps), "points": int(sum(len(s.xyz) for s in sweeps)),
         "max_range_m": max_range,
-        "kiss_icp": [vars(kp) for kp in kps], "small_gicp": vars(gp),
+        "kiss_icp": [vars(kp) for kp in kps], "small_gicp": [vars(gp) for gp in gps],
         "time_tolerance_s": args.time_tolerance,
         "rows": rows,
     }
