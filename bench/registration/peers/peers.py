@@ -242,7 +242,8 @@ def score(est, truth, tol_s):
     matched, worst_dt = match_by_time(est, truth, tol_s)
     res = {"poses": len(est), "matched": len(matched), "max_time_offset_s": worst_dt}
     if len(matched) < 2:
-        res["error"] = f"only {len(matched)} of {len(est)} poses within {tol_s} s of a true pose"
+        res["error"] = (f"{len(est)} pose(s), {len(matched)} within {tol_s} s of a true pose: "
+                        "nothing to score")
         return res
     e0inv = np.linalg.inv(matched[0][1])
     g0inv = np.linalg.inv(matched[0][2])

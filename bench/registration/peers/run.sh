@@ -10,14 +10,15 @@
 #            trajectories/ (each peer's TUM), peers.json, table.md, run.txt
 # LASERCAM   the lasercam binary (default: build/release/workstation/lasercam of this tree)
 #
-# Exit status: 0 every row scored; 1 a step failed (the message says which); 2 usage.
+# Exit status: 0 the table was made (a row that could not be scored, e.g. a map that placed
+# one sweep, says so in the table); 1 a step failed (the message says which); 2 usage.
 # `lasercam map` exiting 6 (poses flagged) is a result, not a failure: it is recorded.
 set -uo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 root=$(cd "$here/../../.." && pwd)
 if [ $# -lt 3 ] || [ $# -gt 4 ]; then
-  sed -n '4,13p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2
+  sed -n '4,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2
   exit 2
 fi
 log=$1 truth=$2 out=$3
@@ -89,4 +90,8 @@ cat "$record"
 echo "lasercam map: exit $map_rc, $map_s s for the whole chain (sweeps, colour, registration, fusion, map)"
 echo
 cat "$out/table.md"
-exit $peers_rc
+if [ $peers_rc -eq 1 ]; then
+  echo
+  echo "run.sh: some rows could not be scored (they say why above)"
+fi
+exit 0
