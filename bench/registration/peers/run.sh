@@ -40,7 +40,7 @@ record="$out/run.txt"
   echo "machine: $(nproc) cores, $(uname -srm), load average $(cut -d' ' -f1-3 /proc/loadavg)"
   echo "log: $log ($(stat -c %s "$log") bytes)"
   echo "truth: $truth"
-  echo "lasercam: $lasercam"
+  echo "lasercam: $lasercam (modified $(date -u -r "$lasercam" '+%Y-%m-%d %H:%M:%S'), sha256 $(sha256sum "$lasercam" | cut -c1-12))"
   echo "commit: $(git -C "$root" rev-parse --short HEAD 2>/dev/null || echo unknown)"
 } > "$record"
 
