@@ -8,8 +8,10 @@
 
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <ctime>
 #include <optional>
 
 #include "jpeg_encoder.hpp"
@@ -440,6 +442,7 @@ int run_daemon(const DaemonConfig& cfg, const RunOptions& options) {
     sigemptyset(&mask);
     sigaddset(&mask, SIGINT);
     sigaddset(&mask, SIGTERM);
+    if (options.stall_on_sigusr1_us > 0) sigaddset(&mask, SIGUSR1);
     if (::sigprocmask(SIG_BLOCK, &mask, nullptr) != 0) {
       log::error("sigprocmask: ", std::strerror(errno));
       return 1;
@@ -495,6 +498,15 @@ int run_daemon(const DaemonConfig& cfg, const RunOptions& options) {
     if (fds[0].revents & POLLIN) {
       signalfd_siginfo si{};
       if (::read(sigfd.get(), &si, sizeof si) == sizeof si) {
+        if (si.ssi_signo == SIGUSR1 && options.stall_on_sigusr1_us > 0) {
+          log::warning("SIGUSR1 (test hook): stalling the main loop for ",
+                       std::to_string(options.stall_on_sigusr1_us / 1000), " ms");
+          const std::int64_t us = options.stall_on_sigusr1_us;
+          timespec stall{static_cast<time_t>(us / 1'000'000), static_cast<long>((us % 1'000'000) * 1000)};
+          while (::nanosleep(&stall, &stall) != 0 && errno == EINTR) {
+          }
+          continue;
+        }
         log::notice("signal ", std::to_string(si.ssi_signo), ": stopping");
         break;
       }

@@ -15,6 +15,10 @@ namespace lasercamd {
 struct RunOptions {
   bool handle_signals = true;            // SIGINT/SIGTERM stop the loop (signalfd)
   std::atomic<bool>* stop_flag = nullptr;  // tests: set to stop
+  // Tests only (docs/daemon.md "Test hook"): > 0 adds SIGUSR1 to the signalfd, and each
+  // SIGUSR1 then blocks the main loop for this long, as a hung loop would (the watchdog is
+  // then missed). 0: SIGUSR1 is not handled.
+  std::int64_t stall_on_sigusr1_us = 0;
 };
 
 // Runs until a stop signal; returns the exit status (0 on a clean stop).

@@ -1,9 +1,15 @@
 // lasercamd: the acquisition daemon. Usage:
-//   lasercamd [--config FILE]        run (default /etc/lasercam/lasercamd.toml)
-//   lasercamd --check-config FILE    validate the configuration and exit
-// Exit status: 0 clean stop, 1 failure, 2 usage, 78 (EX_CONFIG) bad configuration.
+//   lasercamd [--config FILE] [--log-level LEVEL]   run (default /etc/lasercam/lasercamd.toml)
+//   lasercamd --check-config FILE                   validate the configuration and exit
+// Exit status: 0 clean stop, 1 failure, 2 usage (also an unknown LEVEL), 78 (EX_CONFIG) bad
+// configuration.
+// Test hook (docs/daemon.md): LASERCAMD_TEST_STALL_ON_USR1_MS=N makes SIGUSR1 stall the main
+// loop for N ms, so that a test can see the watchdog missed; unset, SIGUSR1 is untouched.
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -24,13 +30,25 @@ void usage(std::FILE* out) {
       out);
 }
 
-lasercamd::log::Level level_of(const std::string& s) {
+// The levels daemon_config.cpp accepts for [daemon] log_level; anything else is nullopt.
+std::optional<lasercamd::log::Level> level_of(std::string_view s) {
   using L = lasercamd::log::Level;
   if (s == "error") return L::kError;
   if (s == "warning") return L::kWarning;
   if (s == "notice") return L::kNotice;
+  if (s == "info") return L::kInfo;
   if (s == "debug") return L::kDebug;
-  return L::kInfo;
+  return std::nullopt;
+}
+
+// LASERCAMD_TEST_STALL_ON_USR1_MS: a positive integer of milliseconds, else 0 (hook off).
+std::int64_t test_stall_us() {
+  const char* v = std::getenv("LASERCAMD_TEST_STALL_ON_USR1_MS");
+  if (!v || !*v) return 0;
+  char* end = nullptr;
+  const long long ms = std::strtoll(v, &end, 10);
+  if (*end != '\0' || ms <= 0) return 0;
+  return static_cast<std::int64_t>(ms) * 1000;
 }
 
 int run(int argc, char** argv) {
@@ -54,6 +72,13 @@ int run(int argc, char** argv) {
       check_only = true;
     } else if (a == "--log-level") {
       if (!value(log_level)) return usage(stderr), 2;
+      if (!level_of(log_level)) {
+        std::fprintf(stderr,
+                     "lasercamd: unknown log level '%s' (use error, warning, notice, info or "
+                     "debug)\n",
+                     log_level.c_str());
+        return 2;
+      }
     } else {
       std::fprintf(stderr, "lasercamd: unknown argument '%s'\n", argv[i]);
       usage(stderr);
@@ -69,8 +94,11 @@ int run(int argc, char** argv) {
     std::printf("%s: configuration OK\n", config_path.c_str());
     return 0;
   }
-  lasercamd::log::threshold() = level_of(log_level.empty() ? cfg->log_level : log_level);
-  return lasercamd::run_daemon(*cfg);
+  // The config's level was checked by load_config, the option's above.
+  lasercamd::log::threshold() = *level_of(log_level.empty() ? cfg->log_level : log_level);
+  lasercamd::RunOptions options;
+  options.stall_on_sigusr1_us = test_stall_us();
+  return lasercamd::run_daemon(*cfg, options);
 }
 
 }  // namespace

@@ -6,3 +6,11 @@ target_include_directories(test_daemon PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
 if(TARGET lasercamd)
   add_dependencies(test_daemon lasercamd)
 endif()
+
+# The real lasercamd binary: sd_notify and the watchdog over a socket of the test's own, the
+# command line's usage errors.
+if(TARGET lasercamd)
+  lasercam_add_gtest(test_lasercamd_process SOURCES test_lasercamd_process.cpp LABELS daemon)
+  target_compile_definitions(test_lasercamd_process PRIVATE LASERCAMD_BIN="$<TARGET_FILE:lasercamd>")
+  add_dependencies(test_lasercamd_process lasercamd)
+endif()
