@@ -4,7 +4,10 @@
 #   log_corridor_loop    -> ${PROJECT_BINARY_DIR}/e2e/corridor-loop/{lasercam.lcmlog,truth/}
 #   log_faults (this folder's own) -> ${PROJECT_BINARY_DIR}/e2e/faults/
 # (calibration_room and corridor_loop are symlinks to the same folders.)
-# Without root, ip netns, the simulator or a scene the fixture is SKIPPED and the tests skip.
+# Without root, ip netns, the simulator or a scene the fixture is SKIPPED: it leaves only
+# <dir>/SKIPPED (its reason), and the tests skip with that reason, never on an older log.
+# Cases that do not apply to a run (fault checks on a clean log, rate checks on the fault
+# log) are compiled out of that run's binary (E2E_FAULTS), so they are not listed at all.
 set(e2e_sim "$<TARGET_FILE_DIR:lasercamd>/../sim/lasercam-sim")
 if(TARGET lasercam-sim)
   set(e2e_sim "$<TARGET_FILE:lasercam-sim>")
@@ -39,7 +42,8 @@ function(lasercam_e2e_checks name dir fixture faults)
   target_link_libraries(${name} PRIVATE lasercam::lcmtypes PkgConfig::LCM GTest::gtest_main
                                         lasercam::warnings)
   target_compile_definitions(${name} PRIVATE E2E_SCENE_DIR="${e2e_out}/${dir}"
-                             E2E_FAULTS=${faults} E2E_VANISH_S=3.0 E2E_REHOME_S=4.0)
+                             E2E_FIXTURE="${fixture}" E2E_FAULTS=${faults} E2E_VANISH_S=3.0
+                             E2E_REHOME_S=4.0)
   gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60
                        PROPERTIES FIXTURES_REQUIRED ${fixture} LABELS "e2e")
 endfunction()

@@ -2,6 +2,8 @@
 // the simulator's truth CSVs.
 #pragma once
 
+#include "fixture_state.hpp"
+
 #include <lcm/lcm-cpp.hpp>
 
 #include <cstdint>
@@ -43,6 +45,9 @@ struct Run {
   std::vector<TruthSweep> truth_sweeps;
   int daemon_rc = -1;
   int daemon_stop_ms = -1;
+  // run_chain.sh's stop_utime: SIGTERM sent, lasercamd reaped, simulator stopped (the
+  // simulator ran on alone in between); 0 when the file is missing.
+  std::int64_t sigterm_utime = 0, daemon_exit_utime = 0, sim_stop_utime = 0;
   std::int64_t first_event_utime = 0;
 };
 
@@ -74,15 +79,13 @@ inline std::vector<std::vector<std::string>> read_csv(const std::string& path) {
   return rows;
 }
 
-inline Run load(const std::string& dir) {
+// fixture: the ctest fixture that records into dir (its SKIPPED reason is passed on).
+inline Run load(const std::string& dir, const std::string& fixture) {
   Run r;
   const std::string log_path = dir + "/lasercam.lcmlog";
-  {
-    std::ifstream probe(log_path);
-    if (!probe) {
-      r.why = "no log at " + log_path + " (run the log_* fixture)";
-      return r;
-    }
+  if (const FixtureState f = fixture_state(dir, fixture); !f.have_log) {
+    r.why = f.why_not;
+    return r;
   }
   lcm::LogFile log(log_path, "r");
   if (!log.good()) {
@@ -110,6 +113,8 @@ inline Run load(const std::string& dir) {
   }
   std::ifstream stop(dir + "/daemon_stop");
   stop >> r.daemon_rc >> r.daemon_stop_ms;
+  std::ifstream stop_utime(dir + "/stop_utime");
+  stop_utime >> r.sigterm_utime >> r.daemon_exit_utime >> r.sim_stop_utime;
   r.ok = true;
   return r;
 }

@@ -3,16 +3,22 @@
 # lasercam-sim (a scene, optional faults) + lasercamd (sim/lasercamd-sim.toml, device paths
 # moved to a private run dir) + lcm-logger, for DURATION seconds. Writes into OUT:
 #   lasercam.lcmlog  truth/  lasercamd.log  sim.log  logger.log  daemon_stop (exit status,
-#   stop time in ms)
+#   stop time in ms)  stop_utime (when SIGTERM was sent, when lasercamd had exited, when the
+#   simulator was stopped: microseconds since the epoch, the truth's clock)
 # Everything is stopped by pid and the namespace deleted on exit, also on failure.
 # Exit 77 (ctest SKIP) when something needed is missing (root for ip netns, the scene, ...).
+# OUT is emptied first, whatever happens next: a skip leaves only OUT/SKIPPED (the reason),
+# which the dependent tests report (tests/e2e/fixture_state.hpp) instead of an older log.
 #   run_chain.sh SOURCE_DIR SIM_BIN DAEMON_BIN SCENE DURATION_S OUT [--fault SPEC]...
 # LASERCAM_TILT_DEG_S, when set, is the daemon's tilt speed (ramp_velocity_deg_s) for this
 # run: a calibration session nods slowly, so that the scan lines lie close on the targets.
 set -u
 src=$1 sim=$2 daemon=$3 scene=$4 duration=$5 out=$6
 shift 6
-skip() { echo "SKIPPED: $*"; exit 77; }
+[ -n "$out" ] && [ "$out" != / ] || { echo "bad output folder '$out'"; exit 2; }
+rm -rf "$out"
+mkdir -p "$out" || exit 1
+skip() { echo "SKIPPED: $*"; echo "$*" > "$out/SKIPPED"; exit 77; }
 [ -x "$sim" ] || skip "lasercam-sim not built ($sim)"
 [ -x "$daemon" ] || skip "lasercamd not built ($daemon)"
 scene_file="$src/sim/scenes/$scene.toml"
@@ -39,7 +45,6 @@ ip netns add "$ns" 2>/dev/null || skip "cannot create a network namespace (needs
 ip netns exec "$ns" ip link set lo up || exit 1
 ip netns exec "$ns" ip route add 224.0.0.0/4 dev lo || exit 1
 
-rm -rf "$out"
 mkdir -p "$out/truth"
 tilt_speed=()
 if [ -n "${LASERCAM_TILT_DEG_S:-}" ]; then
@@ -75,5 +80,10 @@ echo "$rc $(( (t1 - t0) / 1000000 ))" > "$out/daemon_stop"
 sleep 0.3
 kill -INT "$logger"
 wait "$logger" 2>/dev/null
+# The simulator runs on for 2 s with nobody driving it, so that its truth shows whether the
+# stream stopped and the tilt halted (tests/e2e: CleanStopSeenInTheSimulatorsTruth).
+sleep 2
+t2=$(date +%s%N)
+echo "$((t0 / 1000)) $((t1 / 1000)) $((t2 / 1000))" > "$out/stop_utime"
 echo "chain done: $(cat "$out/daemon_stop") (exit status, stop ms); log $(stat -c %s "$out/lasercam.lcmlog") bytes"
 exit 0

@@ -1,6 +1,8 @@
 // What the daemon must show on the real chain (issue 4): the simulator, lasercamd and a real
 // lcm-logger in a private network namespace (tests/e2e/run_chain.sh, ctest fixtures). Built
 // three times: E2E_SCENE_DIR names the run, E2E_FAULTS marks the run with injected faults.
+// Checks that only apply to one kind of run are compiled only into that run's binary, so a
+// run lists (and reports) only what it checks.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -17,7 +19,7 @@ constexpr double kTiltRateHz = 50.0;  // sim/lasercamd-sim.toml poll_hz
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 const e2e::Run& run() {
-  static const e2e::Run r = e2e::load(E2E_SCENE_DIR);
+  static const e2e::Run r = e2e::load(E2E_SCENE_DIR, E2E_FIXTURE);
   return r;
 }
 
@@ -45,6 +47,60 @@ TEST(E2e, DaemonStopsCleanlyWithinTwoSeconds) {
   EXPECT_LT(run().daemon_stop_ms, 2000);
 }
 
+// What the simulator saw after lasercamd got SIGTERM (run_chain.sh keeps the simulator
+// running alone for 2 s after the daemon exits). The reference instant is the daemon's last
+// LASERCAMD_STATUS, which shutdown() publishes just after writing the stop-stream and halt
+// requests: it is on the daemon clock, which agrees with the truth's (the scan times match
+// within 1 ms, ScanTimesAndTiltsAgreeWithTruth); the wall-clock times run_chain.sh takes
+// are not (the host's realtime clock may be stepped during a run). After it: no scan
+// telegram began later than two scan periods (53 ms: the one on the line, the stop request
+// behind it), and the tilt was halted: no sweep began, and the sweep in progress, if any,
+// was cut short within the same 53 ms (the simulator ends a sweep where a halt stops it; a
+// sweep left moving would end later or, being unfinished, be missing from sweeps.csv).
+TEST(E2e, CleanStopSeenInTheSimulatorsTruth) {
+  NEED_RUN();
+  const e2e::Run& r = run();
+  ASSERT_GT(r.sigterm_utime, 0) << "no stop_utime from run_chain.sh";
+  ASSERT_GE(r.sim_stop_utime - r.daemon_exit_utime, 1'500'000) << "the simulator did not run on";
+  ASSERT_FALSE(r.truth_scans.empty());
+  ASSERT_FALSE(r.status.empty());
+  ASSERT_FALSE(r.scans.empty());
+  const std::int64_t stop = r.status.back().utime;  // stop and halt were written just before
+  ASSERT_GE(stop, r.scans.back().utime) << "the last status is not the shutdown's";
+  constexpr std::int64_t kTwoScansUs = 53'333;
+  const auto& last = r.truth_scans.back();
+  std::printf("daemon's stop (last status) at 0; last scan the simulator sent at %+.1f ms; the "
+              "simulator ran on %.1f s after lasercamd exited (%.1f ms after SIGTERM)\n",
+              (last.utime - stop) / 1e3, (r.sim_stop_utime - r.daemon_exit_utime) / 1e6,
+              (r.daemon_exit_utime - r.sigterm_utime) / 1e3);
+  // It was streaming up to the stop ...
+  EXPECT_GT(last.utime, stop - 1'000'000);
+  // ... and then stopped: some 75 more scans would have come in the 2 s after.
+  EXPECT_LE(last.utime, stop + kTwoScansUs);
+  int in_progress = -1;  // the sweep of the last scans before the stop
+  for (auto it = r.truth_scans.rbegin(); it != r.truth_scans.rend() && it->utime > stop - 100'000; ++it) {
+    if (it->sweep >= 0) {
+      in_progress = it->sweep;
+      break;
+    }
+  }
+  bool in_progress_ended = false;
+  for (const auto& sw : r.truth_sweeps) {
+    EXPECT_LE(sw.start, stop + kTwoScansUs) << "sweep " << sw.sweep << " began after the stop";
+    EXPECT_LE(sw.end, stop + kTwoScansUs) << "sweep " << sw.sweep << " moved on after the stop";
+    if (sw.sweep == in_progress) {
+      in_progress_ended = true;
+      std::printf("sweep %d in progress at the stop: halted at %+.1f ms, at %.3f rad\n", sw.sweep,
+                  (sw.end - stop) / 1e3, sw.end_tilt);
+    }
+  }
+  if (in_progress >= 0) {
+    EXPECT_TRUE(in_progress_ended) << "sweep " << in_progress << " was never ended (not halted)";
+  } else {
+    std::printf("no sweep in progress at the stop (the arm was between sweeps)\n");
+  }
+}
+
 TEST(E2e, ScansWithoutSequenceGaps) {
   NEED_RUN();
   const auto& s = run().scans;
@@ -58,9 +114,9 @@ TEST(E2e, ScansWithoutSequenceGaps) {
   }
 }
 
+#if !E2E_FAULTS  // faults interrupt the stream on purpose
 TEST(E2e, ScanRateIsTheMirrorLimit) {
   NEED_RUN();
-  if (E2E_FAULTS) GTEST_SKIP() << "faults interrupt the stream on purpose";
   const auto& s = run().scans;
   ASSERT_GT(s.size(), 200u);
   const double span_s = (s.back().utime - s.front().utime) / 1e6;
@@ -73,6 +129,7 @@ TEST(E2e, ScanRateIsTheMirrorLimit) {
   for (std::size_t i = 1; i < s.size(); ++i) late += (s[i].utime - s[i - 1].utime) > 40'000;
   EXPECT_EQ(late, 0u);
 }
+#endif
 
 TEST(E2e, ScanTimesAndTiltsAgreeWithTruth) {
   NEED_RUN();
@@ -110,26 +167,88 @@ TEST(E2e, ScanTimesAndTiltsAgreeWithTruth) {
   }
 }
 
+// The simulator's tilt over time, from its truth: scans.csv gives the tilt at each scan's
+// mid time (first beam + half the scan's span), one every 26.7 ms while the SICK streams.
+// Linear between rows, h = 26.7 ms apart: the chord is off by at most a h^2 / 8, 0.004 deg
+// at the daemon's 40 deg/s^2 ramps, 0.015 deg at the module's 3 rad/s^2 maximum (stops,
+// homing; sim/scenes/robot.toml). NaN where rows are more than 40 ms apart (no scans).
+double truth_tilt_at(std::int64_t utime) {
+  const auto& t = run().truth_scans;
+  const auto& s = run().scans;
+  if (t.empty() || s.empty()) return std::nan("");
+  // Beam j is swept (j % interlace) * revolution_s + (j / interlace) * beam_dt_s after beam 0.
+  double span_s = 0;
+  for (int j = 0; j < s.front().nbeams; ++j) {
+    span_s = std::max(span_s, (j % s.front().interlace) * static_cast<double>(s.front().revolution_s) +
+                                  (j / s.front().interlace) * static_cast<double>(s.front().beam_dt_s));
+  }
+  const auto mid_us = static_cast<std::int64_t>(std::llround(0.5 * span_s * 1e6));
+  auto it = std::lower_bound(t.begin(), t.end(), utime - mid_us,
+                             [](const e2e::Run::TruthScan& a, std::int64_t u) { return a.utime < u; });
+  if (it == t.begin() || it == t.end()) return std::nan("");
+  const auto& a = *std::prev(it);
+  const auto& b = *it;
+  if (b.utime - a.utime > 40'000) return std::nan("");
+  const double f = static_cast<double>(utime - mid_us - a.utime) / static_cast<double>(b.utime - a.utime);
+  return a.tilt_mid + f * (b.tilt_mid - a.tilt_mid);
+}
+
 TEST(E2e, TiltReadingsAtTheConfiguredRate) {
   NEED_RUN();
   const auto& t = run().tilts;
   ASSERT_GT(t.size(), 100u);
   for (std::size_t i = 1; i < t.size(); ++i) ASSERT_EQ(t[i].seq, t[i - 1].seq + 1);
-  if (E2E_FAULTS) return;
-  const double rate = (t.size() - 1) / ((t.back().utime - t.front().utime) / 1e6);
-  RecordProperty("tilt_rate_hz", std::to_string(rate));
-  // One request at a time: the configured rate, or what the module's answers allow when it
-  // is slower (a loaded simulator answers in up to tens of ms).
-  double rt_sum = 0, interval_sum = 0;
+  // Every reading is the simulator's tilt at some instant between its request and its reply
+  // (the stamp is their midpoint, round_trip_us their distance): within 0.02 deg (the chord
+  // above at the maximum acceleration, and float) of the truth's range over
+  // [utime - rt/2, utime + rt/2]. None is repeated, stale or made up.
+  std::size_t checked = 0, outside = 0;
+  double worst_deg = 0;
   for (const auto& m : t) {
-    rt_sum += m.round_trip_us;
-    interval_sum += std::max(1e6 / kTiltRateHz, static_cast<double>(m.round_trip_us));
+    const std::int64_t half = m.round_trip_us / 2;
+    double lo = 1e9, hi = -1e9;
+    bool known = true;
+    for (std::int64_t u = m.utime - half;; u = std::min(u + 1000, m.utime + half)) {
+      const double truth = truth_tilt_at(u);
+      if (!std::isfinite(truth)) {
+        known = false;
+        break;
+      }
+      lo = std::min(lo, truth);
+      hi = std::max(hi, truth);
+      if (u == m.utime + half) break;
+    }
+    if (!known) continue;
+    const double off_deg = std::max({0.0, lo - m.position_rad, m.position_rad - hi}) / kDeg;
+    worst_deg = std::max(worst_deg, off_deg);
+    ++checked;
+    if (off_deg > 0.02) ++outside;
+    if (!E2E_FAULTS) {
+      EXPECT_LE(off_deg, 0.02) << "tilt reading seq " << m.seq << " (round trip " << m.round_trip_us << " us)";
+    }
   }
-  const double allowed = 1e6 / (interval_sum / t.size());
-  std::printf("tilt rate %.1f Hz (configured %.0f, mean round trip %.1f ms)\n", rate, kTiltRateHz,
-              rt_sum / t.size() / 1000);
+  std::printf("tilt readings: %zu of %zu inside the truth's scans, %zu more than 0.02 deg outside the "
+              "truth's range between request and reply, worst %.4f deg\n",
+              checked, t.size(), outside, worst_deg);
+  RecordProperty("worst_tilt_reading_error_deg", std::to_string(worst_deg));
+  if (E2E_FAULTS) return;
+  ASSERT_GT(checked, t.size() / 2);
+  // The rate on the simulator's clock: the readings inside the span its truth covers (from
+  // its first scan to its last) over the span's length, against the configured poll_hz.
+  const std::int64_t from = run().truth_scans.front().utime, to = run().truth_scans.back().utime;
+  std::size_t inside = 0;
+  for (const auto& m : t) inside += m.utime >= from && m.utime <= to;
+  const double rate = static_cast<double>(inside) / ((to - from) / 1e6);
+  RecordProperty("tilt_rate_hz", std::to_string(rate));
+  double rt_sum = 0;
+  for (const auto& m : t) rt_sum += m.round_trip_us;
+  std::printf("tilt rate %.2f Hz over the truth's %.1f s (configured %.0f; mean round trip %.1f ms)\n",
+              rate, (to - from) / 1e6, kTiltRateHz, rt_sum / t.size() / 1000);
+  // One request at a time, every 1/poll_hz: the configured rate, within 5% below (a poll
+  // that gives its turn to a FRAMP request once a sweep, a reply later than the 20 ms period
+  // on a loaded host; measured 49.6 Hz on both clean logs) and 2% above.
   EXPECT_LE(rate, 1.02 * kTiltRateHz);
-  EXPECT_GE(rate, 0.85 * allowed);  // less FRAMP requests and the 5 ms tick
+  EXPECT_GE(rate, 0.95 * kTiltRateHz);
 }
 
 TEST(E2e, OneSweepMessageAndOneImagePerSweep) {
@@ -160,9 +279,9 @@ TEST(E2e, OneSweepMessageAndOneImagePerSweep) {
   for (const auto& s : sw) EXPECT_EQ(per_sweep[s.sweep_id], s.nscans);
 }
 
+#if !E2E_FAULTS  // recovery moves make extra sweeps
 TEST(E2e, SweepsMatchTruth) {
   NEED_RUN();
-  if (E2E_FAULTS) GTEST_SKIP() << "recovery moves make extra sweeps";
   const auto& truth = run().truth_sweeps;
   ASSERT_FALSE(truth.empty());
   for (const auto& s : run().sweeps) {
@@ -177,6 +296,7 @@ TEST(E2e, SweepsMatchTruth) {
     EXPECT_NEAR(s.end_tilt_rad, best->end_tilt, 0.1 * kDeg);
   }
 }
+#endif
 
 TEST(E2e, RigAndStatusOnceASecond) {
   NEED_RUN();
@@ -206,9 +326,9 @@ TEST(E2e, RigAndStatusOnceASecond) {
   }
 }
 
+#if E2E_FAULTS
 TEST(E2e, FaultsAreCountedAndRecoveredFrom) {
   NEED_RUN();
-  if (!E2E_FAULTS) GTEST_SKIP() << "not the fault run";
   const auto& last = run().status.back();
   std::printf("status: crc %lld resyncs %lld naks %lld reinits %lld reconnects %lld tilt errors %lld "
               "recoveries %lld timeouts %lld drops %lld\n",
@@ -239,3 +359,4 @@ TEST(E2e, FaultsAreCountedAndRecoveredFrom) {
   ASSERT_FALSE(run().sweeps.empty());
   EXPECT_GT(run().sweeps.back().end_utime, t.back().utime - 6'000'000);
 }
+#endif

@@ -5,13 +5,13 @@ if(NOT (TARGET lasercam AND TARGET lasercam-sim AND TARGET lasercamd))
   return()
 endif()
 set(e2e_out "${PROJECT_BINARY_DIR}/e2e")
+# Skips (77, leaving only pipeline/SKIPPED with the reason) when a log fixture skipped.
 add_test(NAME pipeline_outputs
-  COMMAND "${PROJECT_SOURCE_DIR}/scripts/process" "${PROJECT_BINARY_DIR}" "${e2e_out}/pipeline"
-          "${e2e_out}/calibration-room/lasercam.lcmlog" "${e2e_out}/calibration-room/truth"
-          "${e2e_out}/corridor-loop/lasercam.lcmlog" "${e2e_out}/corridor-loop/truth")
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/run_process.sh" "${PROJECT_SOURCE_DIR}"
+          "${PROJECT_BINARY_DIR}" "${e2e_out}/pipeline" "${e2e_out}")
 set_tests_properties(pipeline_outputs PROPERTIES
   FIXTURES_SETUP pipeline_outputs FIXTURES_REQUIRED "log_calibration_room;log_corridor_loop"
-  TIMEOUT 600 LABELS "e2e")
+  SKIP_RETURN_CODE 77 TIMEOUT 600 LABELS "e2e")
 
 add_executable(test_pipeline test_pipeline.cpp)
 target_include_directories(test_pipeline SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
