@@ -7,6 +7,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <gtest/gtest.h>
 
 #include "lasercam/ws/cloud.hpp"
 #include "lasercam/ws/colour.hpp"
@@ -61,6 +62,20 @@ inline Metrics measure(const Cloud& c, const std::vector<Truth>& truth) {
   return m;
 }
 
+
+// One row of a docs/colour.md table, as published (two decimals).
+struct DocRow {
+  const char* stage;
+  double error_rgb, error_de, spread_de;
+};
+
+// Each figure of a row against the published one: |measured - published| <= margin (in the
+// figure's own units), so that a doc that no longer matches the code fails here.
+inline void expect_row(const Metrics& m, const DocRow& doc, double margin) {
+  EXPECT_NEAR(m.error_rgb, doc.error_rgb, margin) << doc.stage << ": colour error (RGB)";
+  EXPECT_NEAR(m.error_de, doc.error_de, margin) << doc.stage << ": colour error (dE76)";
+  EXPECT_NEAR(m.spread_de, doc.spread_de, margin) << doc.stage << ": dE76 spread";
+}
 
 inline void print_table(const Metrics& raw, const Metrics& fused, const Metrics& gain,
                         const Metrics& gain_fused) {

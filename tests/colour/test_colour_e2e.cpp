@@ -4,6 +4,7 @@
 // (truth/poses.tum, matched to the sweeps by start time). Each point's true colour comes
 // from the scene: the surface a ray from the arm origin meets at the point, shaded by the
 // scene's light at gain 1 and neutral white balance.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -12,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include "../e2e/fixture_state.hpp"
 #include "colour_metrics.hpp"
 #include "lasercam/sim/raycast.hpp"
 #include "lasercam/sim/scene.hpp"
@@ -59,7 +61,7 @@ int first_pose_index(const std::string& path) {
 TEST(ColourE2e, CorridorLoopLogErrorAndSpreadDrop) {
   const std::string dir = std::string(LASERCAM_BINARY_DIR) + "/e2e/corridor-loop";
   const std::string log_path = dir + "/lasercam.lcmlog";
-  if (!std::filesystem::exists(log_path)) GTEST_SKIP() << "no chain log at " << log_path;
+  if (const auto f = e2e::fixture_state(dir, "log_corridor_loop"); !f.have_log) GTEST_SKIP() << f.why_not;
   auto scene = sim::load_scene(std::string(LASERCAM_SOURCE_DIR) + "/sim/scenes/corridor-loop.toml");
   ASSERT_TRUE(scene.has_value()) << scene.error().message;
   const sim::RayCaster caster(*scene);
@@ -140,6 +142,28 @@ TEST(ColourE2e, CorridorLoopLogErrorAndSpreadDrop) {
   EXPECT_LT(mgf.spread_de, mf.spread_de);
   EXPECT_LT(mf.error_de, raw.error_de);
   EXPECT_LT(mgf.error_de, mf.error_de);
+  // docs/colour.md, "Colour accuracy on the real chain's corridor-loop log". Each recording
+  // differs (scan times against the tilt, which sweeps get which frame), so each figure is
+  // held within 10% of the published one (relative), which covers the runs measured for it.
+  constexpr double kRelative = 0.10;
+  const test::DocRow published[] = {{"before fusion", 17.47, 5.67, 2.81},
+                                    {"fusion (r = 5 cm)", 15.43, 4.99, 1.50},
+                                    {"gain compensation only", 10.52, 2.99, 1.35},
+                                    {"gain compensation + fusion (r = 5 cm)", 9.05, 2.58, 0.95}};
+  const test::Metrics* measured[] = {&raw, &mf, &mg, &mgf};
+  for (int k = 0; k < 4; ++k) {
+    const test::Metrics& m = *measured[k];
+    const test::DocRow& d = published[k];
+    EXPECT_NEAR(m.error_rgb, d.error_rgb, kRelative * d.error_rgb) << d.stage << ": colour error (RGB)";
+    EXPECT_NEAR(m.error_de, d.error_de, kRelative * d.error_de) << d.stage << ": colour error (dE76)";
+    EXPECT_NEAR(m.spread_de, d.spread_de, kRelative * d.spread_de) << d.stage << ": dE76 spread";
+  }
+  // Its counts: 16 captures, 106730 points coloured, 26 uniform surfaces, 82 overlapping
+  // capture pairs (the same 10% on the coloured points; the others are the scene's).
+  EXPECT_EQ(captures, 16u);
+  EXPECT_NEAR(static_cast<double>(raw.n), 106730.0, kRelative * 106730.0);
+  EXPECT_EQ(raw.surfaces, 26u);
+  EXPECT_NEAR(static_cast<double>(gains.n_pairs), 82.0, 0.1 * 82.0);
 }
 
 }  // namespace

@@ -142,6 +142,36 @@ TEST(ColourSim, CorridorLoopErrorAndSpreadDropWithFusionAndGainCompensation) {
                 gains.gain[k][1], gains.gain[k][2], gains.gain[k][0] * L.gain * L.white_balance[0],
                 gains.gain[k][1] * L.gain * L.white_balance[1], gains.gain[k][2] * L.gain * L.white_balance[2]);
   }
+  // docs/colour.md, "Colour accuracy on the simulator's corridor-loop scene". The captures
+  // are built in process from fixed seeds, so the figures repeat: each must match the
+  // published one within 0.05 (the table's 0.005 rounding, and float sums in another order).
+  constexpr double kMargin = 0.05;
+  test::expect_row(raw, {"before fusion", 18.37, 6.09, 3.10}, kMargin);
+  test::expect_row(mf, {"fusion (r = 5 cm)", 16.19, 5.40, 1.61}, kMargin);
+  test::expect_row(mg, {"gain compensation only", 12.37, 3.53, 1.60}, kMargin);
+  test::expect_row(mgf, {"gain compensation + fusion (r = 5 cm)", 11.01, 3.09, 0.98}, kMargin);
+  test::expect_row(mh, {"paper's homography, before fusion", 22.03, 7.19, 4.38}, kMargin);
+  // Its counts: 42840 of 150917 points coloured, 2262 hidden, 40631 by the homography.
+  EXPECT_EQ(map.size(), 150917u);
+  EXPECT_EQ(raw.n, 42840u);
+  EXPECT_EQ(occluded, 2262u);
+  EXPECT_EQ(mh.n, 40631u);
+  // "The estimated corrections times the scene's gain x white balance stay within
+  // 0.89..1.02": the range of the products over captures and channels, within 0.01 (the
+  // published two decimals, and the same float-order noise).
+  double lo = 1e9, hi = -1e9;
+  for (std::size_t k = 0; k < gains.gain.size(); ++k) {
+    const auto& L = scene->pose(static_cast<int>(k)).light;
+    for (int c = 0; c < 3; ++c) {
+      const double product = static_cast<double>(gains.gain[k](c)) * L.gain * L.white_balance(c);
+      lo = std::min(lo, product);
+      hi = std::max(hi, product);
+    }
+  }
+  std::printf("gain corrections x scene gain x white balance: %.3f..%.3f\n", lo, hi);
+  EXPECT_EQ(gains.gain.size(), 14u);
+  EXPECT_NEAR(lo, 0.89, 0.01);
+  EXPECT_NEAR(hi, 1.02, 0.01);
   EXPECT_EQ(raw.n, mf.n);
   EXPECT_LT(mf.error_de, raw.error_de);
   EXPECT_LT(mf.spread_de, raw.spread_de);

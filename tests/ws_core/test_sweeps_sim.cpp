@@ -6,6 +6,10 @@
 //  - FastTilt: scans cast in-process with the simulator's laser model (noise, footprint,
 //    mixed pixels) in the same scene while the arm nods at 1 rad/s, logged with
 //    lcm::LogFile: there the mid-scan tilt must be measurably worse.
+//  - Posts: the same, in the same room with a row of posts added 4.5 m in front of the
+//    far wall, so that every scan crosses depth edges: the simulator's own count of mixed
+//    beams is asserted first (the filter's check cannot pass on a scene without edges),
+//    then the filter's catch and cost.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -13,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <random>
 #include <set>
 #include <sstream>
@@ -25,6 +30,7 @@
 #include "lasercam/sim/world.hpp"
 #include "lasercam/ws/sweeps.hpp"
 #include "synthetic_log.hpp"
+#include "../e2e/fixture_state.hpp"
 
 namespace lasercam::ws {
 namespace {
@@ -78,7 +84,7 @@ TEST(SweepsSim, RealChainPointsLieOnTheTrueSurfaces) {
   // The fixture's output; LASERCAM_E2E_DIR points at another run's (e.g. another build tree).
   const char* env = std::getenv("LASERCAM_E2E_DIR");
   const fs::path dir = env ? fs::path(env) : fs::path(LASERCAM_BINARY_DIR) / "e2e" / "calibration-room";
-  if (!fs::exists(dir / "lasercam.lcmlog")) GTEST_SKIP() << "no real-chain log at " << dir << " (fixture log_calibration_room)";
+  if (const auto f = e2e::fixture_state(dir, "log_calibration_room"); !f.have_log) GTEST_SKIP() << f.why_not;
   auto scene = sim::load_scene(kScene);
   ASSERT_TRUE(scene.has_value()) << scene.error().message;
   const sim::RayCaster rc(*scene);
@@ -135,14 +141,18 @@ TEST(SweepsSim, RealChainPointsLieOnTheTrueSurfaces) {
               far_off, far_on, removed, points_off, good_removed);
   EXPECT_LT(med_on, 1.5 * sigma);
   EXPECT_LE(med_on, med_mid * 1.001);
-  if (far_off > 20) {
-    EXPECT_LT(static_cast<double>(far_on), 0.5 * static_cast<double>(far_off));
-  }
+  // The room's depth edges (targets, table, cabinet) give docs/sweeps.md's 1,165 points far
+  // off with the filter off; fewer than 500 would mean the log lacks the edges the next
+  // check needs (the check with guaranteed edges is Posts below).
+  ASSERT_GE(far_off, 500u);
+  EXPECT_LT(static_cast<double>(far_on), 0.5 * static_cast<double>(far_off));
   EXPECT_LT(static_cast<double>(good_removed), 0.01 * static_cast<double>(points_off));
 }
 
-// Scans of the simulator's scene with its laser model, the arm nodding at `speed`.
-testing::SynthLog sim_scans(const sim::Scene& scene, double speed, std::uint64_t seed) {
+// Scans of the simulator's scene with its laser model, the arm nodding at `speed`;
+// *mixed_beams, when given, counts the beams the simulator blended from two surfaces.
+testing::SynthLog sim_scans(const sim::Scene& scene, double speed, std::uint64_t seed,
+                            std::size_t* mixed_beams = nullptr) {
   // The motion and message scaffolding of the synthetic log, ranges replaced by the sim's.
   testing::SynthConfig cfg;
   cfg.rig = scene.rig;
@@ -165,6 +175,7 @@ testing::SynthLog sim_scans(const sim::Scene& scene, double speed, std::uint64_t
       const double a = static_cast<double>(s.start_angle_rad) + j * static_cast<double>(s.angle_step_rad);
       const sim::BeamSample b = world.cast_beam_from(T, a, 80.0, rng);
       const bool valid = b.kind == sim::BeamSample::Kind::Valid;
+      if (mixed_beams && valid && b.mixed) ++*mixed_beams;
       s.range_m[uj] = valid ? static_cast<float>(b.range_m) : 0.0f;
       s.code[uj] = valid ? static_cast<std::int8_t>(lasercam::laser_scan_t::CODE_VALID)
                          : static_cast<std::int8_t>(lasercam::laser_scan_t::CODE_NO_RETURN);
@@ -202,6 +213,72 @@ TEST(SweepsSim, MidScanTiltIsMeasurablyWorseAtFastTilt) {
       EXPECT_GT(med_off, 1.15 * med_on);
     }
   }
+}
+
+// The room with nine posts (0.15 m square, 2.2 m tall) across the view of pose 0, 3 m ahead
+// and 4.5 m before the far wall: each scan crosses 18 vertical depth edges.
+sim::Scene room_with_posts(sim::Scene scene) {
+  for (int i = -4; i <= 4; ++i) {
+    sim::Object post;
+    post.kind = sim::Object::Kind::Box;
+    post.name = "post" + std::to_string(i);
+    scene.objects.push_back(post);
+    const int object = static_cast<int>(scene.objects.size()) - 1;
+    sim::add_box(scene, object, Eigen::Vector3d(3.0, 0.5 * i, 1.1), Eigen::Vector3d(0.15, 0.15, 2.2), 0.0);
+  }
+  return scene;
+}
+
+TEST(SweepsSim, MixedPixelFilterAtThePostsEdges) {
+  auto room = sim::load_scene(kScene);
+  if (!room) GTEST_SKIP() << "scene not loadable: " << room.error().message;
+  const sim::Scene scene = room_with_posts(*room);
+  const sim::RayCaster rc(scene);
+  const double sigma = scene.laser.range_noise_m;
+  ASSERT_TRUE(scene.laser.mixed_pixels);
+  // The calibration session's nod, 6 deg/s (tests/e2e, scripts/demo).
+  std::size_t mixed_beams = 0;
+  const testing::SynthLog L = sim_scans(scene, 6.0 * std::numbers::pi / 180.0, 5, &mixed_beams);
+  const std::string path = testing::scratch_dir(LASERCAM_BINARY_DIR, "ws_core_sim") + "/posts.lcmlog";
+  testing::write_log(L, path);
+  auto log = read_log(path);
+  ASSERT_TRUE(log.has_value()) << log.error().message;
+  SweepOptions on, off;
+  off.mixed.enabled = false;
+  auto a = assemble_sweeps(*log, on);
+  auto c = assemble_sweeps(*log, off);
+  ASSERT_TRUE(a && c);
+  ASSERT_EQ(a->sweeps.size(), 1u);
+  ASSERT_EQ(c->sweeps.size(), 1u);
+  const Isometry T = scene.pose(0).T_world_base;
+  const auto da = distances(a->sweeps[0], rc, T);
+  const auto dc = distances(c->sweeps[0], rc, T);
+  const auto far = [&](const std::vector<double>& d) {
+    return static_cast<std::size_t>(std::count_if(d.begin(), d.end(), [&](double x) { return x > 5 * sigma; }));
+  };
+  const std::size_t far_off = far(dc), far_on = far(da);
+  std::set<std::pair<int, int>> kept;
+  const Sweep& sa = a->sweeps[0];
+  const Sweep& sc = c->sweeps[0];
+  for (std::size_t i = 0; i < sa.cloud.size(); ++i) kept.emplace(sa.cloud.row[i], sa.cloud.col[i]);
+  std::size_t removed = 0, good_removed = 0;
+  for (std::size_t i = 0; i < sc.cloud.size(); ++i) {
+    if (kept.contains({sc.cloud.row[i], sc.cloud.col[i]})) continue;
+    ++removed;
+    if (dc[i] <= 3 * sigma) ++good_removed;
+  }
+  std::printf("posts: %zu scans, %zu points; the simulator blended %zu beams; > 5 sigma off every "
+              "surface: %zu filter off, %zu on; filter removed %zu, %zu of them within 3 sigma\n",
+              L.scans.size(), sc.cloud.size(), mixed_beams, far_off, far_on, removed, good_removed);
+  // The setup guarantees edges: 18 edges a scan, a footprint (0.25 deg) half the beam step
+  // (0.5 deg), about 9 blended beams a scan; at least 4 a scan must be there.
+  ASSERT_GE(mixed_beams, 4 * L.scans.size());
+  ASSERT_GE(far_off, 2 * L.scans.size());
+  // The same bounds as on the real chain: fewer than half the far points left, under 1% of
+  // the points removed good.
+  EXPECT_LT(static_cast<double>(far_on), 0.5 * static_cast<double>(far_off));
+  EXPECT_LT(static_cast<double>(good_removed), 0.01 * static_cast<double>(sc.cloud.size()));
+  EXPECT_EQ(sa.stats.mixed_removed, sc.cloud.size() - sa.cloud.size());
 }
 
 }  // namespace
