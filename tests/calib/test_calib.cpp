@@ -123,6 +123,51 @@ TEST(Pnp, ThreeCapturesMeetTheTargets) {
   EXPECT_LE(s.calibration.heldout_rms_px, 1.0);
   EXPECT_GT(s.calibration.heldout_rms_px, 0.0);
   for (const Residual& r : s.residuals) EXPECT_GE(r.heldout_px, 0.0);
+  EXPECT_EQ(s.heldout.n, 24);  // every target found again by its fold
+  EXPECT_EQ(s.heldout.outliers, 0);
+}
+
+// A target whose laser centroid is off (partly hidden from the laser) in one capture: the
+// full fit rejects it as an outlier. The fold that holds that capture out is fitted on the
+// other captures alone and never sees the full fit's decision: it must predict the target,
+// find it about 7 px off, and reject it by its own rule. Before, the folds reused the
+// all-data rejection and pose, and the target was never held out at all (23 held out, none
+// rejected).
+TEST(Pnp, HeldOutFoldsDoTheirOwnRejection) {
+  const auto rig = default_rig();
+  auto caps = captures(rig, 3, 8, 2.0, 6.0, 100);
+  const auto discs = synth::random_discs(rig, 8, 2.0, 6.0, 100 + 17 * 1);  // capture 1's
+  // Shift disc 0's reflective points sideways by 7 px at its depth (f = 520 px).
+  const Eigen::Vector3d c = discs[0].centre;
+  const float shift = static_cast<float>(7.0 * c.x() / 520.0);
+  Cloud& cloud = caps[1].cloud_arm;
+  int moved = 0;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (cloud.intensity[i] < 1.0f || (cloud.xyz[i].cast<double>() - c).norm() > 0.3) continue;
+    cloud.xyz[i].y() += shift;
+    ++moved;
+  }
+  ASSERT_GT(moved, 4);
+  const Solution s = calibrate_pnp(caps, rig.camera);
+  ASSERT_TRUE(s.ok()) << s.error;
+  print_row("synthetic, 3 captures x 8 targets, one laser centroid 7 px off", s, rig);
+  std::printf("held out %d, %d beyond their fold's rule, %.3f px over all\n", s.heldout.n,
+              s.heldout.outliers, s.heldout.all_rms_px);
+  bool rejected = false;
+  for (const auto& w : s.warnings) {
+    rejected |= w.find("rejected as an outlier") != std::string::npos && w.find(caps[1].label) == 0;
+  }
+  EXPECT_TRUE(rejected) << "the full fit kept the shifted target";
+  EXPECT_EQ(s.calibration.n_correspondences, 23);
+  EXPECT_LT(translation_between(s.calibration.T_camera_arm, rig.T_camera_arm), 0.01);
+  // All 24 targets held out; the shifted one, more than 6 px off, beyond its fold's rule:
+  // the RMS over all is above 6 / sqrt(24) = 1.22 px, and the held-out error without it
+  // lower (1.02 px here: the shifted target still weighs on the two folds that keep its
+  // capture, 0.55 px without it in ThreeCapturesMeetTheTargets).
+  EXPECT_EQ(s.heldout.n, 24);
+  EXPECT_EQ(s.heldout.outliers, 1);
+  EXPECT_GT(s.heldout.all_rms_px, 1.22);
+  EXPECT_LT(s.calibration.heldout_rms_px, s.heldout.all_rms_px);
 }
 
 TEST(Pnp, OneCaptureWarns) {

@@ -166,6 +166,130 @@ double rms(const std::vector<double>& e) {
   return std::sqrt(s / static_cast<double>(e.size()));
 }
 
+// One fit from the findings alone, as calibrate_pnp makes it and as each held-out fold makes
+// it again on the data it keeps: seeds, the assignment search, refinement with
+// re-association, outlier rejection. Nothing is carried over from another fit.
+struct Fit {
+  Failure failure = Failure::kNone;
+  std::string error;
+  Isometry T = Isometry::Identity();
+  std::vector<Match> m;
+  Eigen::Vector3d spread = Eigen::Vector3d::Zero();  // of the matched reflectors
+  struct Outlier {
+    Match match;
+    double error_px, median_px;
+  };
+  std::vector<Outlier> rejected;
+};
+
+Fit fit(const std::vector<View>& views, const CameraModel& camera, const Options& opts, double tol_n) {
+  Fit f;
+  // Seed captures, the richest first.
+  std::vector<int> seeds;
+  int collinear_captures = 0;
+  for (std::size_t v = 0; v < views.size(); ++v) {
+    if (views[v].P.size() < 3 || views[v].n.size() < 3) continue;
+    const Eigen::Vector3d s = spread(views[v].P);
+    if (s(1) < 0.02 * s(0)) {
+      ++collinear_captures;  // P3P on a line is degenerate
+      continue;
+    }
+    seeds.push_back(static_cast<int>(v));
+  }
+  if (seeds.empty() && collinear_captures > 0) {
+    f.failure = Failure::kDegenerate;
+    f.error = "degenerate target layout: the reflectors of every capture lie (nearly) on one line, "
+              "which leaves the rotation about it undetermined; place the targets spread over the "
+              "camera's view, not in a row, at different heights and depths";
+    return f;
+  }
+  std::sort(seeds.begin(), seeds.end(), [&](int a, int b) {
+    return std::min(views[a].P.size(), views[a].n.size()) > std::min(views[b].P.size(), views[b].n.size());
+  });
+  std::optional<Isometry> T;
+  int found = 0;
+  for (std::size_t k = 0; k < seeds.size() && k < 2 && found < 4; ++k) {
+    int n = 0;
+    auto t = search(views, seeds[k], opts, tol_n, &n);
+    if (t && n > found) {
+      T = t;
+      found = n;
+    }
+  }
+  std::vector<Match> m;
+  if (T) m = associate(views, *T, tol_n);
+  if (!T || m.size() < 4) {
+    f.failure = Failure::kTooFewMatched;
+    f.m = std::move(m);
+    return f;
+  }
+  std::vector<Eigen::Vector3d> pts;
+  for (const Match& k : m) pts.push_back(views[static_cast<std::size_t>(k.capture)].P[static_cast<std::size_t>(k.i)]);
+  f.spread = spread(pts);
+  if (f.spread(1) < 0.02 * f.spread(0) || f.spread(0) < 1e-6) {
+    f.failure = Failure::kDegenerate;
+    f.error = "degenerate target layout: the " + std::to_string(m.size()) +
+              " matched targets lie (nearly) on one line, which leaves the rotation about it "
+              "undetermined; place the targets spread over the camera's view, not in a row, "
+              "at different heights and depths";
+    return f;
+  }
+  // Refine and re-associate in pixels until the matches settle.
+  Isometry Tr = refine(views, m, camera, *T);
+  for (int iter = 0; iter < 4; ++iter) {
+    auto next = associate(views, Tr, tol_n);
+    if (next.size() < 4) break;
+    const bool same = next.size() == m.size() &&
+                      std::equal(next.begin(), next.end(), m.begin(), [](const Match& a, const Match& b) {
+                        return a.capture == b.capture && a.i == b.i && a.j == b.j;
+                      });
+    m = std::move(next);
+    Tr = refine(views, m, camera, Tr);
+    if (same) break;
+  }
+
+  // Outliers: a target partly hidden from one sensor only (parallax) or a stray blob near a
+  // reflector's projection. Drop the worst while it is far above the rest, and refit.
+  for (int iter = 0; iter < 8 && m.size() > 6; ++iter) {
+    std::vector<double> e(m.size());
+    for (std::size_t k = 0; k < m.size(); ++k) {
+      const auto& v = views[static_cast<std::size_t>(m[k].capture)];
+      const auto p = project(camera, Tr, v.P[static_cast<std::size_t>(m[k].i)]);
+      e[k] = p ? (*p - v.px[static_cast<std::size_t>(m[k].j)]).norm() : 1e9;
+    }
+    std::vector<double> sorted = e;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+    const double med = sorted[sorted.size() / 2];
+    const auto worst = static_cast<std::size_t>(std::max_element(e.begin(), e.end()) - e.begin());
+    if (e[worst] <= std::max(opts.outlier_min_px, opts.outlier_factor * med)) break;
+    f.rejected.push_back({m[worst], e[worst], med});
+    m.erase(m.begin() + static_cast<long>(worst));
+    Tr = refine(views, m, camera, Tr);
+  }
+  f.T = Tr;
+  f.m = std::move(m);
+  return f;
+}
+
+// The held-out fold's view of the data: capture `capture` emptied (by capture), or target
+// (reflector i, blob j) of it removed (by target). Indices of what stays are unchanged for
+// captures, and remapped within the capture for a removed target.
+std::vector<View> without_capture(std::vector<View> views, int capture) {
+  View& v = views[static_cast<std::size_t>(capture)];
+  v.P.clear();
+  v.px.clear();
+  v.n.clear();
+  return views;
+}
+
+std::vector<View> without_target(std::vector<View> views, const Match& t) {
+  View& v = views[static_cast<std::size_t>(t.capture)];
+  v.P.erase(v.P.begin() + t.i);
+  v.px.erase(v.px.begin() + t.j);
+  v.n.erase(v.n.begin() + t.j);
+  return views;
+}
+
 }  // namespace
 
 Solution calibrate_pnp(const std::vector<Capture>& captures, const CameraModel& camera, const Options& opts) {
@@ -201,125 +325,103 @@ Solution calibrate_pnp(const std::vector<Capture>& captures, const CameraModel& 
     return sol;
   }
   const double tol_n = opts.match_tolerance_px / camera.K(0, 0);
-  // Seed captures, the richest first.
-  std::vector<int> seeds;
-  int collinear_captures = 0;
-  for (std::size_t v = 0; v < views.size(); ++v) {
-    if (views[v].P.size() < 3 || views[v].n.size() < 3) continue;
-    const Eigen::Vector3d s = spread(views[v].P);
-    if (s(1) < 0.02 * s(0)) {
-      ++collinear_captures;  // P3P on a line is degenerate
-      continue;
-    }
-    seeds.push_back(static_cast<int>(v));
-  }
-  if (seeds.empty() && collinear_captures > 0) {
-    sol.failure = Failure::kDegenerate;
-    sol.error = "degenerate target layout: the reflectors of every capture lie (nearly) on one line, "
-                "which leaves the rotation about it undetermined; place the targets spread over the "
-                "camera's view, not in a row, at different heights and depths";
-    return sol;
-  }
-  std::sort(seeds.begin(), seeds.end(), [&](int a, int b) {
-    return std::min(views[a].P.size(), views[a].n.size()) > std::min(views[b].P.size(), views[b].n.size());
-  });
-  std::optional<Isometry> T;
-  int found = 0;
-  for (std::size_t k = 0; k < seeds.size() && k < 2 && found < 4; ++k) {
-    int n = 0;
-    auto t = search(views, seeds[k], opts, tol_n, &n);
-    if (t && n > found) {
-      T = t;
-      found = n;
-    }
-  }
-  std::vector<Match> m;
-  if (T) m = associate(views, *T, tol_n);
-  if (!T || m.size() < 4) {
+  Fit full = fit(views, camera, opts, tol_n);
+  if (full.failure == Failure::kTooFewMatched) {
     sol.failure = Failure::kTooFewMatched;
-    sol.error = "only " + std::to_string(m.size()) + " targets matched between the sweeps (" +
+    sol.error = "only " + std::to_string(full.m.size()) + " targets matched between the sweeps (" +
                 std::to_string(nP_total) + " reflectors) and the images (" + std::to_string(nq_total) +
                 " blobs), at least 4 are needed: place 6 or more targets visible to both the laser "
                 "and the camera, spread over the camera's view at different depths";
     return sol;
   }
-  std::vector<Eigen::Vector3d> pts;
-  for (const Match& k : m) pts.push_back(views[static_cast<std::size_t>(k.capture)].P[static_cast<std::size_t>(k.i)]);
-  const Eigen::Vector3d sv = spread(pts);
-  if (sv(1) < 0.02 * sv(0) || sv(0) < 1e-6) {
-    sol.failure = Failure::kDegenerate;
-    sol.error = "degenerate target layout: the " + std::to_string(m.size()) +
-                " matched targets lie (nearly) on one line, which leaves the rotation about it "
-                "undetermined; place the targets spread over the camera's view, not in a row, "
-                "at different heights and depths";
+  if (full.failure != Failure::kNone) {
+    sol.failure = full.failure;
+    sol.error = full.error;
     return sol;
   }
-  // Refine and re-associate in pixels until the matches settle.
-  Isometry Tr = refine(views, m, camera, *T);
-  for (int iter = 0; iter < 4; ++iter) {
-    auto next = associate(views, Tr, tol_n);
-    if (next.size() < 4) break;
-    const bool same = next.size() == m.size() &&
-                      std::equal(next.begin(), next.end(), m.begin(), [](const Match& a, const Match& b) {
-                        return a.capture == b.capture && a.i == b.i && a.j == b.j;
-                      });
-    m = std::move(next);
-    Tr = refine(views, m, camera, Tr);
-    if (same) break;
-  }
-
-  // Outliers: a target partly hidden from one sensor only (parallax) or a stray blob near a
-  // reflector's projection. Drop the worst while it is far above the rest, and refit.
-  std::vector<std::string> rejected;
-  for (int iter = 0; iter < 8 && m.size() > 6; ++iter) {
-    std::vector<double> e(m.size());
-    for (std::size_t k = 0; k < m.size(); ++k) {
-      const auto& v = views[static_cast<std::size_t>(m[k].capture)];
-      const auto p = project(camera, Tr, v.P[static_cast<std::size_t>(m[k].i)]);
-      e[k] = p ? (*p - v.px[static_cast<std::size_t>(m[k].j)]).norm() : 1e9;
-    }
-    std::vector<double> sorted = e;
-    std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
-    const double med = sorted[sorted.size() / 2];
-    const auto worst = static_cast<std::size_t>(std::max_element(e.begin(), e.end()) - e.begin());
-    if (e[worst] <= std::max(opts.outlier_min_px, opts.outlier_factor * med)) break;
+  const Isometry Tr = full.T;
+  const std::vector<Match>& m = full.m;
+  const Eigen::Vector3d sv = full.spread;
+  for (const auto& o : full.rejected) {
     char buf[200];
     std::snprintf(buf, sizeof buf, "%s: reflector %d / blob %d rejected as an outlier (%.1f px, median %.2f px)",
-                  sol.captures[static_cast<std::size_t>(m[worst].capture)].label.c_str(), m[worst].i, m[worst].j,
-                  e[worst], med);
-    rejected.emplace_back(buf);
-    m.erase(m.begin() + static_cast<long>(worst));
-    Tr = refine(views, m, camera, Tr);
+                  sol.captures[static_cast<std::size_t>(o.match.capture)].label.c_str(), o.match.i, o.match.j,
+                  o.error_px, o.median_px);
+    sol.warnings.push_back(std::string(buf) + " (partly hidden from one sensor, or cut?)");
   }
-  for (const auto& r : rejected) sol.warnings.push_back(r + " (partly hidden from one sensor, or cut?)");
 
-  // Held out: each capture predicted by the pose fitted on the others; with one capture, each
-  // target by the pose fitted on the rest.
+  // Held out: each capture predicted by a fit made on the other captures alone, with one
+  // capture each target by a fit on the rest. Each fold's fit starts as the full one does
+  // (assignment search, refinement, its own outlier rejection) and never sees the held-out
+  // data, nor anything the full fit decided with it. A held-out capture's targets are matched
+  // to its blobs by the fold's pose, as a new capture would be (mutual nearest within
+  // match_tolerance_px); a held-out target keeps its blob. The fold's outlier rule (above
+  // max(outlier_min_px, outlier_factor x the median of the fold's own residuals)) is then
+  // applied to the held-out targets too: heldout_rms_px is over those within it, and the
+  // RMS over every held-out target is reported beside it (Solution::heldout).
   std::vector<double> heldout(m.size(), -1.0);
+  std::vector<double> herr, herr_all;
   std::vector<int> caps_used;
   for (const Match& k : m) {
     if (std::find(caps_used.begin(), caps_used.end(), k.capture) == caps_used.end()) caps_used.push_back(k.capture);
   }
   const bool by_capture = caps_used.size() >= 2;
-  for (std::size_t g = 0; g < (by_capture ? caps_used.size() : m.size()); ++g) {
-    std::vector<Match> train;
-    std::vector<std::size_t> test;
-    for (std::size_t k = 0; k < m.size(); ++k) {
-      const bool out = by_capture ? m[k].capture == caps_used[g] : k == g;
-      if (out) test.push_back(k);
-      else train.push_back(m[k]);
+  const auto error_under = [&](const std::vector<View>& vs, const Isometry& T, const Match& k) -> double {
+    const View& v = vs[static_cast<std::size_t>(k.capture)];
+    const auto p = project(camera, T, v.P[static_cast<std::size_t>(k.i)]);
+    return p ? (*p - v.px[static_cast<std::size_t>(k.j)]).norm() : -1.0;
+  };
+  // The fold's outlier threshold, from its own residuals on the data it was fitted to.
+  const auto threshold = [&](const std::vector<View>& vs, const Fit& f) {
+    std::vector<double> e;
+    for (const Match& k : f.m) e.push_back(std::max(0.0, error_under(vs, f.T, k)));
+    std::nth_element(e.begin(), e.begin() + static_cast<long>(e.size() / 2), e.end());
+    return std::max(opts.outlier_min_px, opts.outlier_factor * e[e.size() / 2]);
+  };
+  const auto held = [&](double e, double limit) {
+    herr_all.push_back(e);
+    if (e <= limit) herr.push_back(e);
+    else ++sol.heldout.outliers;
+  };
+  if (by_capture) {
+    for (std::size_t v = 0; v < views.size(); ++v) {
+      if (views[v].P.empty() || views[v].n.empty()) continue;
+      const std::vector<View> train = without_capture(views, static_cast<int>(v));
+      const Fit fold = fit(train, camera, opts, tol_n);
+      if (fold.failure != Failure::kNone) continue;
+      const double limit = threshold(train, fold);
+      std::vector<View> alone(views.size());
+      alone[v] = views[v];
+      for (const Match& t : associate(alone, fold.T, tol_n)) {
+        const double e = error_under(views, fold.T, t);
+        if (e < 0) continue;
+        held(e, limit);
+        for (std::size_t k = 0; k < m.size(); ++k) {
+          if (m[k].capture == t.capture && m[k].i == t.i && m[k].j == t.j) heldout[k] = e;
+        }
+      }
     }
-    if (train.size() < 4) continue;
-    const Isometry Tk = refine(views, train, camera, Tr);
-    for (std::size_t k : test) {
-      const auto& P = views[static_cast<std::size_t>(m[k].capture)].P[static_cast<std::size_t>(m[k].i)];
-      const auto& q = views[static_cast<std::size_t>(m[k].capture)].px[static_cast<std::size_t>(m[k].j)];
-      const auto p = project(camera, Tk, P);
-      if (p) heldout[k] = (*p - q).norm();
+  } else {
+    for (std::size_t k = 0; k < m.size(); ++k) {
+      const std::vector<View> train = without_target(views, m[k]);
+      const Fit fold = fit(train, camera, opts, tol_n);
+      if (fold.failure != Failure::kNone) continue;
+      heldout[k] = error_under(views, fold.T, m[k]);
+      if (heldout[k] >= 0) held(heldout[k], threshold(train, fold));
     }
   }
+  sol.heldout.n = static_cast<int>(herr_all.size());
+  sol.heldout.all_rms_px = rms(herr_all);
+  if (sol.heldout.outliers > 0) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "%d of %d held-out targets beyond their fold's outlier rule, left out of the held-out "
+                  "error (%.2f px with them)",
+                  sol.heldout.outliers, sol.heldout.n, sol.heldout.all_rms_px);
+    sol.warnings.emplace_back(buf);
+  }
 
-  std::vector<double> err, herr;
+  std::vector<double> err;
   Eigen::Vector2d lo(1e18, 1e18), hi(-1e18, -1e18);
   for (std::size_t k = 0; k < m.size(); ++k) {
     Residual r;
@@ -331,7 +433,6 @@ Solution calibrate_pnp(const std::vector<Capture>& captures, const CameraModel& 
     r.predicted_px = project(camera, Tr, r.point_arm).value_or(Eigen::Vector2d(-1, -1));
     r.heldout_px = heldout[k];
     err.push_back(r.error_px());
-    if (r.heldout_px >= 0) herr.push_back(r.heldout_px);
     lo = lo.cwiseMin(r.observed_px);
     hi = hi.cwiseMax(r.observed_px);
     sol.residuals.push_back(r);

@@ -66,6 +66,8 @@ std::string summary_json(const Solution& s) {
   if (s.ok()) {
     const Calibration& c = s.calibration;
     o << "  \"rms_px\": " << num(c.rms_px) << ",\n  \"heldout_rms_px\": " << num(c.heldout_rms_px)
+      << ",\n  \"heldout_n\": " << s.heldout.n << ",\n  \"heldout_outliers\": " << s.heldout.outliers
+      << ",\n  \"heldout_all_rms_px\": " << num(s.heldout.all_rms_px)
       << ",\n  \"n_correspondences\": " << c.n_correspondences << ",\n  \"T_camera_arm\": [";
     for (int r = 0; r < 4; ++r) {
       for (int k = 0; k < 4; ++k) o << (r || k ? ", " : "") << num(c.T_camera_arm.matrix()(r, k));

@@ -174,6 +174,14 @@ struct Solution {
   Calibration calibration;  // valid when failure == kNone
   std::vector<CaptureFindings> captures;
   std::vector<Residual> residuals;
+  // pnp's held-out error (docs/calibration.md): every fold fitted from scratch without its
+  // capture (or target); calibration.heldout_rms_px is over the held-out targets within
+  // their fold's outlier rule, all_rms_px over all n of them, outliers of which lie beyond.
+  struct HeldOut {
+    int n = 0;
+    int outliers = 0;
+    double all_rms_px = -1.0;
+  } heldout;
   std::vector<std::string> warnings;
   [[nodiscard]] bool ok() const { return failure == Failure::kNone; }
 };
