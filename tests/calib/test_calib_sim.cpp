@@ -125,6 +125,8 @@ TEST(CalibSim, CalibrationRoomAgainstTruth) {
     }
   }
   print_row("lasercam-sim world, calibration-room.toml, 4 poses", s, d.truth);
+  std::printf("held out: %d targets, %d beyond their fold's outlier rule, %.3f px RMS over all\n",
+              s.heldout.n, s.heldout.outliers, s.heldout.all_rms_px);
   if (std::getenv("CALIB_SIM_DEBUG")) {
     for (const auto& w : s.warnings) std::printf("warning: %s\n", w.c_str());
     for (const auto& r : s.residuals) std::printf("c%d r%d b%d %.2f px held %.2f\n", r.capture, r.reflector, r.blob, r.error_px(), r.heldout_px);
