@@ -14,6 +14,7 @@ option(LASERCAM_BUILD_TESTS "Build the tests" ON)
 option(LASERCAM_BUILD_BENCH "Build the benchmarks" ON)
 option(LASERCAM_BUILD_WORKSTATION "Build the workstation tool (needs OpenCV and PCL)" ON)
 option(LASERCAM_SANITIZE "Build with ASan and UBSan" OFF)
+option(LASERCAM_FUZZ "Build the libFuzzer targets (clang; the fuzz preset, docs/fuzzing.md)" OFF)
 
 # ccache when present: PCL and OpenCV translation units dominate rebuilds.
 find_program(CCACHE_PROGRAM ccache)
@@ -32,6 +33,17 @@ target_compile_options(lasercam_warnings INTERFACE -Wall -Wextra -Wpedantic -Wer
 
 if(LASERCAM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+# Fuzzing: every library gets coverage instrumentation and the sanitizers; the fuzz targets
+# (tests/fuzz/fuzz.cmake) add libFuzzer's main with -fsanitize=fuzzer. A UBSan report stops
+# the run, so that libFuzzer counts it as a crash.
+if(LASERCAM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "LASERCAM_FUZZ needs clang (cmake --preset fuzz)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()

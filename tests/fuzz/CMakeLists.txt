@@ -1,18 +1,16 @@
-# libFuzzer targets for the protocol codecs, built with clang++ outside the main (g++) build
-# and run briefly by ctest; SKIPPED (not passed) when clang or libFuzzer is missing.
-set(LASERCAM_FUZZ_SECONDS 15 CACHE STRING "Seconds each protocol fuzz target runs under ctest")
-set(fuzz_dir "${CMAKE_CURRENT_BINARY_DIR}")
-set(src "${PROJECT_SOURCE_DIR}")
-add_test(NAME fuzz_sick
-  COMMAND sh "${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh" fuzz_sick "${fuzz_dir}"
-          ${LASERCAM_FUZZ_SECONDS} "${CMAKE_CURRENT_SOURCE_DIR}/corpus/sick"
-          "-I${src}/common/include"
-          "${CMAKE_CURRENT_SOURCE_DIR}/fuzz_sick.cpp" "${src}/common/src/sick_framer.cpp"
-          "${src}/common/src/sick_messages.cpp")
-add_test(NAME fuzz_powercube
-  COMMAND sh "${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh" fuzz_powercube "${fuzz_dir}"
-          ${LASERCAM_FUZZ_SECONDS} "${CMAKE_CURRENT_SOURCE_DIR}/corpus/powercube"
-          "-I${src}/common/include"
-          "${CMAKE_CURRENT_SOURCE_DIR}/fuzz_powercube.cpp" "${src}/common/src/powercube.cpp")
-set_tests_properties(fuzz_sick fuzz_powercube PROPERTIES
-  SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "fuzz;protocols")
+# libFuzzer targets for the protocol codecs: SICK framer and decoders, PowerCube decoder, the
+# simulator camera socket's frame header and reader. Built and run by the fuzz preset only
+# (cmake --preset fuzz; docs/fuzzing.md); in other presets this folder adds nothing.
+include("${CMAKE_CURRENT_SOURCE_DIR}/fuzz.cmake")
+set(corpus "${CMAKE_CURRENT_SOURCE_DIR}/corpus")
+
+lasercam_add_fuzz(fuzz_sick SOURCES fuzz_sick.cpp LIBS lasercam::common)
+lasercam_fuzz_test(fuzz_sick BINARY fuzz_sick CORPUS "${corpus}/sick" LABELS protocols)
+
+lasercam_add_fuzz(fuzz_powercube SOURCES fuzz_powercube.cpp LIBS lasercam::common)
+lasercam_fuzz_test(fuzz_powercube BINARY fuzz_powercube CORPUS "${corpus}/powercube"
+                   LABELS protocols)
+
+lasercam_add_fuzz(fuzz_camera_socket SOURCES fuzz_camera_socket.cpp LIBS lasercam::common)
+lasercam_fuzz_test(fuzz_camera_socket BINARY fuzz_camera_socket CORPUS "${corpus}/camera_socket"
+                   LABELS protocols)

@@ -1,47 +1,26 @@
 #!/bin/sh
-# Builds one libFuzzer target with clang++ (ASan + UBSan) into the build tree and runs it
-# for a bounded time on a copy of its seed corpus. Exit 77 (ctest SKIP) without clang++ or
-# libFuzzer; a crash, a broken invariant or a sanitizer report fails the test.
-# Used by every fuzz target (tests/fuzz: protocol codecs; tests/fuzz_log: the log reader).
-#   run_fuzz.sh NAME OUT_DIR SECONDS SEED_DIR "FLAGS" SOURCE...
-# FLAGS: extra compiler and linker arguments (include paths, defines, libraries, and
-# libFuzzer options after "--run", e.g. "-I... -lfoo --run -max_len=65536").
-# The first SOURCE holds LLVMFuzzerTestOneInput. The binary is rebuilt when a source or a
-# header under the include paths given is newer than it.
+# Runs one libFuzzer target (built by the fuzz preset) for a fixed number of runs over a copy
+# of its checked-in corpus. Reproducers of known crashes (crash-* in the corpus folder) are
+# left out: they are reported, not fed to every run. A crash, a leak, a timeout, a broken
+# invariant (abort) or a sanitizer report fails the test (exit status 1).
+#   run_fuzz.sh BINARY CORPUS_DIR WORK_DIR RUNS [libFuzzer options...]
+# New inputs the run finds go to WORK_DIR/new, never into the source tree.
 set -eu
-name=$1 out=$2 secs=$3 seeds=$4 flags=$5
-shift 5
-CXX=${LASERCAM_FUZZ_CXX:-clang++}
-if ! command -v "$CXX" >/dev/null 2>&1; then
-  echo "SKIPPED: $CXX not found (libFuzzer targets need clang)"; exit 77
+bin=$1 corpus=$2 work=$3 runs=$4
+shift 4
+rm -rf "$work"
+mkdir -p "$work/seeds" "$work/new"
+n=0
+for f in "$corpus"/*; do
+  [ -f "$f" ] || continue
+  case "${f##*/}" in crash-*) echo "left out (known crash, reported): $f"; continue ;; esac
+  cp "$f" "$work/seeds/"
+  n=$((n + 1))
+done
+if [ "$n" = 0 ]; then
+  echo "no seeds in $corpus"; exit 1
 fi
-build_flags=${flags%%--run*}
-run_flags=""
-case "$flags" in *--run*) run_flags=${flags#*--run} ;; esac
-mkdir -p "$out"
-bin="$out/$name"
-stale=1
-if [ -x "$bin" ]; then
-  stale=0
-  headers=""
-  for f in $build_flags; do
-    case "$f" in -I*) headers="$headers $(find "${f#-I}" -name '*.hpp' 2>/dev/null)" ;; esac
-  done
-  for s in "$@" $headers; do
-    [ "$s" -nt "$bin" ] && stale=1
-  done
-fi
-if [ "$stale" = 1 ]; then
-  if ! echo 'extern "C" int LLVMFuzzerTestOneInput(const char*, unsigned long){return 0;}' |
-      "$CXX" -x c++ -fsanitize=fuzzer - -o "$out/.probe" 2>/dev/null; then
-    echo "SKIPPED: $CXX cannot link -fsanitize=fuzzer (no libFuzzer runtime)"; exit 77
-  fi
-  # shellcheck disable=SC2086
-  "$CXX" -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
-    "$@" $build_flags -o "$bin"
-fi
-corpus="$out/$name.corpus"
-mkdir -p "$corpus"
-cp "$seeds"/* "$corpus"/
-# shellcheck disable=SC2086
-exec "$bin" -max_total_time="$secs" -rss_limit_mb=2048 -print_final_stats=1 $run_flags "$corpus"
+cd "$work"
+# Exit codes 1: libFuzzer's default error code (77) is what ctest takes for a skip.
+exec "$bin" -runs="$runs" -error_exitcode=1 -timeout_exitcode=1 -timeout=20 -rss_limit_mb=2048 -print_final_stats=1 \
+  "$@" "$work/new" "$work/seeds"
