@@ -3,7 +3,9 @@
 add_executable(lasercam_bench_capture bench_capture.cpp)
 target_link_libraries(lasercam_bench_capture PRIVATE lasercam::daemon lasercam::warnings)
 if(LASERCAM_BUILD_TESTS)
-  # Smoke run only (it must run and print figures); timing is never asserted.
-  add_test(NAME bench_capture_smoke COMMAND lasercam_bench_capture --frames 10)
-  set_tests_properties(bench_capture_smoke PROPERTIES LABELS "bench" PASS_REGULAR_EXPRESSION "ratio encode/copy")
+  # Smoke run only (it must exit 0 and print figures); timing is never asserted.
+  add_test(NAME bench_capture_smoke
+           COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:lasercam_bench_capture>
+                   -P "${CMAKE_CURRENT_SOURCE_DIR}/smoke.cmake")
+  set_tests_properties(bench_capture_smoke PROPERTIES LABELS "bench")
 endif()
