@@ -3,10 +3,12 @@
 //   bench_fusion [--points N] [--radius R] [--voxel V] [--threads T] [--repeat K]
 //
 // Builds a synthetic corridor map (walls, floor, ceiling; several captures with their own
-// lighting gains; paper weights), fuses it with lasercam's hash-grid fusion (all cores) and
-// with a baseline written on PCL's KdTreeFLANN::radiusSearch (one thread, and the same
-// baseline split over T threads), checks that the fused colours agree within float
-// tolerance, and prints the time ratios. Then the voxel variant beside pcl::VoxelGrid.
+// lighting gains; paper weights), fuses it with lasercam's hash-grid fusion and with a
+// baseline written on PCL's KdTreeFLANN::radiusSearch, each on 1 thread and on T threads,
+// every one timed the same way (best of K runs, tree or grid build included), checks that
+// the fused colours agree within float tolerance, and prints the time ratios at equal
+// threads first (T against T, 1 against 1), then ours on T against PCL on 1. Then the voxel
+// variant beside pcl::VoxelGrid (ours on 1 thread and on T; PCL's filter is single-threaded).
 // Exit status: 0 when the outputs agree, 1 when they do not (timings are never asserted).
 #include <algorithm>
 #include <chrono>
@@ -182,32 +184,45 @@ int main(int argc, char** argv) {
   std::printf("map: %zu points, radius %.3f m, %d threads, best of %d\n", cloud.size(), radius,
               threads, repeat);
 
+  // Every variant timed alike: best of `repeat` runs, from the input cloud to the output.
+  auto best_of = [repeat](auto&& run) {
+    double best = 1e30;
+    for (int k = 0; k < repeat; ++k) {
+      const auto t0 = Clock::now();
+      run();
+      best = std::min(best, seconds_since(t0));
+    }
+    return best;
+  };
   lasercam::ws::FusionOptions opt;
   opt.radius_m = radius;
-  opt.threads = threads;
-  lasercam::ws::FusedColours ours;
+  lasercam::ws::FusedColours ours, ours1;
   lasercam::ws::FusionStats st;
-  double t_ours = 1e30;
-  for (int k = 0; k < repeat; ++k) {
-    const auto t0 = Clock::now();
-    ours = lasercam::ws::fuse_colours(cloud, opt, &st);
-    t_ours = std::min(t_ours, seconds_since(t0));
-  }
-  std::printf("lasercam hash grid (%d threads): %.3f s (grid build included), mean %.1f "
-              "neighbours\n", threads, t_ours, st.mean_neighbours);
+  opt.threads = threads;
+  const double t_ours = best_of([&] { ours = lasercam::ws::fuse_colours(cloud, opt, &st); });
+  opt.threads = 1;
+  const double t_ours1 = best_of([&] { ours1 = lasercam::ws::fuse_colours(cloud, opt, nullptr); });
 
-  double build1 = 0, buildT = 0;
-  auto t0 = Clock::now();
-  const auto base1 = pcl_fusion(cloud, radius, 1, &build1);
-  const double t_pcl1 = seconds_since(t0);
-  t0 = Clock::now();
-  const auto baseT = pcl_fusion(cloud, radius, threads, &buildT);
-  const double t_pclT = seconds_since(t0);
-  std::printf("PCL KdTreeFLANN::radiusSearch, 1 thread: %.3f s (tree %.3f s)\n", t_pcl1, build1);
-  std::printf("PCL KdTreeFLANN::radiusSearch, %d threads: %.3f s (tree %.3f s)\n", threads,
-              t_pclT, buildT);
-  std::printf("ratio: %.1fx faster than PCL on 1 thread, %.1fx faster than PCL on %d threads\n",
-              t_pcl1 / t_ours, t_pclT / t_ours, threads);
+  double build1 = 1e30, buildT = 1e30;
+  lasercam::ws::FusedColours base1, baseT;
+  const double t_pcl1 = best_of([&] {
+    double b = 0;
+    base1 = pcl_fusion(cloud, radius, 1, &b);
+    build1 = std::min(build1, b);
+  });
+  const double t_pclT = best_of([&] {
+    double b = 0;
+    baseT = pcl_fusion(cloud, radius, threads, &b);
+    buildT = std::min(buildT, b);
+  });
+  std::printf("lasercam hash grid, %d threads: %.3f s; 1 thread: %.3f s (grid build included), "
+              "mean %.1f neighbours\n", threads, t_ours, t_ours1, st.mean_neighbours);
+  std::printf("PCL KdTreeFLANN::radiusSearch, %d threads: %.3f s; 1 thread: %.3f s "
+              "(tree build included: best %.3f s / %.3f s)\n", threads, t_pclT, t_pcl1, buildT,
+              build1);
+  std::printf("ratio at equal threads: %.1fx faster than PCL on %d threads each, %.1fx on 1 "
+              "thread each\n", t_pclT / t_ours, threads, t_pcl1 / t_ours1);
+  std::printf("ratio ours on %d threads / PCL on 1 thread: %.1fx\n", threads, t_pcl1 / t_ours);
 
   const float tol = 0.01f;  // 0..255 colour units; sums taken in another order
   const Agreement g1 = compare(cloud, ours, base1, radius, tol);
@@ -216,19 +231,18 @@ int main(int argc, char** argv) {
               "%zu points, max difference %.2e; %zu points with a neighbour at exactly r "
               "(paper <= r, FLANN < r) left out\n",
               g1.count_mismatch, tol, g1.colour_mismatch, g1.max_diff, g1.ties);
-  bool ok = g1.count_mismatch == 0 && g1.colour_mismatch == 0 && gT.colour_mismatch == 0;
+  // One thread or T: the same neighbours, sums in another order at most.
+  const Agreement g11 = compare(cloud, ours1, base1, radius, tol);
+  bool ok = g1.count_mismatch == 0 && g1.colour_mismatch == 0 && gT.colour_mismatch == 0 &&
+            g11.count_mismatch == 0 && g11.colour_mismatch == 0;
 
   // Voxel variant beside pcl::VoxelGrid. PCL averages rgb without weights over all points,
   // so the comparison cloud has every point coloured with weight 1.
   Cloud flat = cloud;
   std::fill(flat.weight.begin(), flat.weight.end(), 1.0f);
-  double t_vox = 1e30;
-  lasercam::ws::VoxelFusion vf;
-  for (int k = 0; k < repeat; ++k) {
-    t0 = Clock::now();
-    vf = lasercam::ws::fuse_voxels(flat, voxel, threads);
-    t_vox = std::min(t_vox, seconds_since(t0));
-  }
+  lasercam::ws::VoxelFusion vf, vf1;
+  const double t_vox = best_of([&] { vf = lasercam::ws::fuse_voxels(flat, voxel, threads); });
+  const double t_vox1 = best_of([&] { vf1 = lasercam::ws::fuse_voxels(flat, voxel, 1); });
   pcl::PointCloud<pcl::PointXYZRGB>::Ptr pc(new pcl::PointCloud<pcl::PointXYZRGB>);
   pc->resize(flat.size());
   for (std::size_t i = 0; i < flat.size(); ++i) {
@@ -241,15 +255,13 @@ int main(int argc, char** argv) {
     q.b = flat.rgb[i].b;
   }
   pcl::PointCloud<pcl::PointXYZRGB> pv;
-  double t_pv = 1e30;
-  for (int k = 0; k < repeat; ++k) {
-    t0 = Clock::now();
+  // PCL's input cloud is built outside the timing, as ours is given its cloud.
+  const double t_pv = best_of([&] {
     pcl::VoxelGrid<pcl::PointXYZRGB> vg;
     vg.setInputCloud(pc);
     vg.setLeafSize(voxel, voxel, voxel);
     vg.filter(pv);
-    t_pv = std::min(t_pv, seconds_since(t0));
-  }
+  });
   // Match voxels by the voxel of their centroid.
   const float inv = 1.0f / voxel;
   auto key = [inv](float x, float y, float z) {
@@ -270,11 +282,13 @@ int main(int argc, char** argv) {
     const Eigen::Vector3f pr(q.r, q.g, q.b);
     if ((vf.rgb[v] - pr).cwiseAbs().maxCoeff() > 1.0f) ++col_bad;  // PCL rounds to 8 bits
   }
-  std::printf("voxels (V = %.3f m): lasercam %zu voxels in %.3f s, pcl::VoxelGrid %zu in %.3f s "
-              "(ratio %.1fx); matched %zu, centroids differ at %zu, colours at %zu\n",
-              voxel, vf.cloud.size(), t_vox, pv.size(), t_pv, t_pv / t_vox, matched, pos_bad,
-              col_bad);
-  ok = ok && matched == pv.size() && matched == vf.cloud.size() && pos_bad == 0 && col_bad == 0;
+  std::printf("voxels (V = %.3f m): lasercam %zu voxels in %.3f s on 1 thread, %.3f s on %d; "
+              "pcl::VoxelGrid (1 thread) %zu in %.3f s (ratio at 1 thread %.1fx, ours on %d "
+              "threads %.1fx); matched %zu, centroids differ at %zu, colours at %zu\n",
+              voxel, vf.cloud.size(), t_vox1, t_vox, threads, pv.size(), t_pv, t_pv / t_vox1,
+              threads, t_pv / t_vox, matched, pos_bad, col_bad);
+  ok = ok && matched == pv.size() && matched == vf.cloud.size() && pos_bad == 0 && col_bad == 0 &&
+       vf1.cloud.size() == vf.cloud.size();
   std::printf("%s\n", ok ? "OK: outputs agree" : "FAIL: outputs disagree");
   return ok ? 0 : 1;
 }
