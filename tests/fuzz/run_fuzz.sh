@@ -8,6 +8,8 @@
 set -eu
 bin=$1 corpus=$2 work=$3 runs=$4
 shift 4
+case $bin in /*) ;; *) bin=$(pwd)/$bin ;; esac
+case $work in /*) ;; *) work=$(pwd)/$work ;; esac
 rm -rf "$work"
 mkdir -p "$work/seeds" "$work/new"
 n=0
