@@ -4,14 +4,18 @@
 // accepted is within the ranges daemon/lasercamd.example.toml documents, and the rig's values
 // reach the drivers and the sweep controller.
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <string_view>
 
 #include "daemon_config.hpp"
 
 namespace {
-void check(bool ok) {
-  if (!ok) std::abort();
+// A broken invariant: names the line that checks it, then aborts (libFuzzer: a crash).
+void check(bool ok, int line = __builtin_LINE()) {
+  if (ok) return;
+  std::fprintf(stderr, "%s:%d: invariant broken\n", __FILE__, line);
+  std::abort();
 }
 }  // namespace
 

@@ -6,6 +6,7 @@
 // both readers agree on whether it is valid and on what it says.
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <string_view>
 
@@ -15,8 +16,11 @@
 #include "memfile.hpp"
 
 namespace {
-void check(bool ok) {
-  if (!ok) std::abort();
+// A broken invariant: names the line that checks it, then aborts (libFuzzer: a crash).
+void check(bool ok, int line = __builtin_LINE()) {
+  if (ok) return;
+  std::fprintf(stderr, "%s:%d: invariant broken\n", __FILE__, line);
+  std::abort();
 }
 
 void check_rig(const lasercam::Rig& r) {

@@ -3,14 +3,18 @@
 // Invariants: an error says what is wrong; a scene accepted has at least one pose, finite
 // robot poses, and every primitive belongs to an object of the scene.
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <string>
 
 #include "lasercam/sim/scene.hpp"
 
 namespace {
-void check(bool ok) {
-  if (!ok) std::abort();
+// A broken invariant: names the line that checks it, then aborts (libFuzzer: a crash).
+void check(bool ok, int line = __builtin_LINE()) {
+  if (ok) return;
+  std::fprintf(stderr, "%s:%d: invariant broken\n", __FILE__, line);
+  std::abort();
 }
 }  // namespace
 

@@ -5,6 +5,7 @@
 // rigid T_camera_arm; written back and read again it is the same calibration.
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 
 #include "lasercam/ws/calibration.hpp"
@@ -13,8 +14,11 @@
 namespace ws = lasercam::ws;
 
 namespace {
-void check(bool ok) {
-  if (!ok) std::abort();
+// A broken invariant: names the line that checks it, then aborts (libFuzzer: a crash).
+void check(bool ok, int line = __builtin_LINE()) {
+  if (ok) return;
+  std::fprintf(stderr, "%s:%d: invariant broken\n", __FILE__, line);
+  std::abort();
 }
 
 bool rigid(const lasercam::Isometry& T) {

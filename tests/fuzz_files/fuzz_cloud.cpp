@@ -6,6 +6,7 @@
 // entry per point; written back in the same format it reads back with the same points and
 // the same attributes.
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 
@@ -15,8 +16,11 @@
 namespace ws = lasercam::ws;
 
 namespace {
-void check(bool ok) {
-  if (!ok) std::abort();
+// A broken invariant: names the line that checks it, then aborts (libFuzzer: a crash).
+void check(bool ok, int line = __builtin_LINE()) {
+  if (ok) return;
+  std::fprintf(stderr, "%s:%d: invariant broken\n", __FILE__, line);
+  std::abort();
 }
 
 #if defined(LASERCAM_FUZZ_PCD)
@@ -67,6 +71,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string& path = out.write(nullptr, 0);
   check(write(path, *cloud).has_value());
   auto back = read(path);
+  if (!back) std::fprintf(stderr, "reading back what we wrote: %s\n", back.error().message.c_str());
   check(back.has_value());
   check_cloud(*back);
   check(back->size() == cloud->size());
