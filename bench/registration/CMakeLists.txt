@@ -11,5 +11,7 @@ target_compile_definitions(bench_registration PRIVATE
 if(LASERCAM_BUILD_TESTS)
   # Accuracy only (planes+icp against the truth); no timing is asserted.
   add_test(NAME bench_registration_accuracy COMMAND bench_registration --check)
-  set_tests_properties(bench_registration_accuracy PROPERTIES LABELS "registration;bench" TIMEOUT 600)
+  # Exit 77 (skipped, with the reason) when the shared real pairs are missing.
+  set_tests_properties(bench_registration_accuracy PROPERTIES LABELS "registration;bench" TIMEOUT 600
+                       SKIP_RETURN_CODE 77)
 endif()

@@ -16,6 +16,7 @@ PointCloud::Ptr to_pcl(const ws::Cloud& c, double voxel_m) {
   PointCloud::Ptr full(new PointCloud);
   full->reserve(c.size());
   for (const auto& p : c.xyz) full->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  if (voxel_m <= 0.0) return full;
   PointCloud::Ptr out(new PointCloud);
   pcl::VoxelGrid<pcl::PointXYZ> vg;
   vg.setInputCloud(full);
@@ -51,6 +52,14 @@ BaselineResult pcl_icp(const ws::Cloud& source, const ws::Cloud& target, double 
                        double max_correspondence_m) {
   pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
   return run(icp, source, target, voxel_m, max_correspondence_m);
+}
+
+ws::Cloud pcl_voxelise(const ws::Cloud& cloud, double voxel_m) {
+  const PointCloud::Ptr v = to_pcl(cloud, voxel_m);
+  ws::Cloud out;
+  out.xyz.reserve(v->size());
+  for (const pcl::PointXYZ& p : *v) out.xyz.emplace_back(p.x, p.y, p.z);
+  return out;
 }
 
 BaselineResult pcl_gicp(const ws::Cloud& source, const ws::Cloud& target, double voxel_m,

@@ -13,10 +13,15 @@ struct BaselineResult {
   double seconds = 0.0;  // downsampling included
 };
 
-// Both clouds voxel-downsampled (pcl::VoxelGrid, voxel_m), then aligned from the identity.
+// Both clouds voxel-downsampled (pcl::VoxelGrid, voxel_m; voxel_m <= 0: taken as given),
+// then aligned from the identity.
 BaselineResult pcl_icp(const ws::Cloud& source, const ws::Cloud& target, double voxel_m,
                        double max_correspondence_m);
 BaselineResult pcl_gicp(const ws::Cloud& source, const ws::Cloud& target, double voxel_m,
                         double max_correspondence_m);
+
+// The points pcl::VoxelGrid keeps (one centroid per voxel_m voxel), as a cloud of positions:
+// the input both sides get when they are compared on the same points.
+ws::Cloud pcl_voxelise(const ws::Cloud& cloud, double voxel_m);
 
 }  // namespace lasercam::bench
