@@ -1,9 +1,15 @@
 #!/bin/bash
 # lasercamd's cost while streaming at 500000 baud against the simulator (calibration-room,
-# 180 deg at 0.5 deg, 37.5 scans/s, tilt polled at 50 Hz, camera at 10 fps), in a private
-# network namespace with LCM's default udpm, against a baseline in the same run: the same
-# daemon with no devices (its idle poll loop). Reports CPU seconds per 1000 scans, % of one
-# core, peak RSS (VmHWM). Needs root (ip netns).
+# 180 deg at 0.5 deg, tilt polled at 50 Hz, camera at 10 fps), in a private network namespace
+# with LCM's default udpm, in three configurations in the same run:
+#   full       SICK, PowerCube and camera (the robot as it records)
+#   sick-only  the SICK alone (camera "", the PowerCube's device absent), to set the daemon
+#              beside other drivers of the same scanner
+#   idle       no devices (its poll loop): the baseline
+# Reports CPU seconds per 1000 scans, % of one core, peak RSS (VmHWM). The scans are those
+# published inside the measured window: lcm-logger records the window and the LASER_SCAN
+# events whose receive time falls inside it are counted (not a nominal 37.5 per second).
+# Needs root (ip netns) and lcm-logger.
 #   run_bench.sh SOURCE_DIR SIM_BIN DAEMON_BIN [SECONDS]
 set -u
 src=$1 sim=$2 daemon=$3 secs=${4:-30}
@@ -17,6 +23,7 @@ cleanup() {
   rm -rf "$run"
 }
 trap cleanup EXIT
+command -v lcm-logger >/dev/null || { echo "needs lcm-logger (counts the scans published)"; exit 77; }
 ip netns add "$ns" || { echo "needs root (ip netns)"; exit 77; }
 ip netns exec "$ns" ip link set lo up
 ip netns exec "$ns" ip route add 224.0.0.0/4 dev lo
@@ -27,10 +34,13 @@ ip netns exec "$ns" ip route add 224.0.0.0/4 dev lo
 cpu_s() { cat /proc/"$1"/task/*/schedstat | awk '{s += $1} END {print s / 1e9}'; }
 hwm_kb() { awk '/VmHWM/ {print $2}' "/proc/$1/status"; }
 
-measure() {  # name config -> "cpu_s hwm_kb scans"
+measure() {  # name config -> "cpu_s hwm_kb scans_total window_ms window_start_us window_end_us"
   local name=$1 cfg=$2
   ip netns exec "$ns" "$daemon" --config "$cfg" 2> "$run/$name.log" &
   local pid=$!
+  # The logger subscribes before the window opens; only events inside the window count.
+  ip netns exec "$ns" lcm-logger --quiet -c LASER_SCAN "$run/$name.lcmlog" > /dev/null 2>&1 &
+  local logger=$!
   sleep 3   # bring-up (probing, baud switch, homing) is not the steady state
   local c0 n0
   c0=$(cpu_s $pid)
@@ -40,14 +50,23 @@ measure() {  # name config -> "cpu_s hwm_kb scans"
   c1=$(cpu_s $pid)
   n1=$(date +%s%N)
   hwm=$(hwm_kb $pid)
+  sleep 0.5  # scans published just before n1 reach the logger
+  kill -INT $logger
+  wait $logger
   kill -TERM $pid
   wait $pid
   local scans
   scans=$(awk '/stopped:/ {print $2}' "$run/$name.log" | tr -d ,)
-  echo "$(awk -v a="$c0" -v b="$c1" 'BEGIN {print b - a}') $hwm ${scans:-0} $(( (n1 - n0) / 1000000 ))"
+  echo "$(awk -v a="$c0" -v b="$c1" 'BEGIN {print b - a}') $hwm ${scans:-0} $(( (n1 - n0) / 1000000 )) $(( n0 / 1000 )) $(( n1 / 1000 ))"
 }
 
 sed -e "s|/run/lasercam-sim|$run|g" "$src/sim/lasercamd-sim.toml" > "$run/stream.toml"
+# SICK only: no camera; the PowerCube's device does not exist (retried every 2 s).
+sed -e 's|^device = "unix:/run/lasercam-sim/camera.sock"|device = ""|' \
+    -e "s|/run/lasercam-sim/powercube|$run/none/powercube|" -e "s|/run/lasercam-sim|$run|g" \
+    -e 's|^reopen_min_s = .*|reopen_min_s = 2.0|' -e 's|^reopen_max_s = .*|reopen_max_s = 2.0|' \
+    "$src/sim/lasercamd-sim.toml" > "$run/sick-only.toml"
+grep -q '^device = ""' "$run/sick-only.toml" || { echo "sick-only config: camera line not found"; exit 1; }
 sed -e "s|/run/lasercam-sim|$run/none|g" "$src/sim/lasercamd-sim.toml" > "$run/idle.toml"
 
 ip netns exec "$ns" "$sim" --scene "$src/sim/scenes/calibration-room.toml" --sick "$run/sick" \
@@ -56,17 +75,52 @@ ip netns exec "$ns" "$sim" --scene "$src/sim/scenes/calibration-room.toml" --sic
 pids+=($!)
 for _ in $(seq 100); do grep -q ready "$run/sim.out" 2>/dev/null && break; sleep 0.1; done
 
-read -r s_cpu s_hwm s_scans s_ms < <(measure stream "$run/stream.toml")
-read -r i_cpu i_hwm _ i_ms < <(measure idle "$run/idle.toml")
-# Scans in the measured window: the rate times the window (the total includes bring-up).
-python3 - "$s_cpu" "$s_hwm" "$s_scans" "$s_ms" "$i_cpu" "$i_hwm" "$i_ms" "$secs" <<'PY'
+read -r f_cpu f_hwm f_total f_ms f_w0 f_w1 < <(measure full "$run/stream.toml")
+read -r o_cpu o_hwm o_total o_ms o_w0 o_w1 < <(measure sick-only "$run/sick-only.toml")
+read -r i_cpu i_hwm _ i_ms _ _ < <(measure idle "$run/idle.toml")
+python3 - "$run" "$secs" "$f_cpu" "$f_hwm" "$f_total" "$f_ms" "$f_w0" "$f_w1" \
+  "$o_cpu" "$o_hwm" "$o_total" "$o_ms" "$o_w0" "$o_w1" "$i_cpu" "$i_hwm" "$i_ms" <<'PY'
+import struct
 import sys
-s_cpu, s_hwm, s_scans, s_ms, i_cpu, i_hwm, i_ms, secs = map(float, sys.argv[1:])
-scans_window = 37.5 * s_ms / 1000.0
-print(f"lasercamd streaming at 500000 baud for {s_ms/1000:.1f} s ({s_scans:.0f} scans published in all)")
-print(f"  CPU {s_cpu:.3f} s = {100*s_cpu/(s_ms/1000):.2f} % of one core; "
-      f"{1000*s_cpu/scans_window:.3f} CPU s per 1000 scans; peak RSS {s_hwm/1024:.1f} MB")
-print(f"baseline (same daemon, no devices, idle loop) for {i_ms/1000:.1f} s:")
-print(f"  CPU {i_cpu:.3f} s = {100*i_cpu/(i_ms/1000):.2f} % of one core; peak RSS {i_hwm/1024:.1f} MB")
-print(f"ratio streaming/idle CPU: {s_cpu/max(i_cpu,1e-3):.1f}x; targets: < 1 % of a core, < 10 MB")
+
+run = sys.argv[1]
+(secs, f_cpu, f_hwm, f_total, f_ms, f_w0, f_w1, o_cpu, o_hwm, o_total, o_ms, o_w0, o_w1,
+ i_cpu, i_hwm, i_ms) = map(float, sys.argv[2:])
+
+
+def scans_in_window(path, w0, w1):
+    """LASER_SCAN events of an lcm-logger file received in [w0, w1] (microseconds)."""
+    n = 0
+    with open(path, "rb") as f:
+        data = f.read()
+    off = 0
+    while off + 28 <= len(data):
+        sync, _, utime, clen, dlen = struct.unpack_from(">IqqII", data, off)
+        if sync != 0xEDA1DA01:
+            raise SystemExit(f"{path}: bad sync word at byte {off}")
+        channel = data[off + 28:off + 28 + clen].decode()
+        off += 28 + clen + dlen
+        if channel == "LASER_SCAN" and w0 <= utime <= w1:
+            n += 1
+    return n
+
+
+def report(name, cpu, hwm, total, ms, w0, w1):
+    scans = scans_in_window(f"{run}/{name}.lcmlog", w0, w1)
+    s = ms / 1000.0
+    print(f"{name}: lasercamd streaming at 500000 baud for {s:.1f} s: {scans} scans published in "
+          f"the window ({scans / s:.2f} per s; {total:.0f} in all, bring-up included)")
+    per_k = f"{1000 * cpu / scans:.3f} CPU s per 1000 scans" if scans else "no scans: no per-scan figure"
+    print(f"  CPU {cpu:.3f} s = {100 * cpu / s:.2f} % of one core; {per_k}; peak RSS {hwm / 1024:.1f} MB")
+    return scans
+
+
+full = report("full", f_cpu, f_hwm, f_total, f_ms, f_w0, f_w1)
+sick = report("sick-only", o_cpu, o_hwm, o_total, o_ms, o_w0, o_w1)
+print(f"idle: baseline (same daemon, no devices, poll loop) for {i_ms / 1000:.1f} s:")
+print(f"  CPU {i_cpu:.3f} s = {100 * i_cpu / (i_ms / 1000):.2f} % of one core; peak RSS {i_hwm / 1024:.1f} MB")
+print(f"ratio CPU full/idle: {f_cpu / max(i_cpu, 1e-3):.1f}x, sick-only/idle: "
+      f"{o_cpu / max(i_cpu, 1e-3):.1f}x; targets: < 1 % of a core, < 10 MB")
+if full == 0 or sick == 0:
+    raise SystemExit("no scans were published in a measured window")
 PY
