@@ -5,6 +5,13 @@
 namespace lasercamd {
 namespace {
 
+// Seconds to microseconds for a value the caller has range-checked: a value that failed its
+// check (the error is already recorded) must not reach the cast, where inf or nan would be
+// undefined behaviour (found by fuzz_daemon_config).
+std::int64_t to_us(double seconds) {
+  return std::isfinite(seconds) && std::abs(seconds) < 1e6 ? static_cast<std::int64_t>(seconds * 1e6) : 0;
+}
+
 using lasercam::config::Table;
 
 bool valid_baud(std::int64_t b) { return b == 9600 || b == 19200 || b == 38400 || b == 500000; }
@@ -42,7 +49,7 @@ DaemonConfig parse(Table& root) {
     c.sick.grid_timing = t.boolean("grid_timing", c.sick.grid_timing);
     const double rt = t.number("reply_timeout_s", c.sick.reply_timeout_us / 1e6);
     t.check(rt > 0.01 && rt <= 10, "reply_timeout_s", "must be in (0.01, 10]");
-    c.sick.reply_timeout_us = static_cast<std::int64_t>(rt * 1e6);
+    c.sick.reply_timeout_us = to_us(rt);
   }
   {
     Table t = root.table("powercube");
@@ -63,10 +70,10 @@ DaemonConfig parse(Table& root) {
     c.powercube.ramp_acceleration_rad_s2 = lasercam::deg_to_rad(a);
     const double rt = t.number("reply_timeout_s", c.powercube.reply_timeout_us / 1e6);
     t.check(rt > 0.005 && rt <= 5, "reply_timeout_s", "must be in (0.005, 5]");
-    c.powercube.reply_timeout_us = static_cast<std::int64_t>(rt * 1e6);
+    c.powercube.reply_timeout_us = to_us(rt);
     const double ht = t.number("home_timeout_s", c.powercube.home_timeout_us / 1e6);
     t.check(ht >= 1 && ht <= 600, "home_timeout_s", "must be in [1, 600]");
-    c.powercube.home_timeout_us = static_cast<std::int64_t>(ht * 1e6);
+    c.powercube.home_timeout_us = to_us(ht);
   }
   if (auto t = root.optional_table("camera")) {
     c.camera.device = t->string("device", c.camera.device);
@@ -87,10 +94,10 @@ DaemonConfig parse(Table& root) {
   if (auto t = root.optional_table("sweep")) {
     const double dwell = t->number("dwell_s", c.sweep.dwell_us / 1e6);
     t->check(dwell >= 0 && dwell <= 60, "dwell_s", "must be in [0, 60]");
-    c.sweep.dwell_us = static_cast<std::int64_t>(dwell * 1e6);
+    c.sweep.dwell_us = to_us(dwell);
     const double it = t->number("image_timeout_s", c.sweep.image_timeout_us / 1e6);
     t->check(it >= dwell && it <= 60, "image_timeout_s", "must be in [dwell_s, 60]");
-    c.sweep.image_timeout_us = static_cast<std::int64_t>(it * 1e6);
+    c.sweep.image_timeout_us = to_us(it);
     const std::string start = t->string("start_at", "min");
     t->check(start == "min" || start == "max", "start_at", "must be \"min\" or \"max\"");
     c.sweep.start_at_min = start == "min";

@@ -554,6 +554,18 @@ TEST(DaemonConfig, ErrorsNameLineAndKey) {
   ASSERT_FALSE(c);  // [sick] is required
 }
 
+// Found by fuzz_daemon_config: a timeout of inf or nan was cast to an integer before its
+// range error was returned (undefined behaviour); now only the error comes back.
+TEST(DaemonConfig, NonFiniteTimesAreErrorsNotCasts) {
+  for (const char* text : {"[sick]\n[powercube]\n[sweep]\nimage_timeout_s = inf\n",
+                           "[sick]\nreply_timeout_s = nan\n[powercube]\n",
+                           "[sick]\n[powercube]\n[sweep]\ndwell_s = -inf\n"}) {
+    auto c = parse_config(text, "x.toml");
+    ASSERT_FALSE(c) << text;
+    EXPECT_NE(c.error().key.find("_s"), std::string::npos) << c.error().key;
+  }
+}
+
 TEST(DaemonBinary, CheckConfigExitStatus) {
   const std::string bin = std::string(LASERCAM_BINARY_DIR) + "/daemon/lasercamd";
   if (!std::ifstream(bin)) GTEST_SKIP() << "lasercamd not built";

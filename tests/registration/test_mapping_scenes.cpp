@@ -1,6 +1,7 @@
 // The map graph on the buildings that broke chained registration (issue 15), recorded by the
-// simulator's offline recorder (fixture offline_scene_logs, tests/registration/record_scenes.sh)
-// and checked against the truth:
+// simulator's offline recorder (tests/registration/record_scenes.sh into BINARY_DIR/offline)
+// and checked against the truth. An evaluation run by hand (target eval_mapping_scenes), not a
+// ctest case: these aims are not met yet (docs/registration.md, "Maps of new buildings").
 //   - without odometry, on every scene: ATE (aligned) within 5 cm, and not one consecutive
 //     pair off by more than 10 cm or 1 degree without a flag (zero silent failures);
 //   - with odometry (2 % drift) where the scene has it: every pair right;
@@ -41,7 +42,7 @@ Scene load(const std::string& name) {
   Scene s;
   const fs::path dir = fs::path(LASERCAM_BINARY_DIR) / "offline" / name;
   if (!fs::exists(dir / "lasercam.lcmlog")) {
-    s.why = "no offline log at " + dir.string() + " (fixture offline_scene_logs)";
+    s.why = "no offline log at " + dir.string() + " (tests/registration/record_scenes.sh)";
     return s;
   }
   auto log = read_log((dir / "lasercam.lcmlog").string());

@@ -347,6 +347,13 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to
     Eigen::SelfAdjointEigenSolver<Matrix6d> es(0.5 * (Hs + Hs.transpose()));
     Vector6d ev = es.eigenvalues();
     const double top = ev.maxCoeff();
+    if (std::getenv("LASERCAM_DEBUG_EDGES")) {
+      std::fprintf(stderr, "edge %d->%d information (scaled, L %.1f m):", from, to, L);
+      for (int i = 0; i < 6; ++i) std::fprintf(stderr, " %.3g", ev[i] / top);
+      std::fprintf(stderr, "; weakest direction %.2f %.2f %.2f %.2f %.2f %.2f; %zu points\n", es.eigenvectors()(0, 0),
+                   es.eigenvectors()(1, 0), es.eigenvectors()(2, 0), es.eigenvectors()(3, 0), es.eigenvectors()(4, 0),
+                   es.eigenvectors()(5, 0), e.evidence.information_points);
+    }
     for (int i = 0; i < 6; ++i) ev[i] = ev[i] < opt.information_floor_ratio * top ? 0.0 : ev[i];
     const Matrix6d Hk = es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
     const Vector6d inv = sc.cwiseInverse();
