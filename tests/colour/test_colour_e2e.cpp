@@ -159,11 +159,15 @@ TEST(ColourE2e, CorridorLoopLogErrorAndSpreadDrop) {
     EXPECT_NEAR(m.spread_de, d.spread_de, kRelative * d.spread_de) << d.stage << ": dE76 spread";
   }
   // Its counts: 16 captures, 106730 points coloured, 26 uniform surfaces, 82 overlapping
-  // capture pairs (the same 10% on the coloured points; the others are the scene's).
-  EXPECT_EQ(captures, 16u);
+  // capture pairs (the same 10% on the coloured points; the others are the scene's). How many
+  // sweeps a 40 s recording holds depends on the real chain's timing (16 or 17 were seen: the
+  // last pose repeats), so the captures are bounded below and the pairs scale with them.
+  EXPECT_GE(captures, 16u);
+  EXPECT_LE(captures, 17u);
   EXPECT_NEAR(static_cast<double>(raw.n), 106730.0, kRelative * 106730.0);
   EXPECT_EQ(raw.surfaces, 26u);
-  EXPECT_NEAR(static_cast<double>(gains.n_pairs), 82.0, 0.1 * 82.0);
+  EXPECT_GE(static_cast<double>(gains.n_pairs), 0.9 * 82.0);
+  EXPECT_LE(static_cast<double>(gains.n_pairs), 1.1 * 82.0 * (static_cast<double>(captures) / 16.0) * (static_cast<double>(captures) / 16.0));
 }
 
 }  // namespace

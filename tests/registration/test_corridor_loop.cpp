@@ -3,6 +3,8 @@
 // planes+icp, against the true poses (relative pose error per pair, absolute trajectory
 // error), and the merged map's points against the scene's true surfaces. Then `lasercam map`
 // on the same log.
+#include <sys/wait.h>
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -156,7 +158,13 @@ TEST(CorridorLoopMap, MapCommandWritesAFusedColouredMap) {
   std::filesystem::remove_all(out);
   const std::string cmd = exe + " map -q " + kDir + "/lasercam.lcmlog --calib " + kDir +
                           "/truth/rig.yaml --out " + out;
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  // 0: every pose verified; 6: the map and every file written, some poses flagged (the
+  // first room of corridor-loop is nearly four-fold symmetric and its first pair has no
+  // prior, docs/registration.md). Either way the poses are then held to the truth below.
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status)) << cmd;
+  ASSERT_TRUE(WEXITSTATUS(status) == 0 || WEXITSTATUS(status) == 6) << cmd << ": exit " << WEXITSTATUS(status);
+  RecordProperty("map_exit_status", WEXITSTATUS(status));
   for (const char* f : {"map.pcd", "map.ply", "trajectory.tum", "map.json", "pairs.jsonl"})
     EXPECT_TRUE(std::filesystem::exists(out + "/" + f)) << f;
   auto map = ws::read_cloud(out + "/map.pcd");

@@ -229,7 +229,8 @@ TEST(MapGraph, PeriodicHallWithoutOdometryNeverFailsSilently) {
 TEST(MapGraph, PeriodicHallWithOdometryIsRightEverywhere) {
   const auto truth = hall_path(8, 2.0);
   const auto clouds = sweeps(periodic_hall(2.0), truth);
-  // Odometry: 2 % scale error and a heading random walk, covariance growing with distance.
+  // Odometry: 2 % scale error and a heading random walk of 0.25 degree per metre (the
+  // simulator's model in the mapping scenes, docs/odometry.md), covariance growing with it.
   std::mt19937 rng(3);
   std::normal_distribution<double> n01(0.0, 1.0);
   std::vector<std::optional<OdometryPose>> odo;
@@ -239,10 +240,10 @@ TEST(MapGraph, PeriodicHallWithOdometryIsRightEverywhere) {
     if (k > 0) {
       const Eigen::Isometry3d step = truth[k - 1].inverse() * truth[k];
       const double d = step.translation().norm();
-      Eigen::Isometry3d err = pose(0.02 * d * n01(rng), 0.01 * d * n01(rng), 0, 0, 0, 0.5 * d * n01(rng));
+      Eigen::Isometry3d err = pose(0.02 * d * n01(rng), 0.01 * d * n01(rng), 0, 0, 0, 0.25 * d * n01(rng));
       T = T * step * err;
       Vector6d g;
-      g << std::pow(0.02 * d, 2), std::pow(0.02 * d, 2), 1e-6, 1e-6, 1e-6, std::pow(0.5 * d * M_PI / 180, 2);
+      g << std::pow(0.02 * d, 2), std::pow(0.02 * d, 2), 1e-6, 1e-6, 1e-6, std::pow(0.25 * d * M_PI / 180, 2);
       C.diagonal() += g;
     }
     odo.push_back(OdometryPose{T, C});

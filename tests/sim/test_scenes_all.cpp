@@ -80,7 +80,7 @@ TEST(Scenes, MappingScenesHaveRealisticPaths) {
     bool odometry;
   };
   const std::map<std::string, Want> want = {
-      {"repeated-hall", {12, 16, false}},
+      {"repeated-hall", {12, 16, true}},  // odometry for the with-prior case; map --no-odometry without
       {"long-corridor", {20, 20, false}},
       {"loop", {20, 24, true}},
       {"floor", {60, 64, true}},

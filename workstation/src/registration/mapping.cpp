@@ -472,7 +472,10 @@ double place_distance(const PlaceDescriptor& a, const PlaceDescriptor& b, double
     }
   }
   // b's sector j + s holds what a's sector j holds: b's frame is turned by -s sectors.
-  if (yaw_rad) *yaw_rad = -2.0 * M_PI * best_shift / S;
+  if (yaw_rad) {
+    const int shift = best_shift > S / 2 ? best_shift - S : best_shift;  // the short way round
+    *yaw_rad = -2.0 * M_PI * shift / S;
+  }
   return best;
 }
 
@@ -784,7 +787,7 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
   // 5. Pose status.
   for (std::size_t k = 1; k < n; ++k) {
     PoseStatus& p = g.poses[k];
-    int in = 0, good_in = 0, nondegenerate = 0, conflicts = 0;
+    int in = 0, good_in = 0, nondegenerate = 0, conflicts = 0, good_registrations = 0;
     const GraphEdge* seq = nullptr;
     for (const auto& e : g.edges) {
       if (e.to != static_cast<int>(k) && e.from != static_cast<int>(k)) continue;
@@ -796,6 +799,7 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
       // it holds the graph together but is no evidence for the pose.
       const bool is_good = e.kind == EdgeKind::kOdometry || (good(e) && e.evidence.ranked_by != "loop gate");
       if (is_good) ++good_in;
+      if (is_good && e.kind != EdgeKind::kOdometry) ++good_registrations;
       const bool degenerate = std::find(e.flags.begin(), e.flags.end(), "degenerate") != e.flags.end();
       if (is_good && (!degenerate || e.kind == EdgeKind::kOdometry)) ++nondegenerate;
     }
@@ -815,6 +819,10 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
         why += ")";
       }
       p.reasons.push_back(why);
+    } else if (good_registrations == 0) {
+      p.flagged = true;
+      p.reasons.push_back("placed by the odometry alone (no registration of this sweep could be verified): "
+                          "its error is the odometry's drift");
     } else if (nondegenerate == 0) {
       p.flagged = true;
       p.reasons.push_back("degenerate: the geometry leaves a direction free (along the weakest direction the pose is the motion prior's)");

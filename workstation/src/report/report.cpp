@@ -47,6 +47,15 @@ std::string read_text(const fs::path& p) {
   return s.str();
 }
 
+// The map from above, coloured by height: what the trajectory and the graph are drawn on.
+RgbImage top_view(const Cloud& map, const ReportInputs& in, RenderStats& stats) {
+  RenderOptions o;
+  o.width = in.render_width;
+  o.height = in.render_height;
+  o.colour = ColourMode::kHeight;
+  return render_cloud(map, o, &stats);
+}
+
 struct Row {
   std::string name, value, note;
 };
@@ -210,12 +219,8 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
     }
     if (fused && !est.empty()) {
       // The trajectory over the map seen from above: estimate in red, truth in blue.
-      RenderOptions o;
-      o.width = in.render_width;
-      o.height = in.render_height;
-      o.colour = ColourMode::kHeight;
       RenderStats s;
-      RgbImage img = render_cloud(*fused, o, &s);
+      RgbImage img = top_view(*fused, in, s);
       auto path_px = [&](const Trajectory& t, const Isometry& to_map, Rgb c, float width) {
         for (std::size_t i = 0; i < t.size(); ++i) {
           const Eigen::Vector3d p = to_map * t[i].T.translation();
@@ -337,12 +342,8 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
     }));
     auto cloud = read_cloud((fs::path(*in.map_dir) / "map.pcd").string());
     if (cloud && !poses.empty()) {
-      RenderOptions o;
-      o.width = in.render_width;
-      o.height = in.render_height;
-      o.colour = ColourMode::kHeight;
       RenderStats st;
-      RgbImage img = render_cloud(*cloud, o, &st);
+      RgbImage img = top_view(*cloud, in, st);
       const auto px = [&](int i) {
         const Eigen::Vector3d& p = poses[static_cast<std::size_t>(i)].p;
         return top_view_pixel(st, img, static_cast<float>(p.x()), static_cast<float>(p.y()));
