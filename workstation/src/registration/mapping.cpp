@@ -16,7 +16,6 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <cstdlib>
 #include <cmath>
 #include <deque>
 #include <limits>
@@ -235,11 +234,6 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to
     if (!merged) basins.push_back({T, score(T)});
   }
   e.evidence.hypotheses = basins.size();
-  if (std::getenv("LASERCAM_DEBUG_EDGES")) {
-    std::fprintf(stderr, "edge %d->%d: %zu starts%s\n", from, to, starts.size(), prior ? (" prior " + prior->source).c_str() : "");
-    for (const auto& st : starts) std::fprintf(stderr, "   start t=(%.2f %.2f %.2f)\n", st.translation().x(), st.translation().y(), st.translation().z());
-    for (const auto& b : basins) std::fprintf(stderr, "   basin t=(%.2f %.2f %.2f) score %.3f\n", b.T.translation().x(), b.T.translation().y(), b.T.translation().z(), b.score);
-  }
 
   // 1c. The points' choice; the full refinement from it when it is not the registration's.
   const auto refine_from = [&](const Eigen::Isometry3d& T0) {
@@ -347,13 +341,6 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to
     Eigen::SelfAdjointEigenSolver<Matrix6d> es(0.5 * (Hs + Hs.transpose()));
     Vector6d ev = es.eigenvalues();
     const double top = ev.maxCoeff();
-    if (std::getenv("LASERCAM_DEBUG_EDGES")) {
-      std::fprintf(stderr, "edge %d->%d information (scaled, L %.1f m):", from, to, L);
-      for (int i = 0; i < 6; ++i) std::fprintf(stderr, " %.3g", ev[i] / top);
-      std::fprintf(stderr, "; weakest direction %.2f %.2f %.2f %.2f %.2f %.2f; %zu points\n", es.eigenvectors()(0, 0),
-                   es.eigenvectors()(1, 0), es.eigenvectors()(2, 0), es.eigenvectors()(3, 0), es.eigenvectors()(4, 0),
-                   es.eigenvectors()(5, 0), e.evidence.information_points);
-    }
     for (int i = 0; i < 6; ++i) ev[i] = ev[i] < opt.information_floor_ratio * top ? 0.0 : ev[i];
     const Matrix6d Hk = es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
     const Vector6d inv = sc.cwiseInverse();
