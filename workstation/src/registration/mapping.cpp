@@ -108,7 +108,7 @@ double mahalanobis(const Eigen::Isometry3d& T, const Prior& p) {
 
 // Relative odometry between two readings: the measurement and its covariance (left
 // perturbation in a's base frame), from the growth of the readings' covariances.
-Prior odometry_between(const OdometryPose& a, const OdometryPose& b, const MappingOptions& opt) {
+Prior odometry_between(const OdometryPose& a, const OdometryPose& b) {
   Prior p;
   p.source = "odometry";
   p.trusted = true;
@@ -132,7 +132,6 @@ Prior odometry_between(const OdometryPose& a, const OdometryPose& b, const Mappi
   p.covariance = es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
   for (int i = 0; i < 3; ++i) p.covariance(i, i) += floor_t;
   for (int i = 3; i < 6; ++i) p.covariance(i, i) += floor_r;
-  (void)opt;
   return p;
 }
 
@@ -497,7 +496,7 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
     const int ki = static_cast<int>(k);
     std::optional<Prior> prior;
     if (odo(k - 1) && odo(k)) {
-      prior = odometry_between(*odo(k - 1), *odo(k), opt);
+      prior = odometry_between(*odo(k - 1), *odo(k));
     } else if (k >= 2 && placed[k - 1] && placed[k - 2]) {
       prior = Prior{T[k - 2].inverse() * T[k - 1], motion_covariance(opt), "motion", verified[k - 1]};
     }
@@ -559,7 +558,7 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
           break;
         }
       if (any) T_k = T[static_cast<std::size_t>(any->from)] * any->T_from_to;
-      else if (odo(k) && odo(k - 1) && placed[k - 1]) T_k = T[k - 1] * odometry_between(*odo(k - 1), *odo(k), opt).T;
+      else if (odo(k) && odo(k - 1) && placed[k - 1]) T_k = T[k - 1] * odometry_between(*odo(k - 1), *odo(k)).T;
       else T_k.reset();
     }
     verified[k] = (have_seq && usable(seq, opt) && good(seq)) || good_window != nullptr;
@@ -576,7 +575,7 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
       oe.from = ki - 1;
       oe.to = ki;
       oe.kind = EdgeKind::kOdometry;
-      const Prior p = odometry_between(*odo(k - 1), *odo(k), opt);
+      const Prior p = odometry_between(*odo(k - 1), *odo(k));
       oe.T_from_to = p.T;
       oe.information = p.covariance.inverse();
       oe.information = 0.5 * (oe.information + oe.information.transpose());
@@ -774,12 +773,11 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
   // 5. Pose status.
   for (std::size_t k = 1; k < n; ++k) {
     PoseStatus& p = g.poses[k];
-    int in = 0, good_in = 0, nondegenerate = 0, conflicts = 0, good_registrations = 0;
+    int in = 0, good_in = 0, nondegenerate = 0, good_registrations = 0;
     const GraphEdge* seq = nullptr;
     for (const auto& e : g.edges) {
       if (e.to != static_cast<int>(k) && e.from != static_cast<int>(k)) continue;
       if (e.kind == EdgeKind::kSequential && e.to == static_cast<int>(k)) seq = &e;
-      if (e.rejected && e.rejected_reason.rfind("disagrees", 0) == 0 && e.kind != EdgeKind::kLoop) ++conflicts;
       if (!e.in_graph) continue;
       ++in;
       // A loop closure resolved by the gate alone leans on the estimate it would check:
@@ -814,7 +812,6 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
       p.flagged = true;
       p.reasons.push_back("degenerate: the geometry leaves a direction free (along the weakest direction the pose is the motion prior's)");
     }
-    (void)conflicts;
   }
   // A short-range edge (sequential or window) that the graph rejected means the constraints
   // between its two sweeps disagree, and the graph cannot know which of them is wrong: every
