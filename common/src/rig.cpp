@@ -1,6 +1,7 @@
 #include "lasercam/rig.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <string>
 
 namespace lasercam {
@@ -62,6 +63,12 @@ Rig parse_rig(config::Table& t) {
   r.tilt_max_rad = deg_to_rad(t.number("tilt_max_deg", rad_to_deg(r.tilt_max_rad)));
   t.check(r.tilt_min_rad < r.tilt_max_rad, "tilt_max_deg", "must be greater than tilt_min_deg");
   r.laser_model = t.string("laser_model", r.laser_model);
+  r.encoder_offset_rad = deg_to_rad(t.number("encoder_offset_deg", 0.0));
+  t.check(std::abs(r.encoder_offset_rad) <= deg_to_rad(10.0), "encoder_offset_deg",
+          "must be within +-10 degrees");
+  r.backlash_rad = deg_to_rad(t.number("backlash_deg", 0.0));
+  t.check(r.backlash_rad >= 0.0 && r.backlash_rad <= deg_to_rad(5.0), "backlash_deg",
+          "must be 0 to 5 degrees");
   return r;
 }
 

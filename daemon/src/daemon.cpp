@@ -121,6 +121,8 @@ class Daemon final : public SickListener, public TiltListener, public SweepSink,
     rig_.tilt_min_rad = static_cast<float>(cfg.rig.tilt_min_rad);
     rig_.tilt_max_rad = static_cast<float>(cfg.rig.tilt_max_rad);
     rig_.laser_model = cfg.rig.laser_model;
+    rig_.encoder_offset_rad = static_cast<float>(cfg.rig.encoder_offset_rad);
+    rig_.backlash_rad = static_cast<float>(cfg.rig.backlash_rad);
     if (!cfg.camera.device.empty()) {
       auto cam = make_camera(cfg.camera);
       if (cam) {

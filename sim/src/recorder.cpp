@@ -419,6 +419,8 @@ Result<RecordSummary> record_offline(const Scene& scene, const RecordOptions& o)
     rig_msg.tilt_min_rad = static_cast<float>(rig.tilt_min_rad);
     rig_msg.tilt_max_rad = static_cast<float>(rig.tilt_max_rad);
     rig_msg.laser_model = rig.laser_model;
+    rig_msg.encoder_offset_rad = static_cast<float>(rig.encoder_offset_rad);
+    rig_msg.backlash_rad = static_cast<float>(rig.backlash_rad);
   }
   auto count_by = [](const auto& times, double from, double to) {
     return static_cast<std::int64_t>(std::count_if(times.begin(), times.end(), [&](double x) {

@@ -2,6 +2,8 @@ lasercam_add_gtest(test_registration SOURCES test_registration.cpp
                    LIBS lasercam::ws_registration LABELS registration)
 lasercam_add_gtest(test_mapping SOURCES test_mapping.cpp
                    LIBS lasercam::ws_registration LABELS registration)
+lasercam_add_gtest(test_rig_calibration SOURCES test_rig_calibration.cpp
+                   LIBS lasercam::ws_registration LABELS registration)
 
 # The corridor-loop scene through the real chain (tests/e2e fixture log_corridor_loop): poses
 # against the truth, the map against the scene's surfaces, and `lasercam map`.

@@ -262,6 +262,8 @@ SynthLog make_synthetic(const SynthConfig& cfg) {
     rm.tilt_min_rad = static_cast<float>(rig.tilt_min_rad);
     rm.tilt_max_rad = static_cast<float>(rig.tilt_max_rad);
     rm.laser_model = rig.laser_model;
+    rm.encoder_offset_rad = static_cast<float>(rig.encoder_offset_rad);
+    rm.backlash_rad = static_cast<float>(rig.backlash_rad);
     L.rigs.push_back(rm);
 
     lasercam::status_t st{};

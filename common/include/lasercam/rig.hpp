@@ -54,7 +54,19 @@ struct Rig {
   double tilt_min_rad = -0.6;  // nodding limits
   double tilt_max_rad = 0.3;
   std::string laser_model = "LMS200";
+  // The tilt unit's own errors (docs/rig-calibration.md). The PowerCube reports
+  //   reported = phi + encoder_offset_rad + s * backlash_rad / 2
+  // for the arm's true angle phi, where s = +1 when its last motion was towards positive
+  // angles and -1 towards negative ones (the gears' play: the arm trails the motor by half
+  // the backlash each way). Both are zero on a nominal rig.
+  double encoder_offset_rad = 0.0;
+  double backlash_rad = 0.0;
 
+  // The arm's true angle for a reported one, the last motion having been in `direction`
+  // (+1 towards positive angles, -1 towards negative, 0 unknown: no backlash term).
+  [[nodiscard]] double arm_angle(double reported_rad, int direction) const {
+    return reported_rad - encoder_offset_rad - 0.5 * backlash_rad * direction;
+  }
   [[nodiscard]] Isometry T_base_arm(double phi_rad) const {
     return tilt_transform(tilt_axis, phi_rad);
   }
@@ -70,6 +82,7 @@ struct Rig {
 //   tilt_axis = [0, 1, 0]
 //   fov_deg = 180, resolution_cdeg = 50, measuring_mode = 3, units = "mm"
 //   tilt_min_deg = -35, tilt_max_deg = 15, laser_model = "LMS200"
+//   encoder_offset_deg = 0, backlash_deg = 0   (the tilt unit's errors, from calibrate-rig)
 // Every key is optional (defaults above); values are range-checked.
 Rig parse_rig(config::Table& t);
 

@@ -111,6 +111,12 @@ Result<Rig> rig_from_message(const lasercam::rig_t& m) {
   if (!std::isfinite(r.tilt_min_rad) || !std::isfinite(r.tilt_max_rad))
     return fail("LASERCAM_RIG: fields tilt_min_rad/tilt_max_rad are not finite");
   r.laser_model = m.laser_model;
+  if (!std::isfinite(m.encoder_offset_rad) || std::abs(m.encoder_offset_rad) > deg_to_rad(10.0))
+    return fail("LASERCAM_RIG: field encoder_offset_rad is not within +-10 degrees");
+  if (!std::isfinite(m.backlash_rad) || m.backlash_rad < 0.0f || m.backlash_rad > deg_to_rad(5.0))
+    return fail("LASERCAM_RIG: field backlash_rad is not within 0 to 5 degrees");
+  r.encoder_offset_rad = m.encoder_offset_rad;
+  r.backlash_rad = m.backlash_rad;
   return r;
 }
 
@@ -148,6 +154,19 @@ TiltTrack::TiltTrack(const std::vector<lasercam::tilt_state_t>& readings) {
   slope_.resize(t_.size(), 0.0);
   for (std::size_t i = 0; i + 1 < t_.size(); ++i)
     slope_[i] = (p_[i + 1] - p_[i]) / static_cast<double>(t_[i + 1] - t_[i]);
+  dir_.resize(t_.size(), 0);
+  std::int8_t d = 0;
+  for (std::size_t i = 0; i < t_.size(); ++i) {
+    const double rad_per_s = slope_[i] * 1e6;
+    if (i + 1 < t_.size() && std::abs(rad_per_s) > kMotionRadPerS) d = rad_per_s > 0 ? 1 : -1;
+    dir_[i] = d;
+  }
+}
+
+int TiltTrack::direction(double utime) const {
+  if (t_.size() < 2 || utime < static_cast<double>(t_.front())) return 0;
+  if (utime >= static_cast<double>(t_.back())) return dir_.back();
+  return dir_[segment(utime)];
 }
 
 std::size_t TiltTrack::segment(double utime) const {
@@ -306,11 +325,11 @@ Result<Sweep> assemble_sweep(int id, const std::vector<const lasercam::laser_sca
     im.tilt_rad = std::isfinite(image->tilt_rad) ? image->tilt_rad
                                                  : tilt.at(static_cast<double>(image->utime));
     if (opt.keep_image_data) im.data = image->data;
-    out.reference_tilt_rad = im.tilt_rad;
+    out.reference_tilt_rad = rig.arm_angle(im.tilt_rad, tilt.direction(static_cast<double>(image->utime)));
     out.reference_is_image = true;
     out.image = std::move(im);
   } else {
-    out.reference_tilt_rad = out.start_tilt_rad;
+    out.reference_tilt_rad = rig.arm_angle(out.start_tilt_rad, tilt.direction(static_cast<double>(t_begin)));
   }
 
   // Pass 1: the range grid, with the beams' codes counted.
@@ -396,7 +415,7 @@ Result<Sweep> assemble_sweep(int id, const std::vector<const lasercam::laser_sca
     };
     const std::size_t seg0 = nT >= 2 ? tilt.segment(t0) : 0;
     std::size_t seg_mid = seg0;
-    const double phi_mid = tilt_at(t_mid, seg_mid);
+    double phi_mid = tilt_at(t_mid, seg_mid);
     if (opt.per_beam_tilt) {
       const int il = std::max<int>(1, s.interlace);
       for (int p = 0; p < il && p < n; ++p) {
@@ -405,6 +424,12 @@ Result<Sweep> assemble_sweep(int id, const std::vector<const lasercam::laser_sca
       }
     } else {
       std::fill(phi.begin(), phi.end(), phi_mid);
+    }
+    // From the reported tilt to the arm's (one direction for the whole scan).
+    if (rig.encoder_offset_rad != 0.0 || rig.backlash_rad != 0.0) {
+      const int dir = tilt.direction(t_mid);
+      for (double& ph : phi) ph = rig.arm_angle(ph, dir);
+      phi_mid = rig.arm_angle(phi_mid, dir);
     }
     const double d_mid = std::isfinite(phi_mid) ? phi_mid - out.reference_tilt_rad : 0.0;
     const double c_mid = std::cos(d_mid), s_mid = std::sin(d_mid);

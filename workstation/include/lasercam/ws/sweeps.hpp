@@ -3,7 +3,9 @@
 //
 // For beam j of a scan (laser_scan_t): its time is the scan's first-beam time plus
 //   (j % interlace) * revolution_s + (j / interlace) * beam_dt_s,
-// its tilt phi_j is interpolated linearly from TILT_STATE at that time, and its point is
+// its tilt phi_j is interpolated linearly from TILT_STATE at that time and corrected for the
+// tilt unit's encoder offset and backlash (Rig::arm_angle, with the direction of the unit's
+// last motion from the readings), and its point is
 //   p_arm(phi_ref) = R(axis, phi_j - phi_ref) * T_arm_laser * (r cos a_j, r sin a_j, 0)
 // i.e. the point in the base frame (T_base_arm(phi_j) * T_arm_laser * p_laser) seen from the
 // arm at the reference tilt phi_ref: the tilt of the sweep's image (the camera is on the arm,
@@ -61,7 +63,7 @@ struct Sweep {
   // first scan's seq, so lost scans leave empty rows), col = beam index; intensity = the
   // scan's reflectivity value; time_s = seconds since time_origin_utime.
   Cloud cloud;
-  double reference_tilt_rad = 0.0;
+  double reference_tilt_rad = 0.0;  // the arm's true angle there (Rig::arm_angle of the reading)
   bool reference_is_image = false;  // false: the start tilt (no image)
   std::int64_t start_utime = 0;     // the arm left its start limit (sweep_t; else first scan)
   std::int64_t end_utime = 0;       // the arm reached its end limit (sweep_t; else last scan)
@@ -128,11 +130,18 @@ class TiltTrack {
   [[nodiscard]] const std::vector<double>& positions() const { return p_; }
   // slopes()[i]: rad per microsecond from reading i to i+1.
   [[nodiscard]] const std::vector<double>& slopes() const { return slope_; }
+  // The direction of the unit's last motion at utime: +1 towards positive angles, -1
+  // towards negative ones, 0 before any motion. A segment counts as motion when it moves
+  // faster than kMotionRadPerS (slower drifts are an encoder's noise, not motion). This is
+  // the s of the backlash term (Rig::arm_angle).
+  [[nodiscard]] int direction(double utime) const;
+  static constexpr double kMotionRadPerS = 0.002;
 
  private:
   std::vector<std::int64_t> t_;
   std::vector<double> p_;
   std::vector<double> slope_;
+  std::vector<std::int8_t> dir_;  // dir_[i]: the direction in force on segment i
 };
 
 // The mixed-pixel filter on a range grid (rows x cols, row-major, 0 = no point): sets

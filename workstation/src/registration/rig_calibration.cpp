@@ -1,0 +1,665 @@
+// Rig self-calibration (ws/rig_calibration.hpp): planes found in the sweeps, associated
+// across sweeps, and one least-squares problem over the rig, the poses and the planes,
+// solved by Ceres. The second translation unit that includes Ceres (the pose graph is the
+// first).
+#include "lasercam/ws/rig_calibration.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <numeric>
+#include <random>
+#include <sstream>
+
+#include <ceres/ceres.h>
+#include <ceres/manifold.h>
+#include <ceres/rotation.h>
+#include <ceres/sphere_manifold.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+
+#include "lasercam/ws/planes.hpp"
+
+namespace lasercam::ws {
+namespace {
+
+// Two unit vectors across the tilt axis: the observable directions of the mount's rotation
+// and translation.
+void across_axis(const Eigen::Vector3d& axis, Eigen::Vector3d& u, Eigen::Vector3d& v) {
+  const Eigen::Vector3d k = axis.normalized();
+  const Eigen::Vector3d seed = std::abs(k.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitZ();
+  u = (seed - k * k.dot(seed)).normalized();
+  v = k.cross(u);
+}
+
+// The rig's unknowns, in the blocks Ceres sees.
+struct RigState {
+  double rot[2] = {0, 0};    // w = rot[0] u + rot[1] v (radians)
+  double trans[2] = {0, 0};  // tau = trans[0] u + trans[1] v (metres)
+  double offset[1] = {0};    // o (radians)
+  double backlash[1] = {0};  // b (radians)
+};
+
+Rig apply(const Rig& nominal, const RigState& s, const Eigen::Vector3d& u, const Eigen::Vector3d& v) {
+  Rig r = nominal;
+  const Eigen::Vector3d w = s.rot[0] * u + s.rot[1] * v;
+  const Eigen::Vector3d tau = s.trans[0] * u + s.trans[1] * v;
+  Isometry E = Isometry::Identity();
+  if (w.norm() > 0) E.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+  E.translation() = tau;
+  r.T_arm_laser = E * nominal.T_arm_laser;
+  r.encoder_offset_rad = s.offset[0];
+  r.backlash_rad = std::max(0.0, s.backlash[0]);
+  return r;
+}
+
+struct PointSample {
+  Eigen::Vector3d q;  // T_arm_laser_nominal * p_laser (arm frame)
+  double reported = 0.0;
+  double direction = 0.0;
+  std::size_t sweep = 0;
+  std::size_t plane = 0;
+};
+
+class PointPlaneCost {
+ public:
+  PointPlaneCost(const PointSample& p, const Eigen::Vector3d& axis, const Eigen::Vector3d& u,
+                 const Eigen::Vector3d& v)
+      : p_(p), k_(axis.normalized()), u_(u), v_(v) {}
+
+  template <typename T>
+  bool operator()(const T* rot, const T* trans, const T* offset, const T* backlash, const T* pose,
+                  const T* n, const T* d, T* out) const {
+    T w[3], q[3], pa[3];
+    for (int i = 0; i < 3; ++i) {
+      w[i] = rot[0] * T(u_[i]) + rot[1] * T(v_[i]);
+      q[i] = T(p_.q[i]);
+    }
+    ceres::AngleAxisRotatePoint(w, q, pa);
+    for (int i = 0; i < 3; ++i) pa[i] += trans[0] * T(u_[i]) + trans[1] * T(v_[i]);
+    const T phi = T(p_.reported) - offset[0] - T(0.5 * p_.direction) * backlash[0];
+    const T c = cos(phi), s = sin(phi);
+    const T kp = T(k_[0]) * pa[0] + T(k_[1]) * pa[1] + T(k_[2]) * pa[2];
+    const T kx[3] = {T(k_[1]) * pa[2] - T(k_[2]) * pa[1], T(k_[2]) * pa[0] - T(k_[0]) * pa[2],
+                     T(k_[0]) * pa[1] - T(k_[1]) * pa[0]};
+    T pb[3];
+    for (int i = 0; i < 3; ++i) pb[i] = pa[i] * c + kx[i] * s + T(k_[i]) * kp * (T(1) - c);
+    T pw[3];
+    ceres::AngleAxisRotatePoint(pose, pb, pw);
+    for (int i = 0; i < 3; ++i) pw[i] += pose[3 + i];
+    out[0] = n[0] * pw[0] + n[1] * pw[1] + n[2] * pw[2] - d[0];
+    return true;
+  }
+
+ private:
+  PointSample p_;
+  Eigen::Vector3d k_, u_, v_;
+};
+
+Eigen::Matrix<double, 6, 1> pose_params(const Isometry& T) {
+  Eigen::Matrix<double, 6, 1> x;
+  const Eigen::AngleAxisd aa(T.linear());
+  x.head<3>() = aa.angle() * aa.axis();
+  x.tail<3>() = T.translation();
+  return x;
+}
+
+Isometry pose_of(const double* x) {
+  Isometry T = Isometry::Identity();
+  const Eigen::Vector3d w(x[0], x[1], x[2]);
+  if (w.norm() > 0) T.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(x[3], x[4], x[5]);
+  return T;
+}
+
+// A plane of the scene, seen in one or more sweeps.
+struct ScenePlane {
+  Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
+  double d = 0.0;
+  double weight = 0.0;  // points
+  std::vector<Eigen::Vector3d> centroids;
+  std::vector<double> radii;
+  std::vector<std::size_t> sweeps;
+  int group = 0;
+};
+
+struct Association {
+  std::vector<ScenePlane> planes;
+  std::vector<PointSample> samples;
+};
+
+// Planes of every sweep under `rig` and poses, joined across sweeps, and the sampled points.
+Association associate(const std::vector<RigSweepBeams>& sweeps, const std::vector<Isometry>& T_wb,
+                      const Rig& rig, const RigCalibrationOptions& opt, double gate_m,
+                      double gate_deg) {
+  Association a;
+  std::mt19937 rng(opt.seed);
+  const double cos_gate = std::cos(gate_deg * M_PI / 180.0);
+  for (std::size_t k = 0; k < sweeps.size(); ++k) {
+    const Cloud base = rebuild_in_base(sweeps[k], rig);
+    PlaneOptions po;
+    po.max_plane_distance_m = 0.05;
+    const PlaneExtraction ex = extract_planes(base, po);
+    std::vector<std::vector<std::size_t>> members(ex.patches.size());
+    for (std::size_t i = 0; i < ex.label.size(); ++i) {
+      if (ex.label[i] >= 0) members[static_cast<std::size_t>(ex.label[i])].push_back(i);
+    }
+    const Eigen::Matrix3d R = T_wb[k].linear();
+    const Eigen::Vector3d t = T_wb[k].translation();
+    for (std::size_t p = 0; p < ex.patches.size(); ++p) {
+      const PlanePatch& patch = ex.patches[p];
+      if (patch.area_m2() < opt.min_patch_area_m2 || members[p].size() < 30) continue;
+      const Eigen::Vector3d n = R * patch.normal;
+      const Eigen::Vector3d c = R * patch.centroid + t;
+      const double radius = std::hypot(patch.half_major, patch.half_minor);
+      std::size_t best = a.planes.size();
+      double best_off = gate_m;
+      for (std::size_t g = 0; g < a.planes.size(); ++g) {
+        ScenePlane& sp = a.planes[g];
+        if (sp.group != sweeps[k].group || sp.n.dot(n) < cos_gate) continue;
+        const double off = std::abs(sp.n.dot(c) - sp.d);
+        if (off >= best_off) continue;
+        bool near = false;
+        for (std::size_t m = 0; m < sp.centroids.size() && !near; ++m) {
+          const Eigen::Vector3d dc = c - sp.centroids[m];
+          const double in_plane = (dc - sp.n * sp.n.dot(dc)).norm();
+          near = in_plane < radius + sp.radii[m] + 0.5;
+        }
+        if (!near) continue;
+        best = g;
+        best_off = off;
+      }
+      if (best == a.planes.size()) {
+        a.planes.push_back({});
+        a.planes.back().n = n;
+        a.planes.back().d = n.dot(c);
+        a.planes.back().group = sweeps[k].group;
+      }
+      ScenePlane& sp = a.planes[best];
+      const double w = static_cast<double>(members[p].size());
+      const Eigen::Vector3d nn = (sp.n * sp.weight + n * w).normalized();
+      sp.d = (sp.d * sp.weight + nn.dot(c) * w) / (sp.weight + w);
+      sp.n = nn;
+      sp.weight += w;
+      sp.centroids.push_back(c);
+      sp.radii.push_back(radius);
+      sp.sweeps.push_back(k);
+      // Sample the patch's points.
+      std::vector<std::size_t> idx = members[p];
+      std::shuffle(idx.begin(), idx.end(), rng);
+      if (idx.size() > opt.points_per_patch) idx.resize(opt.points_per_patch);
+      const RigSweepBeams& b = sweeps[k];
+      for (std::size_t i : idx) {
+        PointSample s;
+        const double r = b.range_m[i], ang = b.angle_rad[i];
+        s.q = rig.T_arm_laser * Eigen::Vector3d(r * std::cos(ang), r * std::sin(ang), 0.0);
+        s.reported = b.reported_rad[i];
+        s.direction = b.direction[i];
+        s.sweep = k;
+        s.plane = best;
+        a.samples.push_back(s);
+      }
+    }
+  }
+  return a;
+}
+
+struct Solved {
+  RigState state;
+  std::vector<Eigen::Matrix<double, 6, 1>> poses;
+  double rms_m = 0.0;       // inliers (|r| < 3 loss scales)
+  Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Zero();  // rig blocks, in
+                                                                          // the order rot, trans, offset, backlash
+  bool cov_ok = false;
+};
+
+struct Holds {
+  bool rot[2] = {false, false};
+  bool trans[2] = {false, false};
+  bool offset = false;
+  bool backlash = false;
+  [[nodiscard]] bool all() const { return rot[0] && rot[1] && trans[0] && trans[1] && offset && backlash; }
+};
+
+// q in the samples was made with `base` (the rig the association used); the state is relative
+// to `nominal`. Re-express each sample's q with the nominal mount.
+Solved solve(const Association& as, const std::vector<int>& first_of_group,
+             const std::vector<Isometry>& T_wb, const Rig& nominal,
+             const RigState& start, const Holds& hold, const RigCalibrationOptions& opt,
+             bool want_covariance) {
+  Eigen::Vector3d u, v;
+  across_axis(nominal.tilt_axis, u, v);
+  Solved out;
+  out.state = start;
+  const std::size_t K = T_wb.size();
+  out.poses.resize(K);
+  for (std::size_t k = 0; k < K; ++k) {
+    out.poses[k] = pose_params(T_wb[k]);
+    if (opt.planar_motion) {
+      // Level, at the first pose's height: only x, y and the yaw move.
+      const double yaw = std::atan2(T_wb[k].linear()(1, 0), T_wb[k].linear()(0, 0));
+      out.poses[k] << 0, 0, yaw, T_wb[k].translation().x(), T_wb[k].translation().y(), 0;
+    }
+  }
+  std::vector<double> plane_n(3 * as.planes.size()), plane_d(as.planes.size());
+  for (std::size_t g = 0; g < as.planes.size(); ++g) {
+    for (int i = 0; i < 3; ++i) plane_n[3 * g + i] = as.planes[g].n[i];
+    plane_d[g] = as.planes[g].d;
+  }
+  ceres::Problem::Options po;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  ceres::CauchyLoss loss(opt.loss_scale_m);
+  ceres::SphereManifold<3> sphere;
+  ceres::SubsetManifold planar(6, {0, 1, 5});
+  const Eigen::Matrix3d R_inv = nominal.T_arm_laser.linear().transpose();
+  (void)R_inv;
+  for (const PointSample& s : as.samples) {
+    auto* cost = new ceres::AutoDiffCostFunction<PointPlaneCost, 1, 2, 2, 1, 1, 6, 3, 1>(
+        new PointPlaneCost(s, nominal.tilt_axis, u, v));
+    problem.AddResidualBlock(cost, &loss, out.state.rot, out.state.trans, out.state.offset,
+                             out.state.backlash, out.poses[s.sweep].data(), &plane_n[3 * s.plane],
+                             &plane_d[s.plane]);
+  }
+  for (std::size_t g = 0; g < as.planes.size(); ++g) problem.SetManifold(&plane_n[3 * g], &sphere);
+  for (std::size_t k = 0; k < K; ++k) {
+    if (!problem.HasParameterBlock(out.poses[k].data())) continue;
+    if (std::find(first_of_group.begin(), first_of_group.end(), static_cast<int>(k)) != first_of_group.end()) {
+      problem.SetParameterBlockConstant(out.poses[k].data());
+    } else if (opt.planar_motion) {
+      problem.SetManifold(out.poses[k].data(), &planar);
+    }
+  }
+  // Held components: a subset manifold on a two-vector, or a constant block.
+  ceres::SubsetManifold hold0(2, {0}), hold1(2, {1});
+  auto hold_pair = [&](double* block, const bool h[2]) {
+    if (!problem.HasParameterBlock(block)) return;
+    if (h[0] && h[1]) problem.SetParameterBlockConstant(block);
+    else if (h[0]) problem.SetManifold(block, &hold0);
+    else if (h[1]) problem.SetManifold(block, &hold1);
+  };
+  hold_pair(out.state.rot, hold.rot);
+  hold_pair(out.state.trans, hold.trans);
+  if (hold.offset && problem.HasParameterBlock(out.state.offset)) problem.SetParameterBlockConstant(out.state.offset);
+  if (hold.backlash && problem.HasParameterBlock(out.state.backlash)) problem.SetParameterBlockConstant(out.state.backlash);
+
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  so.max_num_iterations = 60;
+  so.num_threads = 2;
+  so.function_tolerance = 1e-10;
+  so.parameter_tolerance = 1e-10;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+
+  // Inlier RMS with the solution.
+  {
+    double sum = 0;
+    std::size_t n = 0;
+    std::vector<double*> none;
+    ceres::Problem::EvaluateOptions eo;
+    eo.apply_loss_function = false;
+    std::vector<double> res;
+    problem.Evaluate(eo, nullptr, &res, nullptr, nullptr);
+    for (double r : res) {
+      if (std::abs(r) < 3 * opt.loss_scale_m) {
+        sum += r * r;
+        ++n;
+      }
+    }
+    out.rms_m = n ? std::sqrt(sum / static_cast<double>(n)) : 0.0;
+  }
+  if (!want_covariance) return out;
+
+  // The rig's marginal covariance: J^T J over every free block (tangent space), the nuisance
+  // blocks eliminated (Schur complement), scaled by the residuals' variance.
+  std::vector<double*> blocks = {out.state.rot, out.state.trans, out.state.offset, out.state.backlash};
+  const int rig_blocks = 4;
+  for (auto& p : out.poses) {
+    if (problem.HasParameterBlock(p.data())) blocks.push_back(p.data());
+  }
+  for (std::size_t g = 0; g < as.planes.size(); ++g) {
+    blocks.push_back(&plane_n[3 * g]);
+    blocks.push_back(&plane_d[g]);
+  }
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = blocks;
+  eo.apply_loss_function = true;
+  double cost = 0;
+  std::vector<double> res;
+  ceres::CRSMatrix J;
+  problem.Evaluate(eo, &cost, &res, nullptr, &J);
+  const int P = J.num_cols;
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(P, P);
+  for (int r = 0; r < J.num_rows; ++r) {
+    for (int a = J.rows[r]; a < J.rows[r + 1]; ++a) {
+      for (int b = J.rows[r]; b < J.rows[r + 1]; ++b) H(J.cols[a], J.cols[b]) += J.values[a] * J.values[b];
+    }
+  }
+  // Tangent sizes of the rig blocks (held components have none).
+  auto tangent = [&](double* b) { return problem.IsParameterBlockConstant(b) ? 0 : problem.ParameterBlockTangentSize(b); };
+  int nr = 0;
+  for (int i = 0; i < rig_blocks; ++i) nr += tangent(blocks[i]);
+  if (nr == 0) return out;
+  const int nn = P - nr;
+  const Eigen::MatrixXd A = H.topLeftCorner(nr, nr);
+  const Eigen::MatrixXd B = H.topRightCorner(nr, nn);
+  const Eigen::MatrixXd C = H.bottomRightCorner(nn, nn);
+  Eigen::MatrixXd S = A;
+  if (nn > 0) {
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(C + 1e-12 * Eigen::MatrixXd::Identity(nn, nn));
+    S = A - B * ldlt.solve(B.transpose());
+  }
+  const double dof = std::max(1.0, static_cast<double>(J.num_rows - P));
+  const double sigma2 = 2.0 * cost / dof;
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (S + S.transpose()));
+  const Eigen::VectorXd ev = es.eigenvalues();
+  if (ev.minCoeff() <= 1e-9 * std::max(1.0, ev.maxCoeff())) return out;
+  const Eigen::MatrixXd cov_t = sigma2 * es.eigenvectors() * ev.cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
+  // Back to the 6 rig components: a held one keeps variance 0.
+  int idx = 0;
+  int comp = 0;
+  std::vector<int> map(6, -1);
+  const bool* holds2[2] = {hold.rot, hold.trans};
+  for (int bi = 0; bi < 2; ++bi) {
+    const bool constant = problem.IsParameterBlockConstant(blocks[static_cast<std::size_t>(bi)]);
+    for (int c = 0; c < 2; ++c, ++comp) {
+      if (!constant && !holds2[bi][c]) map[static_cast<std::size_t>(comp)] = idx++;
+    }
+  }
+  for (int bi = 2; bi < 4; ++bi, ++comp) {
+    if (!problem.IsParameterBlockConstant(blocks[static_cast<std::size_t>(bi)])) map[static_cast<std::size_t>(comp)] = idx++;
+  }
+  for (int i = 0; i < 6; ++i) {
+    for (int j = 0; j < 6; ++j) {
+      const int a = map[static_cast<std::size_t>(i)], b = map[static_cast<std::size_t>(j)];
+      out.cov(i, j) = a >= 0 && b >= 0 ? cov_t(a, b) : 0.0;
+    }
+  }
+  out.cov_ok = true;
+  return out;
+}
+
+// The first sweep of each group (its pose is held: the group's world is its base frame).
+std::vector<int> first_of_groups(const std::vector<RigSweepBeams>& sweeps) {
+  std::vector<int> groups, firsts;
+  for (std::size_t k = 0; k < sweeps.size(); ++k) {
+    if (std::find(groups.begin(), groups.end(), sweeps[k].group) == groups.end()) {
+      groups.push_back(sweeps[k].group);
+      firsts.push_back(static_cast<int>(k));
+    }
+  }
+  return firsts;
+}
+
+}  // namespace
+
+RigSweepBeams sweep_beams(const Sweep& sweep, const TiltTrack& tilt) {
+  RigSweepBeams b;
+  b.id = sweep.id;
+  const Cloud& c = sweep.cloud;
+  const std::size_t n = c.size();
+  b.range_m.resize(n);
+  b.angle_rad.resize(n);
+  b.reported_rad.resize(n);
+  b.direction.resize(n);
+  b.row = c.row;
+  b.col = c.col;
+  b.grid_rows = c.grid_rows;
+  b.grid_cols = c.grid_cols;
+  const Rig& rig = sweep.rig;
+  const Isometry T_la = rig.T_arm_laser.inverse();
+  const double t0 = static_cast<double>(sweep.time_origin_utime);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = t0 + 1e6 * (c.has_time() ? c.time_s[i] : 0.0);
+    const double rep = tilt.at(t);
+    const int dir = tilt.direction(t);
+    const double phi = rig.arm_angle(rep, dir);
+    // p_arm at the reference tilt -> base -> the arm at the beam's tilt -> laser.
+    const Eigen::Vector3d p_base = rig.T_base_arm(sweep.reference_tilt_rad) * c.xyz[i].cast<double>();
+    const Eigen::Vector3d p_l = T_la * (rig.T_base_arm(phi).inverse() * p_base);
+    b.range_m[i] = static_cast<float>(std::hypot(p_l.x(), p_l.y()));
+    b.angle_rad[i] = static_cast<float>(std::atan2(p_l.y(), p_l.x()));
+    b.reported_rad[i] = static_cast<float>(rep);
+    b.direction[i] = static_cast<std::int8_t>(dir);
+  }
+  return b;
+}
+
+Cloud rebuild_in_base(const RigSweepBeams& b, const Rig& rig) {
+  Cloud c;
+  const std::size_t n = b.range_m.size();
+  c.xyz.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double r = b.range_m[i], a = b.angle_rad[i];
+    const double phi = rig.arm_angle(b.reported_rad[i], b.direction[i]);
+    c.xyz[i] = (rig.T_base_arm(phi) * (rig.T_arm_laser * Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.0))).cast<float>();
+  }
+  c.row = b.row;
+  c.col = b.col;
+  c.grid_rows = b.grid_rows;
+  c.grid_cols = b.grid_cols;
+  return c;
+}
+
+Result<RigCalibration> calibrate_rig(const std::vector<RigSweepBeams>& sweeps,
+                                     const std::vector<Isometry>& T_world_base, const Rig& nominal,
+                                     const RigCalibrationOptions& opt) {
+  if (sweeps.size() != T_world_base.size()) return fail("calibrate_rig: one pose per sweep");
+  if (sweeps.empty()) return fail("no sweeps to calibrate from");
+  RigCalibration out;
+  out.nominal = nominal;
+  out.sweeps = sweeps.size();
+  const std::vector<int> firsts = first_of_groups(sweeps);
+
+  // Tilt motion and its directions.
+  double lo = 1e9, hi = -1e9;
+  for (const auto& s : sweeps) {
+    int up = 0, down = 0;
+    for (std::size_t i = 0; i < s.reported_rad.size(); ++i) {
+      lo = std::min<double>(lo, s.reported_rad[i]);
+      hi = std::max<double>(hi, s.reported_rad[i]);
+      (s.direction[i] > 0 ? up : down) += s.direction[i] != 0 ? 1 : 0;
+    }
+    if (up + down == 0) continue;
+    (up >= down ? out.up_sweeps : out.down_sweeps) += 1;
+  }
+  if (!(hi - lo >= deg_to_rad(opt.min_tilt_range_deg))) {
+    return fail("the tilt moved through only ", std::to_string(rad_to_deg(std::max(0.0, hi - lo))),
+                " degrees in these sweeps; at least ", std::to_string(opt.min_tilt_range_deg),
+                " are needed (no motion of the tilt, nothing to calibrate)");
+  }
+
+  Holds hold;
+  if (out.up_sweeps == 0 || out.down_sweeps == 0) {
+    hold.backlash = true;
+    out.held.push_back("backlash: every sweep nods the same way, so the play between the directions is not seen");
+  }
+  // The robot's motion: the encoder offset needs a level floor and a move.
+  double travel = 0.0, turn = 0.0;
+  for (std::size_t k = 0; k < sweeps.size(); ++k) {
+    std::size_t k0 = k;
+    for (int f : firsts) {
+      if (sweeps[static_cast<std::size_t>(f)].group == sweeps[k].group) k0 = static_cast<std::size_t>(f);
+    }
+    const Isometry& T0 = T_world_base[k0];
+    travel = std::max(travel, (T_world_base[k].translation() - T0.translation()).norm());
+    turn = std::max(turn, rotation_angle_between(T_world_base[k], T0));
+  }
+  if (!opt.planar_motion) {
+    hold.offset = true;
+    out.held.push_back("encoder offset: with free 6-DoF poses (no level floor assumed) it is a rotation of every sweep");
+  } else if (travel < 0.3 && turn < deg_to_rad(5.0)) {
+    hold.offset = true;
+    out.held.push_back("encoder offset: the robot did not move between sweeps (it is then a rotation of every sweep)");
+  }
+  out.held.push_back("mount translation along the tilt axis: moves every sweep rigidly (the pose absorbs it)");
+  out.held.push_back("mount rotation about the tilt axis: the same as the encoder offset; it is reported in encoder_offset");
+
+  RigState start;
+  start.offset[0] = nominal.encoder_offset_rad;
+  start.backlash[0] = nominal.backlash_rad;
+  Rig nominal_zeroed = nominal;  // the state is relative to the nominal mount
+  Eigen::Vector3d u, v;
+  across_axis(nominal.tilt_axis, u, v);
+
+  // Pass 1: planes under the nominal rig, wide gates.
+  Association as = associate(sweeps, T_world_base, nominal_zeroed, opt, opt.max_plane_gate_m, opt.max_plane_angle_deg);
+  auto check_planes = [&](const Association& a) -> Result<void> {
+    std::size_t shared = 0;
+    Eigen::Matrix3d N = Eigen::Matrix3d::Zero();
+    for (const auto& p : a.planes) {
+      std::vector<std::size_t> s = p.sweeps;
+      std::sort(s.begin(), s.end());
+      if (std::unique(s.begin(), s.end()) - s.begin() >= 2) ++shared;
+      N += p.weight * p.n * p.n.transpose();
+    }
+    if (shared < opt.min_planes) {
+      return fail("too few planes: ", std::to_string(shared), " large planes are seen by two sweeps or more (",
+                  std::to_string(a.planes.size()), " in all); at least ", std::to_string(opt.min_planes),
+                  " are needed");
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(N);
+    const double ratio = es.eigenvalues()(0) / std::max(1e-12, es.eigenvalues()(2));
+    if (ratio < opt.min_direction_ratio) {
+      return fail("planes in too few directions: their normals leave one direction nearly unseen "
+                  "(smallest/largest spread ", std::to_string(ratio), " < ", std::to_string(opt.min_direction_ratio),
+                  "); walls of two directions and a floor are needed");
+    }
+    return ok();
+  };
+  if (auto r = check_planes(as); !r) return tl::unexpected(r.error());
+
+  Holds all;
+  all.rot[0] = all.rot[1] = all.trans[0] = all.trans[1] = all.offset = all.backlash = true;
+  Solved s1 = solve(as, firsts, T_world_base, nominal, start, hold, opt, false);
+
+  // Pass 2: planes found again under the first estimate, narrower gates; then the
+  // parameters the data cannot pin down are held and the problem solved once more.
+  const Rig rig1 = apply(nominal, s1.state, u, v);
+  std::vector<Isometry> T1(sweeps.size());
+  for (std::size_t k = 0; k < sweeps.size(); ++k) T1[k] = pose_of(s1.poses[k].data());
+  // Samples are made with `nominal` mount (q = T_nominal p_laser): associate with rig1's
+  // geometry, then rebuild q with the nominal mount.
+  Association as2 = associate(sweeps, T1, rig1, opt, 0.5 * opt.max_plane_gate_m, 0.5 * opt.max_plane_angle_deg);
+  for (auto& smp : as2.samples) smp.q = nominal.T_arm_laser * (rig1.T_arm_laser.inverse() * smp.q);
+  if (auto r = check_planes(as2); !r) return tl::unexpected(r.error());
+  Solved s2 = solve(as2, firsts, T1, nominal, s1.state, hold, opt, true);
+  if (s2.cov_ok) {
+    const double lim[6] = {deg_to_rad(opt.max_sigma_deg), deg_to_rad(opt.max_sigma_deg), opt.max_sigma_m,
+                           opt.max_sigma_m, deg_to_rad(opt.max_sigma_deg), deg_to_rad(opt.max_sigma_deg)};
+    bool changed = false;
+    bool* flags[6] = {&hold.rot[0], &hold.rot[1], &hold.trans[0], &hold.trans[1], &hold.offset, &hold.backlash};
+    const char* names[6] = {"mount rotation (first axis across the tilt axis)", "mount rotation (second axis across the tilt axis)",
+                            "mount translation (first axis across the tilt axis)", "mount translation (second axis across the tilt axis)",
+                            "encoder offset", "backlash"};
+    for (int i = 0; i < 6; ++i) {
+      if (*flags[i]) continue;
+      const double sd = std::sqrt(std::max(0.0, s2.cov(i, i)));
+      if (sd > lim[i]) {
+        *flags[i] = true;
+        changed = true;
+        char buf[200];
+        std::snprintf(buf, sizeof buf, "%s: weakly observed in these sweeps (sigma %.3g %s > %.3g), held at nominal", names[i],
+                      i == 2 || i == 3 ? sd * 1e3 : rad_to_deg(sd), i == 2 || i == 3 ? "mm" : "deg",
+                      i == 2 || i == 3 ? lim[i] * 1e3 : rad_to_deg(lim[i]));
+        out.held.push_back(buf);
+      }
+    }
+    if (changed) {
+      RigState restart = s2.state;
+      if (hold.rot[0]) restart.rot[0] = 0;
+      if (hold.rot[1]) restart.rot[1] = 0;
+      if (hold.trans[0]) restart.trans[0] = 0;
+      if (hold.trans[1]) restart.trans[1] = 0;
+      if (hold.offset) restart.offset[0] = start.offset[0];
+      if (hold.backlash) restart.backlash[0] = start.backlash[0];
+      s2 = solve(as2, firsts, T1, nominal, restart, hold, opt, true);
+    }
+  } else {
+    out.warnings.push_back("the rig's covariance could not be computed (some parameter is left free by the data); "
+                           "treat the result with care");
+  }
+  // The nominal rig's flatness on the same planes (poses and planes optimised, rig held).
+  const Solved s0 = solve(as2, firsts, T1, nominal, start, all, opt, false);
+
+  out.rig = apply(nominal, s2.state, u, v);
+  out.rotation_arm = s2.state.rot[0] * u + s2.state.rot[1] * v;
+  out.translation_arm = s2.state.trans[0] * u + s2.state.trans[1] * v;
+  out.T_world_base.resize(sweeps.size());
+  for (std::size_t k = 0; k < sweeps.size(); ++k) out.T_world_base[k] = pose_of(s2.poses[k].data());
+  out.planes = as2.planes.size();
+  out.points = as2.samples.size();
+  out.rms_before_m = s0.rms_m;
+  out.rms_after_m = s2.rms_m;
+  auto sd = [&](int i) { return s2.cov_ok ? std::sqrt(std::max(0.0, s2.cov(i, i))) : 0.0; };
+  auto add = [&](const char* name, double value, double sigma, const char* unit, bool held, const char* note) {
+    out.parameters.push_back({name, value, held ? 0.0 : sigma, unit, !held, held ? note : ""});
+  };
+  add("mount_rotation_u", rad_to_deg(s2.state.rot[0]), rad_to_deg(sd(0)), "deg", hold.rot[0], "held");
+  add("mount_rotation_v", rad_to_deg(s2.state.rot[1]), rad_to_deg(sd(1)), "deg", hold.rot[1], "held");
+  add("mount_translation_u", s2.state.trans[0], sd(2), "m", hold.trans[0], "held");
+  add("mount_translation_v", s2.state.trans[1], sd(3), "m", hold.trans[1], "held");
+  add("encoder_offset", rad_to_deg(s2.state.offset[0]), rad_to_deg(sd(4)), "deg", hold.offset, "held");
+  add("backlash", rad_to_deg(out.rig.backlash_rad), rad_to_deg(sd(5)), "deg", hold.backlash, "held");
+  if (s2.state.backlash[0] < 0) out.warnings.push_back("the backlash came out negative and was clamped to 0");
+  return out;
+}
+
+double planarity_rms(const std::vector<RigSweepBeams>& sweeps, const std::vector<Isometry>& T_world_base,
+                     const Rig& rig, const RigCalibrationOptions& opt) {
+  Association as = associate(sweeps, T_world_base, rig, opt, 0.5 * opt.max_plane_gate_m, 0.5 * opt.max_plane_angle_deg);
+  Holds all;
+  all.rot[0] = all.rot[1] = all.trans[0] = all.trans[1] = all.offset = all.backlash = true;
+  // Samples hold q under `rig`'s mount; solve with `rig` as the nominal (state zero).
+  RigState start;
+  start.offset[0] = rig.encoder_offset_rad;
+  start.backlash[0] = rig.backlash_rad;
+  return solve(as, first_of_groups(sweeps), T_world_base, rig, start, all, opt, false).rms_m;
+}
+
+RigDifference observable_difference(const Rig& a, const Rig& b) {
+  const Eigen::Vector3d k = b.tilt_axis.normalized();
+  const Isometry Ca = a.T_base_arm(-a.encoder_offset_rad) * a.T_arm_laser;
+  const Isometry Cb = b.T_base_arm(-b.encoder_offset_rad) * b.T_arm_laser;
+  const Isometry D = Ca * Cb.inverse();
+  const Eigen::AngleAxisd aa(D.linear());
+  const Eigen::Vector3d w = aa.angle() * aa.axis();
+  RigDifference out;
+  out.about_axis_deg = rad_to_deg(w.dot(k));
+  out.across_axis_deg = rad_to_deg((w - k * w.dot(k)).norm());
+  const Eigen::Vector3d dt = Ca.translation() - Cb.translation();
+  out.translation = dt - k * dt.dot(k);
+  out.translation_m = out.translation.norm();
+  out.backlash_deg = rad_to_deg(a.backlash_rad - b.backlash_rad);
+  return out;
+}
+
+std::string rig_toml(const Rig& rig, const std::string& comment) {
+  std::ostringstream o;
+  o.precision(9);
+  std::istringstream lines(comment);
+  for (std::string line; std::getline(lines, line);) o << "# " << line << "\n";
+  o << "[rig]\n";
+  const Eigen::Matrix4d M = rig.T_arm_laser.matrix();
+  o << "T_arm_laser = [\n";
+  for (int r = 0; r < 4; ++r) {
+    o << "  [";
+    for (int c = 0; c < 4; ++c) o << (c ? ", " : "") << (std::abs(M(r, c)) < 1e-15 ? 0.0 : M(r, c));
+    o << "]" << (r < 3 ? "," : "") << "\n";
+  }
+  o << "]\n";
+  o << "tilt_axis = [" << rig.tilt_axis.x() << ", " << rig.tilt_axis.y() << ", " << rig.tilt_axis.z() << "]\n";
+  o << "fov_deg = " << rig.fov_deg << "\nresolution_cdeg = " << rig.resolution_cdeg
+    << "\nmeasuring_mode = " << rig.measuring_mode << "\nunits = \"" << (rig.units_mm ? "mm" : "cm") << "\"\n";
+  o << "tilt_min_deg = " << rad_to_deg(rig.tilt_min_rad) << "\ntilt_max_deg = " << rad_to_deg(rig.tilt_max_rad) << "\n";
+  o << "laser_model = \"" << rig.laser_model << "\"\n";
+  o << "encoder_offset_deg = " << rad_to_deg(rig.encoder_offset_rad) << "\n";
+  o << "backlash_deg = " << rad_to_deg(rig.backlash_rad) << "\n";
+  return o.str();
+}
+
+}  // namespace lasercam::ws
