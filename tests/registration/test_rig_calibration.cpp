@@ -4,6 +4,7 @@
 // in the observable degrees of freedom, the encoder offset and the backlash within 0.03
 // degree.
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -248,6 +249,19 @@ TEST(RigCalibration, RigTomlRoundTrips) {
   EXPECT_NE(text.find("[rig]"), std::string::npos);
   EXPECT_NE(text.find("encoder_offset_deg = 0.25"), std::string::npos) << text;
   EXPECT_NE(text.find("backlash_deg = 0.1"), std::string::npos) << text;
+  // What every --rig option reads back.
+  const std::string path = ::testing::TempDir() + "/rig_roundtrip.toml";
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fputs(text.c_str(), f);
+    std::fclose(f);
+  }
+  auto back = load_rig(path);
+  ASSERT_TRUE(back.has_value()) << back.error().message;
+  EXPECT_TRUE(back->T_arm_laser.isApprox(truth.T_arm_laser, 1e-8));
+  EXPECT_NEAR(back->encoder_offset_rad, truth.encoder_offset_rad, 1e-9);
+  EXPECT_NEAR(back->backlash_rad, truth.backlash_rad, 1e-9);
 }
 
 TEST(RigCalibration, ObservableDifferenceSeesTheOffsetAsPitch) {

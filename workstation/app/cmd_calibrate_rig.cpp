@@ -126,6 +126,8 @@ int run(const GlobalOptions& g) {
       std::printf("%-22s %12.4f %10.4f  %s%s\n", p.name.c_str(), p.value * scale, p.sigma * scale, unit,
                   p.estimated ? "" : "  (held)");
     }
+    std::printf("u = [%.3f %.3f %.3f], v = [%.3f %.3f %.3f] (arm frame, across the tilt axis)\n", cal->axis_u.x(),
+                cal->axis_u.y(), cal->axis_u.z(), cal->axis_v.x(), cal->axis_v.y(), cal->axis_v.z());
     for (const auto& h : cal->held) std::printf("held: %s\n", h.c_str());
     for (const auto& w : cal->warnings) std::printf("warning: %s\n", w.c_str());
     std::printf("planes %zu, points %zu, sweeps %zu (%d up, %d down); RMS %.2f mm, nominal rig %.2f mm\n",
@@ -143,6 +145,8 @@ int run(const GlobalOptions& g) {
       j.begin_object();
       j.field("planes", cal->planes).field("points", cal->points).field("sweeps", cal->sweeps);
       j.field("up_sweeps", cal->up_sweeps).field("down_sweeps", cal->down_sweeps);
+      j.key("axis_u").begin_array().value(cal->axis_u.x()).value(cal->axis_u.y()).value(cal->axis_u.z()).end_array();
+      j.key("axis_v").begin_array().value(cal->axis_v.x()).value(cal->axis_v.y()).value(cal->axis_v.z()).end_array();
       j.field("rms_m", cal->rms_after_m).field("rms_nominal_m", cal->rms_before_m);
       j.key("parameters").begin_array();
       for (const auto& p : cal->parameters) {

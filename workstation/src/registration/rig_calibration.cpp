@@ -339,43 +339,75 @@ Solved solve(const Association& as, const std::vector<int>& first_of_group,
       for (int b = J.rows[r]; b < J.rows[r + 1]; ++b) H(J.cols[a], J.cols[b]) += J.values[a] * J.values[b];
     }
   }
-  // Tangent sizes of the rig blocks (held components have none).
-  auto tangent = [&](double* b) { return problem.IsParameterBlockConstant(b) ? 0 : problem.ParameterBlockTangentSize(b); };
-  int nr = 0;
-  for (int i = 0; i < rig_blocks; ++i) nr += tangent(blocks[i]);
+  // Columns: each block's tangent size in order (a constant block's columns are zero). The
+  // rig's components: a held one has no column.
+  // Whether Evaluate gives constant blocks columns (zero) or none.
+  int with_constant = 0, without_constant = 0;
+  for (double* b : blocks) {
+    const int sz = problem.ParameterBlockTangentSize(b);
+    with_constant += sz;
+    without_constant += problem.IsParameterBlockConstant(b) ? 0 : sz;
+  }
+  const bool constant_has_columns = P == with_constant && P != without_constant;
+  auto width = [&](double* b) {
+    return problem.IsParameterBlockConstant(b) && !constant_has_columns ? 0 : problem.ParameterBlockTangentSize(b);
+  };
+  int col = 0;
+  std::vector<int> comp_col(6, -1);
+  for (int bi = 0; bi < 2; ++bi) {
+    double* b = blocks[static_cast<std::size_t>(bi)];
+    const bool* h = bi == 0 ? hold.rot : hold.trans;
+    const int size = width(b);
+    if (!problem.IsParameterBlockConstant(b)) {
+      if (size == 2) {
+        comp_col[static_cast<std::size_t>(2 * bi)] = col;
+        comp_col[static_cast<std::size_t>(2 * bi + 1)] = col + 1;
+      } else if (size == 1) {
+        comp_col[static_cast<std::size_t>(2 * bi + (h[0] ? 1 : 0))] = col;
+      }
+    }
+    col += size;
+  }
+  for (int bi = 2; bi < rig_blocks; ++bi) {
+    double* b = blocks[static_cast<std::size_t>(bi)];
+    if (!problem.IsParameterBlockConstant(b)) comp_col[static_cast<std::size_t>(2 + bi)] = col;
+    col += width(b);
+  }
+  std::vector<int> rig_cols, other_cols;
+  std::vector<int> comp_index(6, -1);
+  for (int i = 0; i < 6; ++i) {
+    if (comp_col[static_cast<std::size_t>(i)] >= 0) {
+      comp_index[static_cast<std::size_t>(i)] = static_cast<int>(rig_cols.size());
+      rig_cols.push_back(comp_col[static_cast<std::size_t>(i)]);
+    }
+  }
+  for (int c = col; c < P; ++c) {
+    if (H(c, c) > 0) other_cols.push_back(c);
+  }
+  const int nr = static_cast<int>(rig_cols.size()), nn = static_cast<int>(other_cols.size());
   if (nr == 0) return out;
-  const int nn = P - nr;
-  const Eigen::MatrixXd A = H.topLeftCorner(nr, nr);
-  const Eigen::MatrixXd B = H.topRightCorner(nr, nn);
-  const Eigen::MatrixXd C = H.bottomRightCorner(nn, nn);
+  Eigen::MatrixXd A(nr, nr), B(nr, nn), C(nn, nn);
+  for (int i = 0; i < nr; ++i) {
+    for (int j = 0; j < nr; ++j) A(i, j) = H(rig_cols[static_cast<std::size_t>(i)], rig_cols[static_cast<std::size_t>(j)]);
+    for (int j = 0; j < nn; ++j) B(i, j) = H(rig_cols[static_cast<std::size_t>(i)], other_cols[static_cast<std::size_t>(j)]);
+  }
+  for (int i = 0; i < nn; ++i) {
+    for (int j = 0; j < nn; ++j) C(i, j) = H(other_cols[static_cast<std::size_t>(i)], other_cols[static_cast<std::size_t>(j)]);
+  }
   Eigen::MatrixXd S = A;
   if (nn > 0) {
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(C + 1e-12 * Eigen::MatrixXd::Identity(nn, nn));
     S = A - B * ldlt.solve(B.transpose());
   }
-  const double dof = std::max(1.0, static_cast<double>(J.num_rows - P));
+  const double dof = std::max(1.0, static_cast<double>(J.num_rows - nr - nn));
   const double sigma2 = 2.0 * cost / dof;
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (S + S.transpose()));
   const Eigen::VectorXd ev = es.eigenvalues();
   if (ev.minCoeff() <= 1e-9 * std::max(1.0, ev.maxCoeff())) return out;
   const Eigen::MatrixXd cov_t = sigma2 * es.eigenvectors() * ev.cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
-  // Back to the 6 rig components: a held one keeps variance 0.
-  int idx = 0;
-  int comp = 0;
-  std::vector<int> map(6, -1);
-  const bool* holds2[2] = {hold.rot, hold.trans};
-  for (int bi = 0; bi < 2; ++bi) {
-    const bool constant = problem.IsParameterBlockConstant(blocks[static_cast<std::size_t>(bi)]);
-    for (int c = 0; c < 2; ++c, ++comp) {
-      if (!constant && !holds2[bi][c]) map[static_cast<std::size_t>(comp)] = idx++;
-    }
-  }
-  for (int bi = 2; bi < 4; ++bi, ++comp) {
-    if (!problem.IsParameterBlockConstant(blocks[static_cast<std::size_t>(bi)])) map[static_cast<std::size_t>(comp)] = idx++;
-  }
   for (int i = 0; i < 6; ++i) {
     for (int j = 0; j < 6; ++j) {
-      const int a = map[static_cast<std::size_t>(i)], b = map[static_cast<std::size_t>(j)];
+      const int a = comp_index[static_cast<std::size_t>(i)], b = comp_index[static_cast<std::size_t>(j)];
       out.cov(i, j) = a >= 0 && b >= 0 ? cov_t(a, b) : 0.0;
     }
   }
@@ -587,6 +619,8 @@ Result<RigCalibration> calibrate_rig(const std::vector<RigSweepBeams>& sweeps,
   const Solved s0 = solve(as2, firsts, T1, nominal, start, all, opt, false);
 
   out.rig = apply(nominal, s2.state, u, v);
+  out.axis_u = u;
+  out.axis_v = v;
   out.rotation_arm = s2.state.rot[0] * u + s2.state.rot[1] * v;
   out.translation_arm = s2.state.trans[0] * u + s2.state.trans[1] * v;
   out.T_world_base.resize(sweeps.size());

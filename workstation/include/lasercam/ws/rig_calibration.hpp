@@ -90,6 +90,8 @@ struct RigCalibration {
   Rig nominal;
   Eigen::Vector3d rotation_arm = Eigen::Vector3d::Zero();     // w, radians
   Eigen::Vector3d translation_arm = Eigen::Vector3d::Zero();  // tau, metres
+  // The directions of the *_u and *_v parameters (arm frame, unit, across the tilt axis).
+  Eigen::Vector3d axis_u = Eigen::Vector3d::UnitX(), axis_v = -Eigen::Vector3d::UnitZ();
   std::vector<RigParameter> parameters;
   std::vector<std::string> held;      // each unobservable quantity and why
   std::vector<std::string> warnings;
