@@ -1,9 +1,11 @@
 // lasercam-sim: the robot without hardware. See docs/simulator.md.
-//   lasercam-sim --scene FILE --sick PATH --powercube PATH --camera PATH
+//   lasercam-sim --scene FILE [--rig FILE] --sick PATH --powercube PATH --camera PATH
 //                [--truth DIR] [--save-frames DIR] [--fault SPEC]... [--duration S]
-//   lasercam-sim render --scene FILE --out DIR [--tilt DEG]... [--pose K]... [--supersample N]
-//   lasercam-sim record --scene FILE --out LOG.lcmlog [--truth DIR] [--sweeps N]
+//   lasercam-sim render --scene FILE [--rig FILE] --out DIR [--tilt DEG]... [--pose K]...
+//                [--supersample N]
+//   lasercam-sim record --scene FILE [--rig FILE] --out LOG.lcmlog [--truth DIR] [--sweeps N]
 //                [--tilt-speed DEG_S] [--tilt-accel DEG_S2] [--no-images] [--start-utime US]
+// --rig FILE replaces the rig file the scene names (e.g. sim/scenes/robot-errors.toml).
 #include <signal.h>
 #include <sys/signalfd.h>
 #include <unistd.h>
@@ -15,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "lasercam/sim/beam_geometry.hpp"
 #include "lasercam/sim/camera_render.hpp"
 #include "lasercam/sim/raycast.hpp"
 #include "lasercam/sim/recorder.hpp"
@@ -25,15 +28,16 @@
 namespace {
 
 constexpr const char* kUsage =
-    "usage: lasercam-sim --scene FILE --sick PATH --powercube PATH --camera PATH\n"
+    "usage: lasercam-sim --scene FILE [--rig FILE] --sick PATH --powercube PATH --camera PATH\n"
     "                    [--truth DIR] [--save-frames DIR] [--fault SPEC]... [--duration SECONDS]\n"
     "                    [--powercube-baud 9600|38400] [--powercube-id N]... [--sick-boot S]\n"
     "                    [--lenient-baud] [--lcm-url URL] [--quiet]\n"
-    "       lasercam-sim render --scene FILE --out DIR [--pose K]... [--tilt DEG]...\n"
+    "       lasercam-sim render --scene FILE [--rig FILE] --out DIR [--pose K]... [--tilt DEG]...\n"
     "                    [--supersample N] [--format png|jpg]\n"
-    "       lasercam-sim record --scene FILE --out LOG.lcmlog [--truth DIR] [--sweeps N]\n"
-    "                    [--tilt-speed DEG_S] [--tilt-accel DEG_S2] [--no-images]\n"
+    "       lasercam-sim record --scene FILE [--rig FILE] --out LOG.lcmlog [--truth DIR]\n"
+    "                    [--sweeps N] [--tilt-speed DEG_S] [--tilt-accel DEG_S2] [--no-images]\n"
     "                    [--start-utime US] [--quiet]\n"
+    "--rig FILE: this rig file instead of the scene's (e.g. sim/scenes/robot-errors.toml)\n"
     "faults: corrupt:DEV:RATE drop:DEV:RATE garbage:DEV:EVERY_S:BYTES vanish:DEV:AT_S:FOR_S\n"
     "        powercube-error:AT_S camera-stall:AT_S:FOR_S   (DEV = sick | powercube)\n";
 
@@ -49,7 +53,7 @@ bool number(const std::string& s, double* out) {
 }
 
 int render_main(int argc, char** argv) {
-  std::string scene_path, out_dir, format = "png";
+  std::string scene_path, rig_path, out_dir, format = "png";
   std::vector<int> poses;
   std::vector<double> tilts;
   int ss = 3;
@@ -58,6 +62,10 @@ int render_main(int argc, char** argv) {
     auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
     double v = 0;
     if (a == "--scene") scene_path = value();
+    else if (a == "--rig") {
+      rig_path = value();
+      if (rig_path.empty()) return usage("--rig needs a rig file");
+    }
     else if (a == "--out") out_dir = value();
     else if (a == "--format") format = value();
     else if (a == "--pose" && number(value(), &v)) poses.push_back(static_cast<int>(v));
@@ -68,7 +76,7 @@ int render_main(int argc, char** argv) {
   }
   if (scene_path.empty() || out_dir.empty()) return usage("render needs --scene and --out");
   if (format != "png" && format != "jpg") return usage("--format must be png or jpg");
-  auto scene = lasercam::sim::load_scene(scene_path);
+  auto scene = lasercam::sim::load_scene(scene_path, rig_path);
   if (!scene) {
     std::fprintf(stderr, "lasercam-sim: %s\n", scene.error().message.c_str());
     return 3;
@@ -90,9 +98,11 @@ int render_main(int argc, char** argv) {
     if (k < 0 || k >= static_cast<int>(scene->poses.size())) return usage("--pose out of range");
     for (double tilt : tilts) {
       const auto& pose = scene->pose(k);
-      const lasercam::Isometry T = pose.T_world_base *
-                                   scene->rig.T_base_arm(lasercam::deg_to_rad(tilt)) *
-                                   scene->camera.T_camera_arm.inverse();
+      // --tilt is the arm's true angle (the encoder would read it plus [rig_error]'s offsets).
+      const lasercam::Isometry T_base_arm =
+          lasercam::sim::arm_in_base(scene->rig.tilt_axis, lasercam::deg_to_rad(tilt));
+      const lasercam::Isometry T =
+          pose.T_world_base * T_base_arm * scene->camera.T_camera_arm.inverse();
       const auto img = renderer.render(T, pose.light, scene->seed * 7919u + static_cast<std::uint64_t>(n));
       char name[96];
       std::snprintf(name, sizeof name, "/pose%03d_tilt%+06.1f.%s", k, tilt, format.c_str());
@@ -112,7 +122,7 @@ int render_main(int argc, char** argv) {
 }
 
 int record_main(int argc, char** argv) {
-  std::string scene_path;
+  std::string scene_path, rig_path;
   lasercam::sim::RecordOptions opt;
   bool quiet = false;
   for (int i = 2; i < argc; ++i) {
@@ -121,6 +131,10 @@ int record_main(int argc, char** argv) {
     auto value = [&]() -> std::string { return has_value ? argv[++i] : ""; };
     double v = 0;
     if (a == "--scene") scene_path = value();
+    else if (a == "--rig") {
+      rig_path = value();
+      if (rig_path.empty()) return usage("--rig needs a rig file");
+    }
     else if (a == "--out") opt.log_path = value();
     else if (a == "--truth") opt.truth_dir = value();
     else if (a == "--no-images") opt.images = false;
@@ -149,7 +163,7 @@ int record_main(int argc, char** argv) {
     }
   }
   if (scene_path.empty() || opt.log_path.empty()) return usage("record needs --scene and --out");
-  auto scene = lasercam::sim::load_scene(scene_path);
+  auto scene = lasercam::sim::load_scene(scene_path, rig_path);
   if (!scene) {
     std::fprintf(stderr, "lasercam-sim: %s\n", scene.error().message.c_str());
     return 3;
@@ -172,13 +186,17 @@ int record_main(int argc, char** argv) {
 int main(int argc, char** argv) {
   if (argc >= 2 && std::string(argv[1]) == "render") return render_main(argc, argv);
   if (argc >= 2 && std::string(argv[1]) == "record") return record_main(argc, argv);
-  std::string scene_path;
+  std::string scene_path, rig_path;
   lasercam::sim::SimOptions opt;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
     double v = 0;
     if (a == "--scene") scene_path = value();
+    else if (a == "--rig") {
+      rig_path = value();
+      if (rig_path.empty()) return usage("--rig needs a rig file");
+    }
     else if (a == "--sick") opt.sick_path = value();
     else if (a == "--powercube") opt.powercube_path = value();
     else if (a == "--camera") opt.camera_path = value();
@@ -217,7 +235,7 @@ int main(int argc, char** argv) {
       opt.camera_path.empty()) {
     return usage("--scene, --sick, --powercube and --camera are required");
   }
-  auto scene = lasercam::sim::load_scene(scene_path);
+  auto scene = lasercam::sim::load_scene(scene_path, rig_path);
   if (!scene) {
     std::fprintf(stderr, "lasercam-sim: %s\n", scene.error().message.c_str());
     return 3;

@@ -10,9 +10,34 @@ double eval_p(const MotionPiece& m, double t) {
   return m.p0 + m.v0 * dt + 0.5 * m.a * dt * dt;
 }
 double eval_v(const MotionPiece& m, double t) { return m.v0 + m.a * (t - m.t0); }
+
+// The sign of the most recent nonzero velocity of piece m over [m.t0, until], 0 if it rests
+// all the while. Below kStill a velocity counts as zero (rounding at the ends of a ramp).
+int piece_direction(const MotionPiece& m, double until) {
+  constexpr double kStill = 1e-9;  // rad/s
+  const double last = m.duration > 0.0 ? std::min(until, m.t0 + m.duration) : until;
+  const double end = std::max(m.t0, last);
+  const double v_end = eval_v(m, end);
+  if (std::abs(v_end) > kStill) return v_end > 0 ? 1 : -1;
+  // At rest at `end`: it came to rest from v0 (decelerating), or it is only starting (from
+  // rest, accelerating by a).
+  if (std::abs(m.v0) > kStill) return m.v0 > 0 ? 1 : -1;
+  if (m.a != 0.0 && end > m.t0) return m.a > 0 ? 1 : -1;
+  return 0;
+}
 }  // namespace
 
+int TiltMotion::direction(double t) const {
+  for (auto it = pieces_.rbegin(); it != pieces_.rend(); ++it) {
+    if (it->t0 > t) continue;
+    if (const int d = piece_direction(*it, t)) return d;
+  }
+  return direction_before_;
+}
+
 void TiltMotion::reset(double t, double position) {
+  // The load stays on the side of the play where the last motion left it.
+  if (!pieces_.empty()) direction_before_ = direction(t);
   pieces_.clear();
   push(t, position, 0.0, 0.0, 0.0);
 }
@@ -164,6 +189,8 @@ double TiltMotion::stop(double t, double a_max) {
 void TiltMotion::forget_before(double t) {
   while (pieces_.size() > 2 && pieces_[1].t0 + pieces_[1].duration < t &&
          pieces_[1].duration > 0.0) {
+    const MotionPiece& gone = pieces_[0];
+    if (const int d = piece_direction(gone, gone.t0 + gone.duration)) direction_before_ = d;
     pieces_.pop_front();
   }
 }

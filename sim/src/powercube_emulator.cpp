@@ -90,8 +90,9 @@ void PowerCubeEmulator::reply(double t, const pc::Message& m) {
 
 float PowerCubeEmulator::param_f32(std::uint8_t par, double t) const {
   switch (par) {
-    case pc::par::kActualPosition: return static_cast<float>(world_.tilt().position(t));
-    case pc::par::kActualVelocity: return static_cast<float>(world_.tilt().velocity(t));
+    // The encoder: the motor, following the command late (RigError), not the arm's true angle.
+    case pc::par::kActualPosition: return static_cast<float>(world_.encoder_tilt(t));
+    case pc::par::kActualVelocity: return static_cast<float>(world_.encoder_velocity(t));
     case pc::par::kMinPosition: return static_cast<float>(min_pos_);
     case pc::par::kMaxPosition: return static_cast<float>(max_pos_);
     case pc::par::kMaxVelocity: return static_cast<float>(max_vel_);

@@ -18,6 +18,7 @@
 #include "lasercam/powercube.hpp"
 #include "lasercam/rig_t.hpp"
 #include "lasercam/sick.hpp"
+#include "lasercam/sim/beam_geometry.hpp"
 #include "lasercam/sim/camera_render.hpp"
 #include "lasercam/sim/odometry.hpp"
 #include "lasercam/sim/sick_emulator.hpp"
@@ -99,9 +100,16 @@ Result<RecordSummary> record_offline(const Scene& scene, const RecordOptions& o)
     return fail("record: poll_hz, dwell_s and status_period_s must be positive");
   }
   const Rig& rig = scene.rig;
+  // The mirror (when beams are swept, where they point) is the simulator's own geometry; the
+  // fields of LASER_SCAN are what the daemon fills in from common/'s ScanGeometry, as the
+  // daemon does, so that an error there shows against the truth instead of cancelling out.
+  auto mirror_geometry = SickSweep::make(rig.fov_deg, rig.resolution_cdeg);
+  if (!mirror_geometry) return fail(scene.rig_file, ": ", mirror_geometry.error().message);
+  const SickSweep& mirror = *mirror_geometry;
   auto geometry = scan_geometry(rig.fov_deg, rig.resolution_cdeg);
   if (!geometry) return fail(scene.rig_file, ": ", geometry.error().message);
   const ScanGeometry& g = *geometry;
+  const RigError& rig_error = scene.rig_error;
   const auto mode = static_cast<std::uint8_t>(rig.measuring_mode);
   const bool mm = rig.units_mm;
   const int nsweeps = o.sweeps > 0 ? o.sweeps : static_cast<int>(scene.poses.size());
@@ -165,7 +173,8 @@ Result<RecordSummary> record_offline(const Scene& scene, const RecordOptions& o)
     Reading r;
     r.sent = ts;
     const double sample = ts + poll_tx + kModuleReplyDelayS;
-    const double pos = world.tilt().position(sample);
+    // The module reports its encoder; its state bits follow the command.
+    const double pos = world.encoder_tilt(sample);
     const bool moving = world.tilt().moving(sample);
     std::uint32_t bits = pc::state::kHomeOk;  // what the daemon keeps of the module's state
     std::uint8_t short_bits = 0;
@@ -200,8 +209,9 @@ Result<RecordSummary> record_offline(const Scene& scene, const RecordOptions& o)
       p.id = next;
       double ready = at_limit + o.dwell_s;
       if (o.images) {
-        // The first frame whose exposure starts after the arrival (frames every 1/fps from 0).
-        const double te = std::ceil(at_limit * fps - 1e-9) / fps;
+        // The first frame whose exposure starts after the arrival (frames every 1/fps from 0)
+        // by its stamp, which is camera_latency_s late: te is the true start.
+        const double te = std::ceil((at_limit - rig_error.camera_latency_s) * fps - 1e-9) / fps;
         p.exposure = te;
         ready = std::max(ready, te + exposure_s + kFrameDeliveryS);
       }
@@ -268,10 +278,10 @@ Result<RecordSummary> record_offline(const Scene& scene, const RecordOptions& o)
   std::size_t next_reading = 0;
   std::int32_t last_latency_us = 0;
   for (std::int64_t i = 0;; ++i) {
-    const double t0 = static_cast<double>(i) * g.scan_period_s();
-    const double last_beam = t0 + g.duration_s();
+    const double t0 = static_cast<double>(i) * mirror.period_s();
+    const double last_beam = t0 + mirror.duration_s();
     ScanTruth st;
-    const auto values = cast_scan(world, g, mode, mm, t0, rng, st);
+    const auto values = cast_scan(world, mirror, mode, mm, t0, rng, st);
     const sick::Telegram tg = sick::scan_reply(values, mm, kSickStatusByte, false, 0,
                                                static_cast<std::uint16_t>(i & 0xFFFF));
     const double arrival = last_beam + wire_s(tg.bytes().size(), o.sick_baud);
@@ -309,7 +319,8 @@ Result<RecordSummary> record_offline(const Scene& scene, const RecordOptions& o)
     }
     ScanOut so;
     so.mid_us = first_us + us(g.mid_time_s());
-    m.tilt_mid_rad = static_cast<float>(world.tilt().position(static_cast<double>(so.mid_us) * 1e-6));
+    // What the daemon's tilt model converges to: the encoder's reading at mid-scan.
+    m.tilt_mid_rad = static_cast<float>(world.encoder_tilt(static_cast<double>(so.mid_us) * 1e-6));
     // The daemon labels a scan while the sweep is open: from its decision to start the sweep
     // (before the FRAMP has even gone out) to the move's end.
     m.sweep_id = -1;
@@ -332,8 +343,9 @@ Result<RecordSummary> record_offline(const Scene& scene, const RecordOptions& o)
   }
 
   // ---------------------------------------------------------------------------------------
-  // 3. Images at each sweep's start (rendered from the pose and tilt of the exposure's
-  // middle, that pose's lighting), and the SWEEP messages.
+  // 3. Images at each sweep's start (rendered from the pose and true tilt of the exposure's
+  // true middle, that pose's lighting; stamped camera_latency_s late, with the encoder's tilt
+  // at the stamped middle, as the daemon pairs them), and the SWEEP messages.
   std::vector<std::int64_t> image_utime(static_cast<std::size_t>(nsweeps), 0);
   std::vector<double> image_published;
   if (o.images) {
@@ -349,14 +361,17 @@ Result<RecordSummary> record_offline(const Scene& scene, const RecordOptions& o)
       auto jpeg = encode_jpeg(img, scene.camera.jpeg_quality);
       if (!jpeg) return fail("record: ", jpeg.error().message);
       lasercam::image_t m{};
-      m.utime = clock.from_monotonic_us(us(te) + scene.camera.exposure_us / 2);
+      const std::int64_t stamped_mid_us =
+          us(te + rig_error.camera_latency_s) + scene.camera.exposure_us / 2;
+      m.utime = clock.from_monotonic_us(stamped_mid_us);
       m.seq = seq++;
       m.exposure_us = scene.camera.exposure_us;
       m.width = img.width;
       m.height = img.height;
       m.pixelformat = kMjpg;
       m.sweep_id = p.id;
-      m.tilt_rad = static_cast<float>(world.tilt().position(static_cast<double>(us(te) + scene.camera.exposure_us / 2) * 1e-6));
+      m.tilt_rad =
+          static_cast<float>(world.encoder_tilt(static_cast<double>(stamped_mid_us) * 1e-6));
       m.data = std::move(*jpeg);
       m.size = static_cast<std::int32_t>(m.data.size());
       image_utime[static_cast<std::size_t>(p.id)] = m.utime;

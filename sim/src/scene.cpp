@@ -85,10 +85,50 @@ Texture texture_of(config::Table& t) {
 
 struct RigFile {
   Rig rig;
+  RigError rig_error;
   CameraModel camera;
   LaserModel laser;
   PowerCubeModel powercube;
 };
+
+// [rig_error] (docs/simulator.md, "Rig errors"; the sign conventions are RigError's). Every
+// key optional, zero by default; the limits keep the errors errors, not a different robot.
+void read_rig_error(config::Table& t, RigError& e) {
+  if (auto m = t.optional_table("mount")) {
+    // T_arm_laser_true = T_arm_laser_nominal * mount; both halves optional.
+    const Eigen::Vector3d tr = vec3(*m, "translation", Eigen::Vector3d::Zero(), false);
+    const Eigen::Vector3d rpy = vec3(*m, "rpy_deg", Eigen::Vector3d::Zero(), false);
+    m->check(tr.allFinite() && tr.cwiseAbs().maxCoeff() < 0.05, "translation",
+             "a mount error must be under 0.05 m on each axis (metres, laser frame)");
+    m->check(rpy.allFinite() && rpy.cwiseAbs().maxCoeff() < 5.0, "rpy_deg",
+             "a mount error must be under 5 degrees about each axis");
+    if (m->has("translation") || m->has("rpy_deg")) {
+      e.mount =
+          make_transform_rpy(deg_to_rad(rpy.x()), deg_to_rad(rpy.y()), deg_to_rad(rpy.z()), tr);
+    }
+  }
+  const double zero_deg = t.number("encoder_zero_deg", 0.0);
+  t.check(std::abs(zero_deg) < 5.0, "encoder_zero_deg", "must be within (-5, 5) degrees");
+  e.encoder_zero_rad = deg_to_rad(zero_deg);
+  const double backlash_deg = t.number("backlash_deg", 0.0);
+  t.check(std::abs(backlash_deg) < 2.0, "backlash_deg",
+          "must be within (-2, 2) degrees (the total play; negative: the encoder leads)");
+  e.backlash_rad = deg_to_rad(backlash_deg);
+  const double lag_ms = t.number("following_lag_ms", 0.0);
+  t.check(lag_ms >= 0.0 && lag_ms <= 200.0, "following_lag_ms", "must be in 0..200 ms");
+  e.following_lag_s = lag_ms * 1e-3;
+  auto bias = [&](std::string_view key) {
+    const double mm = t.number(key, 0.0);
+    t.check(std::abs(mm) < 100.0, key, "must be within (-100, 100) mm");
+    return mm * 1e-3;
+  };
+  e.range_bias_m = bias("range_bias_mm");
+  e.range_bias_incidence_m = bias("range_bias_incidence_mm");
+  e.range_bias_retro_m = bias("range_bias_retro_mm");
+  const double latency_ms = t.number("camera_latency_ms", 0.0);
+  t.check(std::abs(latency_ms) <= 200.0, "camera_latency_ms", "must be within -200..200 ms");
+  e.camera_latency_s = latency_ms * 1e-3;
+}
 
 void read_laser(config::Table& t, LaserModel& l) {
   l.range_noise_m = t.number("range_noise_m", l.range_noise_m);
@@ -115,6 +155,7 @@ RigFile parse_rig_file(config::Table& root) {
   RigFile r;
   auto rig = root.table("rig");
   r.rig = parse_rig(rig);
+  if (auto e = root.optional_table("rig_error")) read_rig_error(*e, r.rig_error);
   auto cam = root.table("camera");
   CameraModel& c = r.camera;
   c.width = static_cast<int>(cam.integer("width", c.width));
@@ -244,7 +285,7 @@ void add_box(Scene& s, int object, const Eigen::Vector3d& c, const Eigen::Vector
 }
 
 Result<Scene> parse_scene(const std::string& text, const std::string& name,
-                          const std::string& dir) {
+                          const std::string& dir, const std::string& rig_override) {
   auto doc = config::Document::parse_string(text, name);
   if (!doc) return fail(doc.error().to_string());
   config::Table root = doc->root();
@@ -252,10 +293,15 @@ Result<Scene> parse_scene(const std::string& text, const std::string& name,
   s.file = name;
   const std::string rig_name = root.string("rig");
   if (auto e = doc->error()) return fail(e->to_string());
-  s.rig_file = (std::filesystem::path(dir) / rig_name).string();
+  s.rig_file =
+      rig_override.empty() ? (std::filesystem::path(dir) / rig_name).string() : rig_override;
   auto rig = config::load<RigFile>(s.rig_file, parse_rig_file);
-  if (!rig) return fail(rig.error().to_string(), " (rig file named by ", name, ")");
+  if (!rig) {
+    const char* how = rig_override.empty() ? " (rig file named by " : " (rig file given for ";
+    return fail(rig.error().to_string(), how, name, ")");
+  }
   s.rig = rig->rig;
+  s.rig_error = rig->rig_error;
   s.camera = rig->camera;
   s.laser = rig->laser;
   s.powercube = rig->powercube;
@@ -386,11 +432,11 @@ Result<Scene> parse_scene(const std::string& text, const std::string& name,
   return s;
 }
 
-Result<Scene> load_scene(const std::string& path) {
+Result<Scene> load_scene(const std::string& path, const std::string& rig_override) {
   bool ok = false;
   const std::string text = slurp(path, &ok);
   if (!ok) return fail(path, ": cannot read the scene file");
-  return parse_scene(text, path, std::filesystem::path(path).parent_path().string());
+  return parse_scene(text, path, std::filesystem::path(path).parent_path().string(), rig_override);
 }
 
 }  // namespace lasercam::sim

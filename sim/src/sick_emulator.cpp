@@ -14,7 +14,7 @@ SickEmulator::SickEmulator(World& world, SickOptions options)
 void SickEmulator::set_variant(int angle, int res) {
   angle_deg_ = angle;
   res_cdeg_ = res;
-  geometry_ = *scan_geometry(angle, res);
+  geometry_ = *SickSweep::make(angle, res);
 }
 
 void SickEmulator::power_up(double t, bool send_power_on_telegram) {
@@ -35,11 +35,11 @@ void SickEmulator::power_up(double t, bool send_power_on_telegram) {
 }
 
 double SickEmulator::scan_start(std::int64_t i) const {
-  return mirror_t0_ + static_cast<double>(i) * geometry_.scan_period_s();
+  return mirror_t0_ + static_cast<double>(i) * geometry_.period_s();
 }
 
 std::int64_t SickEmulator::latest_complete(double t) const {
-  const double x = (t - mirror_t0_ - geometry_.duration_s()) / geometry_.scan_period_s();
+  const double x = (t - mirror_t0_ - geometry_.duration_s()) / geometry_.period_s();
   return static_cast<std::int64_t>(std::floor(x));
 }
 
@@ -104,11 +104,11 @@ void SickEmulator::handle(double t, const sick::Frame& f) {
     }
     case sick::Request::kVariant: {
       bool ok = false;
-      if (auto g = scan_geometry(r.angle_deg, r.resolution_cdeg)) {
+      if (SickSweep::make(r.angle_deg, r.resolution_cdeg)) {
         ok = true;
         set_variant(r.angle_deg, r.resolution_cdeg);
         // The mirror keeps turning; scans are counted afresh from the next revolution.
-        const double rev = kSickRevolutionS;
+        const double rev = SickSweep::revolution_s();
         mirror_t0_ = mirror_t0_ + std::ceil((t - mirror_t0_) / rev) * rev;
         last_sent_ = latest_complete(t + opt_.mode_change_s);
       }
@@ -175,7 +175,7 @@ void SickEmulator::handle(double t, const sick::Frame& f) {
   }
 }
 
-std::vector<std::uint16_t> cast_scan(const World& world, const ScanGeometry& g, std::uint8_t mode,
+std::vector<std::uint16_t> cast_scan(const World& world, const SickSweep& g, std::uint8_t mode,
                                      bool mm, double t0, std::mt19937_64& rng, ScanTruth& truth) {
   const double unit = mm ? 0.001 : 0.01;
   const double max_range = sick::max_range_m(mode, mm);
@@ -183,18 +183,20 @@ std::vector<std::uint16_t> cast_scan(const World& world, const ScanGeometry& g, 
   truth = ScanTruth{};
   truth.first_beam_time = t0;
   truth.mid_time = t0 + g.mid_time_s();
-  truth.tilt_mid = world.tilt().position(truth.mid_time);
+  truth.tilt_mid = world.encoder_tilt(truth.mid_time);
+  truth.true_tilt_mid = world.true_tilt(truth.mid_time);
   truth.sweep = world.sweep_at(truth.mid_time);
-  truth.nbeams = g.nbeams;
-  truth.true_range_m.resize(static_cast<std::size_t>(g.nbeams));
-  truth.beam_time.resize(static_cast<std::size_t>(g.nbeams));
-  truth.mixed.resize(static_cast<std::size_t>(g.nbeams));
-  truth.reflect.resize(static_cast<std::size_t>(g.nbeams));
+  const int n = g.nbeams();
+  truth.nbeams = n;
+  truth.true_range_m.resize(static_cast<std::size_t>(n));
+  truth.beam_time.resize(static_cast<std::size_t>(n));
+  truth.mixed.resize(static_cast<std::size_t>(n));
+  truth.reflect.resize(static_cast<std::size_t>(n));
   truth.measuring_mode = mode;
   truth.units_mm = mm;
-  std::vector<std::uint16_t> values(static_cast<std::size_t>(g.nbeams));
-  for (int j = 0; j < g.nbeams; ++j) {
-    const double tj = t0 + g.beam_time_s(j);
+  std::vector<std::uint16_t> values(static_cast<std::size_t>(n));
+  for (int j = 0; j < n; ++j) {
+    const double tj = t0 + g.time_s(j);
     const BeamSample b = world.cast_beam(tj, g.angle_rad(j), max_range, rng);
     truth.true_range_m[static_cast<std::size_t>(j)] = b.true_range_m;
     truth.beam_time[static_cast<std::size_t>(j)] = tj;

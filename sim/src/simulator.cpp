@@ -395,11 +395,13 @@ struct Simulator::Impl {
       const double mid = start + 0.5 * exp;
       RenderJob j;
       j.seq = s;
-      j.exposure_start_us = static_cast<std::int64_t>(std::llround(start * 1e6));
+      // Rendered at the true exposure, stamped camera_latency_s late (RigError).
+      j.exposure_start_us =
+          static_cast<std::int64_t>(std::llround((start + scene.rig_error.camera_latency_s) * 1e6));
       j.exposure_us = scene.camera.exposure_us;
       j.T_world_camera = world.T_world_camera(mid);
       j.light = scene.pose(world.pose_index(mid)).light;
-      j.moving = world.tilt().moving(start) || world.tilt().moving(start + exp);
+      j.moving = world.arm_moving(start) || world.arm_moving(start + exp);
       worker->submit(j);
     }
   }

@@ -29,10 +29,23 @@ Result<void> write_rig_yaml(const std::string& path, const Scene& s) {
     fs << "image_width" << c.width;
     fs << "image_height" << c.height;
     fs << "T_camera_arm" << mat4(c.T_camera_arm);
-    fs << "T_arm_laser" << mat4(s.rig.T_arm_laser);
+    // The laser's TRUE mount; the nominal one is what the daemon is configured with.
+    fs << "T_arm_laser" << mat4(s.T_arm_laser_true());
+    fs << "T_arm_laser_nominal" << mat4(s.rig.T_arm_laser);
     cv::Mat axis = (cv::Mat_<double>(3, 1) << s.rig.tilt_axis.x(), s.rig.tilt_axis.y(),
                     s.rig.tilt_axis.z());
     fs << "tilt_axis" << axis;
+    // [rig_error] (sign conventions: RigError, docs/simulator.md): encoder = true +
+    // encoder_zero + s * backlash / 2; encoder(t) = commanded(t - following_lag); range
+    // measured = true + bias (+ incidence term); image stamp = true exposure + latency.
+    const RigError& e = s.rig_error;
+    fs << "encoder_zero_rad" << e.encoder_zero_rad;
+    fs << "backlash_rad" << e.backlash_rad;
+    fs << "following_lag_s" << e.following_lag_s;
+    fs << "camera_latency_s" << e.camera_latency_s;
+    fs << "range_bias_m" << e.range_bias_m;
+    fs << "range_bias_incidence_m" << e.range_bias_incidence_m;
+    fs << "range_bias_retro_m" << e.range_bias_retro_m;
     fs.release();
   } catch (const cv::Exception& e) {
     return fail(path, ": ", e.what());
@@ -61,7 +74,7 @@ Result<void> TruthWriter::open(const std::string& dir, const Scene& scene, const
   sweeps_ = std::fopen((dir + "/sweeps.csv").c_str(), "w");
   poses_ = std::fopen((dir + "/poses.tum").c_str(), "w");
   if (!scans_ || !sweeps_ || !poses_) return fail(dir, ": cannot create the truth files");
-  std::fprintf(scans_, "utime_first_beam,tilt_mid_rad,sweep\n");
+  std::fprintf(scans_, "utime_first_beam,tilt_mid_rad,sweep,true_tilt_mid_rad\n");
   std::fprintf(sweeps_, "sweep,start_utime,end_utime,start_tilt_rad,end_tilt_rad,pose\n");
   if (scene.odometry) {
     odometry_ = std::fopen((dir + "/odometry.tum").c_str(), "w");
@@ -75,8 +88,8 @@ Result<void> TruthWriter::open(const std::string& dir, const Scene& scene, const
 
 void TruthWriter::scan(const ScanTruth& s) {
   if (!scans_) return;
-  std::fprintf(scans_, "%lld,%.9f,%d\n", static_cast<long long>(utime(s.first_beam_time)),
-               s.tilt_mid, s.sweep);
+  std::fprintf(scans_, "%lld,%.9f,%d,%.9f\n", static_cast<long long>(utime(s.first_beam_time)),
+               s.tilt_mid, s.sweep, s.true_tilt_mid);
 }
 
 void TruthWriter::sweeps(const World& world, double t) {

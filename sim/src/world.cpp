@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "lasercam/sim/beam_geometry.hpp"
+
 namespace lasercam::sim {
 
 World::World(const Scene& scene)
@@ -14,8 +16,10 @@ void World::on_home(double t) {
 }
 
 void World::on_interrupt(double t) {
-  if (!sweeps_.empty() && sweeps_.back().end > t) {
-    sweeps_.back().end = t;
+  // The command stops at t; the arm, following it, lag later.
+  const double arm_t = t + scene_.rig_error.following_lag_s;
+  if (!sweeps_.empty() && sweeps_.back().end > arm_t) {
+    sweeps_.back().end = arm_t;
     sweeps_.back().end_tilt = tilt_.position(t);
   }
   have_ramp_ = false;
@@ -30,8 +34,8 @@ void World::on_ramp(double t, double t_end, double target) {
   }
   SweepRecord s;
   s.index = static_cast<int>(sweeps_.size());
-  s.start = t;
-  s.end = t_end;
+  s.start = t + scene_.rig_error.following_lag_s;
+  s.end = t_end + scene_.rig_error.following_lag_s;
   s.start_tilt = tilt_.position(t);
   s.end_tilt = target;
   s.pose = std::min(s.index, static_cast<int>(scene_.poses.size()) - 1);
@@ -58,13 +62,34 @@ int World::pose_index(double t) const {
   return std::min(ended, static_cast<int>(scene_.poses.size()) - 1);
 }
 
+double World::encoder_tilt(double t) const {
+  return tilt_.position(t - scene_.rig_error.following_lag_s);
+}
+
+double World::encoder_velocity(double t) const {
+  return tilt_.velocity(t - scene_.rig_error.following_lag_s);
+}
+
+int World::backlash_side(double t) const {
+  return tilt_.direction(t - scene_.rig_error.following_lag_s);
+}
+
+double World::true_tilt(double t) const {
+  const RigError& e = scene_.rig_error;
+  return encoder_tilt(t) - e.encoder_zero_rad - backlash_side(t) * (0.5 * e.backlash_rad);
+}
+
+bool World::arm_moving(double t) const {
+  return tilt_.moving(t - scene_.rig_error.following_lag_s);
+}
+
 Isometry World::T_world_base(double t) const { return scene_.pose(pose_index(t)).T_world_base; }
 
 Isometry World::T_world_arm(double t) const {
-  return T_world_base(t) * scene_.rig.T_base_arm(tilt_.position(t));
+  return T_world_base(t) * arm_in_base(scene_.rig.tilt_axis, true_tilt(t));
 }
 
-Isometry World::T_world_laser(double t) const { return T_world_arm(t) * scene_.rig.T_arm_laser; }
+Isometry World::T_world_laser(double t) const { return T_world_arm(t) * scene_.T_arm_laser_true(); }
 
 Isometry World::T_world_camera(double t) const {
   return T_world_arm(t) * scene_.camera.T_camera_arm.inverse();
@@ -80,10 +105,7 @@ BeamSample World::cast_beam_from(const Isometry& T, double angle, double max_ran
   const LaserModel& L = scene_.laser;
   const Eigen::Vector3d origin = T.translation();
   const Eigen::Matrix3d& R = T.linear();
-  auto dir = [&](double a, double e) {
-    return Eigen::Vector3d(R * Eigen::Vector3d(std::cos(a) * std::cos(e),
-                                               std::sin(a) * std::cos(e), std::sin(e)));
-  };
+  auto dir = [&](double a, double e) { return Eigen::Vector3d(R * beam_direction(a, e)); };
   constexpr double kCast = 80.0;
   BeamSample out;
   const auto centre = caster_.cast(origin, dir(angle, 0.0), kCast);
@@ -149,18 +171,24 @@ BeamSample World::cast_beam_from(const Isometry& T, double angle, double max_ran
   if (!centre || std::abs(range - centre->distance) > 1e-9) out.mixed = true;
   // Grazing incidence: too little light comes back.
   const Hit* main = centre ? &*centre : nullptr;
+  const RigError& err = scene_.rig_error;
+  double bias = err.range_bias_m;
   if (main) {
     const double cos_inc = std::abs(main->normal.dot(dir(angle, 0.0)));
     if (cos_inc < 0.035) {
       out.kind = BeamSample::Kind::Weak;
       return out;
     }
+    // The scanner's range bias: by material, and longer at grazing incidence.
+    bias = (main->material == Material::Retro ? err.range_bias_retro_m : err.range_bias_m) +
+           err.range_bias_incidence_m * (1.0 - cos_inc);
     if (main->material == Material::Retro && n_retro > 0 && range < L.reflector_max_range_m) {
       const double frac = static_cast<double>(n_retro) / n;
       const double by_range = 1.0 - range / L.reflector_max_range_m;
       out.reflect = std::clamp(frac * (0.35 + 0.65 * cos_inc) * (0.3 + 0.7 * by_range), 1e-3, 1.0);
     }
   }
+  range += bias;
   std::normal_distribution<double> noise(0.0, L.range_noise_m);
   range += L.range_noise_m > 0 ? noise(rng) : 0.0;
   out.range_m = std::max(0.0, range);

@@ -20,6 +20,14 @@ if(TARGET lasercam::sim AND OpenCV_FOUND)
     LIBS lasercam::sim ${OpenCV_LIBS})
   target_include_directories(test_sim_chessboard SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 endif()
+if(TARGET lasercam::sim AND OpenCV_FOUND)
+  # The simulator's own beam geometry and common/'s against a hand-worked example; the rig
+  # errors of [rig_error] (issue 16), recorded and read back, live camera stamps.
+  lasercam_add_gtest(test_sim_rig
+    SOURCES test_beam_geometry.cpp test_rig_errors.cpp
+    LIBS lasercam::sim lasercam::lcmtypes PkgConfig::LCM ${OpenCV_LIBS})
+  target_include_directories(test_sim_rig SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+endif()
 if(TARGET lasercam::sim)
   # Every scene of sim/scenes/ parses and its poses stand in free space; the odometry model.
   lasercam_add_gtest(test_sim_scenes

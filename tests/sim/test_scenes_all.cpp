@@ -33,7 +33,10 @@ bool inside_box(const sim::Scene& s, int object, const Eigen::Vector3d& p) {
 std::vector<std::string> scene_files() {
   std::vector<std::string> out;
   for (const auto& e : std::filesystem::directory_iterator(kScenes)) {
-    if (e.path().extension() != ".toml" || e.path().filename() == "robot.toml") continue;
+    // The rig files are not scenes: robot.toml, and robot-errors.toml (the same robot with
+    // [rig_error], for --rig).
+    const auto name = e.path().filename();
+    if (e.path().extension() != ".toml" || name == "robot.toml" || name == "robot-errors.toml") continue;
     out.push_back(e.path().string());
   }
   std::sort(out.begin(), out.end());

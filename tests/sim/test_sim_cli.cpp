@@ -168,3 +168,42 @@ TEST(SimCli, RecordWritesALogAndRejectsBadArguments) {
   EXPECT_NE(r.out.find("/proc/lasercam/x.lcmlog"), std::string::npos) << r.out;
   std::filesystem::remove_all(dir);
 }
+
+// --rig FILE replaces the scene's rig file in every mode: the truth's rig.yaml then holds
+// robot-errors.toml's [rig_error]; a missing rig file is a scene error naming it.
+TEST(SimCli, RigOptionReplacesTheScenesRigFile) {
+  const auto dir = std::filesystem::temp_directory_path() / ("lasercam-simcli-rig-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string d = dir.string();
+  const std::string rig = " --rig " + kScenes + "/robot-errors.toml";
+  auto slurp = [](const std::filesystem::path& p) {
+    std::ifstream in(p);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  Outcome r = run("record --scene " + kScenes + "/long-corridor.toml" + rig + " --out " + d +
+                  "/c.lcmlog --truth " + d + "/truth --sweeps 1 --no-images --quiet");
+  EXPECT_EQ(r.code, 0) << r.out;
+  std::string yaml = slurp(dir / "truth" / "rig.yaml");
+  EXPECT_NE(yaml.find("T_arm_laser_nominal"), std::string::npos) << yaml;
+  EXPECT_NE(yaml.find("encoder_zero_rad: 4.36"), std::string::npos) << yaml;
+  r = run("render --scene " + kScenes + "/occlusion.toml" + rig + " --out " + d +
+          "/frames --supersample 1 --pose 0");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(slurp(dir / "frames" / "rig.yaml").find("camera_latency_s: 1.2"), std::string::npos);
+  // Without --rig: the scene's own robot.toml, no errors.
+  r = run("render --scene " + kScenes + "/occlusion.toml --out " + d + "/nominal --supersample 1 --pose 0");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(slurp(dir / "nominal" / "rig.yaml").find("following_lag_s: 0."), std::string::npos);
+  r = run("record --scene " + kScenes + "/loop.toml --rig " + d + "/no-such-rig.toml --out " + d + "/x.lcmlog");
+  EXPECT_EQ(r.code, 3) << r.out;
+  EXPECT_NE(r.out.find("no-such-rig.toml"), std::string::npos) << r.out;
+  r = run("--scene " + kScenes + "/loop.toml --rig " + d + "/no-such-rig.toml --sick " + d + "/s --powercube " + d +
+          "/p --camera " + d + "/c");
+  EXPECT_EQ(r.code, 3) << r.out;
+  EXPECT_NE(r.out.find("no-such-rig.toml"), std::string::npos) << r.out;
+  r = run("record --scene " + kScenes + "/loop.toml --out " + d + "/x.lcmlog --rig");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("--rig"), std::string::npos) << r.out;
+  std::filesystem::remove_all(dir);
+}

@@ -36,6 +36,9 @@ class TiltMotion {
   [[nodiscard]] double acceleration(double t) const;
   // True while the unit moves at t.
   [[nodiscard]] bool moving(double t) const;
+  // The sign of the most recent nonzero velocity at or before t: +1 or -1 (+1 before any
+  // motion). Which side of the gear's play the load rests on (backlash, RigError).
+  [[nodiscard]] int direction(double t) const;
   // When the current command's motion ends (the last piece's start if it is at rest).
   [[nodiscard]] double end_time() const;
   [[nodiscard]] double end_position() const;
@@ -50,6 +53,7 @@ class TiltMotion {
   double plan(double t, double p, double v, double target, double v_max, double a_max);
 
   std::deque<MotionPiece> pieces_;
+  int direction_before_ = 1;  // direction() before the first piece kept (reset, forget_before)
 };
 
 }  // namespace lasercam::sim

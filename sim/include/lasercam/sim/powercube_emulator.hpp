@@ -3,7 +3,10 @@
 // then "home ok"), halt, get/set extended for every parameter of the reference, FRAMP as a
 // trapezoid within the ramp velocity and acceleration and the position limits, FSTEP, FVEL;
 // state bits true to the motion; a bad or faulted command raises the error bit until reset.
-// Moves drive World::tilt() and report sweeps to the World. Framing uses lasercam/powercube.hpp.
+// Moves drive World::tilt() (the commanded trapezoid, which the state machine and the state
+// bits follow) and report sweeps to the World; the position and velocity it reports are the
+// encoder's (World::encoder_tilt: the command followed late, RigError). Framing uses
+// lasercam/powercube.hpp.
 #pragma once
 
 #include <cstdint>

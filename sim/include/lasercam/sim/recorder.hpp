@@ -6,7 +6,9 @@
 // ranges through the SICK codec as the daemon decodes them), CAMERA_IMAGE at each sweep's
 // start, SWEEP, and ODOMETRY when the scene has [odometry]. Sweep k is scanned from pose k;
 // the arm nods between the rig's tilt limits with the PowerCube's trapezoid, dwelling at each
-// limit as the daemon does. Truth files as the real-time simulator writes them.
+// limit as the daemon does. Truth files as the real-time simulator writes them. With the
+// scene's [rig_error] the devices report what the true robot's would (the encoder's tilt,
+// biased ranges, late image stamps) and the messages carry what the daemon would make of it.
 #pragma once
 
 #include <cstdint>

@@ -101,6 +101,32 @@ struct PowerCubeModel {
   std::uint16_t firmware = 0x3518;
 };
 
+// [rig_error] of the rig file (docs/simulator.md, "Rig errors"): how the true robot differs
+// from the nominal rig the daemon is configured with. Every member zero (the default) is the
+// nominal robot, bit for bit. Sign conventions:
+// - mount: T_arm_laser_true = T_arm_laser_nominal * mount (the error in the laser frame).
+// - The tilt. cmd(t) is the PowerCube's commanded trapezoid (TiltMotion, which the module's
+//   state machine follows: motion end, state bits). The motor follows it late:
+//   motor(t) = cmd(t - following_lag_s). The encoder (the module's actual position, the
+//   recorder's tilt readings) reads motor(t). The arm's TRUE angle (what poses the laser and
+//   the camera) is true(t) = motor(t) - encoder_zero_rad - s(t) * backlash_rad / 2, with s(t)
+//   the sign of the most recent nonzero motor velocity at or before t (+1 before any motion):
+//   reported - true = encoder_zero + s * backlash / 2.
+// - Range: measured = true + bias + range_bias_incidence_m * (1 - cos(incidence)), bias =
+//   range_bias_retro_m on retro-reflective material, else range_bias_m (added before the
+//   noise and the quantisation; incidence and material from the centre ray's hit).
+// - Camera: a frame's stamped exposure start = its true exposure start + camera_latency_s.
+struct RigError {
+  Isometry mount = Isometry::Identity();  // T_laser_nominal_laser_true
+  double encoder_zero_rad = 0.0;
+  double backlash_rad = 0.0;              // total play
+  double following_lag_s = 0.0;
+  double range_bias_m = 0.0;
+  double range_bias_incidence_m = 0.0;
+  double range_bias_retro_m = 0.0;
+  double camera_latency_s = 0.0;
+};
+
 struct SweepLight {
   double gain = 1.0;
   Colour white_balance = Colour(1, 1, 1);
@@ -130,7 +156,8 @@ struct RobotPose {
 struct Scene {
   std::string file;
   std::string rig_file;
-  Rig rig;
+  Rig rig;              // the NOMINAL rig: what the daemon is configured with (rig_t)
+  RigError rig_error;   // [rig_error]: the true robot's difference from it
   CameraModel camera;
   LaserModel laser;
   PowerCubeModel powercube;
@@ -141,6 +168,9 @@ struct Scene {
   Colour background = Colour(0.05, 0.05, 0.08);  // what the camera sees where nothing is hit
   std::optional<OdometryModel> odometry;          // [odometry]; none: no odometry published
 
+  // The laser's true mount on the arm.
+  [[nodiscard]] Isometry T_arm_laser_true() const { return rig.T_arm_laser * rig_error.mount; }
+
   [[nodiscard]] const RobotPose& pose(int k) const {
     if (k < 0) k = 0;
     if (k >= static_cast<int>(poses.size())) k = static_cast<int>(poses.size()) - 1;
@@ -148,10 +178,12 @@ struct Scene {
   }
 };
 
-// Reads a scene file (and the rig file it names, relative to it).
-Result<Scene> load_scene(const std::string& path);
+// Reads a scene file and the rig file it names (relative to it), or `rig_override` (a path as
+// given, e.g. lasercam-sim --rig) instead of the one it names.
+Result<Scene> load_scene(const std::string& path, const std::string& rig_override = "");
 // Parses scene text; `dir` resolves the rig file; `name` stands for the file in errors.
-Result<Scene> parse_scene(const std::string& text, const std::string& name, const std::string& dir);
+Result<Scene> parse_scene(const std::string& text, const std::string& name, const std::string& dir,
+                          const std::string& rig_override = "");
 
 // Adds the primitives of an object (called by the parser; tests build scenes with it).
 void add_rect(Scene& s, int object, const Eigen::Vector3d& centre, const Eigen::Vector3d& normal,

@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "lasercam/rig.hpp"
 #include "lasercam/sick.hpp"
+#include "lasercam/sim/beam_geometry.hpp"
 #include "lasercam/sim/serial_line.hpp"
 #include "lasercam/sim/world.hpp"
 
@@ -36,7 +36,8 @@ struct SickOptions {
 struct ScanTruth {
   double first_beam_time = 0.0;  // seconds, CLOCK_MONOTONIC
   double mid_time = 0.0;
-  double tilt_mid = 0.0;         // rad
+  double tilt_mid = 0.0;         // rad, the encoder's reading at mid_time (what a daemon knows)
+  double true_tilt_mid = 0.0;    // rad, the arm's true angle then (RigError)
   int sweep = -1;
   int nbeams = 0;
   std::vector<double> true_range_m;  // centre ray, 0 where nothing was hit
@@ -47,11 +48,11 @@ struct ScanTruth {
   bool units_mm = false;
 };
 
-// One scan as the scanner measures it: beam j cast at t0 + g.beam_time_s(j) from the laser's
-// true pose then (footprint, noise, reflectivity of the scene's laser), quantised to the
-// units and coded for the measuring mode; returns the raw values (sick::scan_value each) and
-// fills `truth`. The emulator's scans and the offline recorder's both come from here.
-std::vector<std::uint16_t> cast_scan(const World& world, const ScanGeometry& g, std::uint8_t mode,
+// One scan as the scanner measures it: beam j cast at t0 + g.time_s(j) from the laser's
+// true pose then (footprint, range bias, noise, reflectivity of the scene's laser), quantised
+// to the units and coded for the measuring mode; returns the raw values (sick::scan_value
+// each) and fills `truth`. The emulator's scans and the offline recorder's both come from here.
+std::vector<std::uint16_t> cast_scan(const World& world, const SickSweep& g, std::uint8_t mode,
                                      bool units_mm, double t0, std::mt19937_64& rng,
                                      ScanTruth& truth);
 
@@ -82,7 +83,7 @@ class SickEmulator {
   [[nodiscard]] bool streaming() const { return streaming_; }
   [[nodiscard]] const SickCounters& counters() const { return counters_; }
   [[nodiscard]] const sick::Config& config() const { return config_; }
-  [[nodiscard]] const ScanGeometry& geometry() const { return geometry_; }
+  [[nodiscard]] const SickSweep& geometry() const { return geometry_; }
 
   std::function<void(const ScanTruth&)> on_scan;  // each scan telegram queued
 
@@ -114,7 +115,7 @@ class SickEmulator {
   std::int64_t single_request_ = -1;  // scan index promised to a 0x30 request
   int angle_deg_ = 180;
   int res_cdeg_ = 50;
-  ScanGeometry geometry_;
+  SickSweep geometry_ = *SickSweep::make(180, 50);
   sick::Config config_;
   double busy_reply_until_ = 0;  // replies are sequential
   SickCounters counters_;

@@ -1,5 +1,7 @@
-// Ground truth files (--truth DIR; docs/simulator.md): rig.yaml (OpenCV FileStorage),
-// poses.tum, scans.csv, sweeps.csv, and odometry.tum when the scene has [odometry]. Times are utime on a DaemonClock (monotonic + offset).
+// Ground truth files (--truth DIR; docs/simulator.md): rig.yaml (OpenCV FileStorage: the
+// true and the nominal laser mount and [rig_error]), poses.tum, scans.csv (the encoder's and
+// the arm's true tilt at mid-scan), sweeps.csv (the arm's moves), and odometry.tum when the
+// scene has [odometry]. Times are utime on a DaemonClock (monotonic + offset).
 #pragma once
 
 #include <cstdio>

@@ -6,6 +6,12 @@
 // ended; the first FRAMP after homing positions the arm and is not a sweep. Sweep k is
 // scanned from scene pose k (clamped to the last); the robot switches to pose k+1 at the
 // instant sweep k's move ends.
+//
+// The tilt has three angles (the scene's RigError, whose header gives the sign conventions):
+// the commanded trapezoid cmd(t) (tilt(), the PowerCube's state machine), the encoder's
+// reading cmd(t - following_lag) (what the module reports), and the arm's true angle (encoder
+// - encoder_zero - s * backlash / 2), which poses the laser and the camera. A sweep's times
+// are the arm's: its command's plus the following lag; its tilts are the encoder's.
 #pragma once
 
 #include <cstdint>
@@ -21,8 +27,10 @@ namespace lasercam::sim {
 
 struct SweepRecord {
   int index = 0;
-  double start = 0.0, end = 0.0;  // seconds (simulator time = CLOCK_MONOTONIC)
-  double start_tilt = 0.0, end_tilt = 0.0;
+  // seconds (simulator time = CLOCK_MONOTONIC): when the arm (and its encoder) starts and
+  // ends the move, the command's times + following_lag_s
+  double start = 0.0, end = 0.0;
+  double start_tilt = 0.0, end_tilt = 0.0;  // rad, encoder (= commanded) positions
   int pose = 0;
 };
 
@@ -58,13 +66,24 @@ class World {
   // The scene pose in force at t: the number of sweeps ended by t, clamped.
   [[nodiscard]] int pose_index(double t) const;
 
+  // The commanded tilt cmd(t) (rad), the encoder's reading motor(t) = cmd(t - lag) and its
+  // velocity, the side of the play s(t) (+1 / -1), and the arm's true angle
+  // motor(t) - encoder_zero - s(t) * backlash / 2.
+  [[nodiscard]] double commanded_tilt(double t) const { return tilt_.position(t); }
+  [[nodiscard]] double encoder_tilt(double t) const;
+  [[nodiscard]] double encoder_velocity(double t) const;
+  [[nodiscard]] int backlash_side(double t) const;
+  [[nodiscard]] double true_tilt(double t) const;
+  // The arm (and the motor) moves at t.
+  [[nodiscard]] bool arm_moving(double t) const;
+
   [[nodiscard]] Isometry T_world_base(double t) const;
   [[nodiscard]] Isometry T_world_arm(double t) const;
   [[nodiscard]] Isometry T_world_laser(double t) const;
   [[nodiscard]] Isometry T_world_camera(double t) const;
 
   // Casts beam `angle` (laser frame, radians) from the laser pose at t, with the footprint,
-  // the range noise and the reflectivity model of the scene's laser.
+  // the range bias (RigError), the range noise and the reflectivity model of the scene's laser.
   [[nodiscard]] BeamSample cast_beam(double t, double angle, double max_range_m,
                                      std::mt19937_64& rng) const;
   [[nodiscard]] BeamSample cast_beam_from(const Isometry& T_world_laser, double angle,
