@@ -31,3 +31,15 @@ if(TARGET lasercam-sim)
                         lasercam::warnings)
   target_compile_definitions(eval_mapping_scenes PRIVATE LASERCAM_BINARY_DIR="${PROJECT_BINARY_DIR}")
 endif()
+
+# calibrate-rig on a simulated log with the shipped robot's errors, against the truth.
+if(TARGET lasercam-sim AND TARGET lasercam)
+  add_executable(test_rig_calibration_sim test_rig_calibration_sim.cpp)
+  target_link_libraries(test_rig_calibration_sim PRIVATE lasercam::ws_registration GTest::gtest_main
+                        lasercam::warnings)
+  target_include_directories(test_rig_calibration_sim SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_compile_definitions(test_rig_calibration_sim PRIVATE
+    LASERCAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" LASERCAM_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    LASERCAM_EXE="$<TARGET_FILE:lasercam>" LASERCAM_SIM="$<TARGET_FILE:lasercam-sim>")
+  gtest_discover_tests(test_rig_calibration_sim DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "registration")
+endif()
