@@ -640,6 +640,18 @@ Result<RigCalibration> calibrate_rig(const std::vector<RigSweepBeams>& sweeps,
   add("encoder_offset", rad_to_deg(s2.state.offset[0]), rad_to_deg(sd(4)), "deg", hold.offset, "held");
   add("backlash", rad_to_deg(out.rig.backlash_rad), rad_to_deg(sd(5)), "deg", hold.backlash, "held");
   if (s2.state.backlash[0] < 0) out.warnings.push_back("the backlash came out negative and was clamped to 0");
+  // A mount measured by hand is off by millimetres and tenths of a degree; a correction far
+  // beyond that is a wrong minimum (or a wrong nominal rig), not a calibration.
+  if (out.translation_arm.norm() > 0.02 || out.rotation_arm.norm() > deg_to_rad(2.0) ||
+      std::abs(s2.state.offset[0] - nominal.encoder_offset_rad) > deg_to_rad(3.0)) {
+    char buf[300];
+    std::snprintf(buf, sizeof buf,
+                  "IMPLAUSIBLE: the correction (%.1f mm, %.2f deg mount, %.2f deg encoder offset) is far larger than a "
+                  "mounting error; the result is likely a wrong minimum or the nominal rig is wrong: do not use it",
+                  out.translation_arm.norm() * 1e3, rad_to_deg(out.rotation_arm.norm()),
+                  rad_to_deg(s2.state.offset[0] - nominal.encoder_offset_rad));
+    out.warnings.push_back(buf);
+  }
   return out;
 }
 
