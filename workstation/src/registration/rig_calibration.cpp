@@ -223,8 +223,7 @@ struct Holds {
   [[nodiscard]] bool all() const { return rot[0] && rot[1] && trans[0] && trans[1] && offset && backlash; }
 };
 
-// q in the samples was made with `base` (the rig the association used); the state is relative
-// to `nominal`. Re-express each sample's q with the nominal mount.
+// The samples' q must be made with `nominal`'s mount: the state is a correction to it.
 Solved solve(const Association& as, const std::vector<int>& first_of_group,
              const std::vector<Isometry>& T_wb, const Rig& nominal,
              const RigState& start, const Holds& hold, const RigCalibrationOptions& opt,
@@ -255,8 +254,6 @@ Solved solve(const Association& as, const std::vector<int>& first_of_group,
   ceres::CauchyLoss loss(opt.loss_scale_m);
   ceres::SphereManifold<3> sphere;
   ceres::SubsetManifold planar(6, {0, 1, 5});
-  const Eigen::Matrix3d R_inv = nominal.T_arm_laser.linear().transpose();
-  (void)R_inv;
   for (const PointSample& s : as.samples) {
     auto* cost = new ceres::AutoDiffCostFunction<PointPlaneCost, 1, 2, 2, 1, 1, 6, 3, 1>(
         new PointPlaneCost(s, nominal.tilt_axis, u, v));
@@ -299,7 +296,6 @@ Solved solve(const Association& as, const std::vector<int>& first_of_group,
   {
     double sum = 0;
     std::size_t n = 0;
-    std::vector<double*> none;
     ceres::Problem::EvaluateOptions eo;
     eo.apply_loss_function = false;
     std::vector<double> res;
@@ -534,12 +530,11 @@ Result<RigCalibration> calibrate_rig(const std::vector<RigSweepBeams>& sweeps,
   RigState start;
   start.offset[0] = nominal.encoder_offset_rad;
   start.backlash[0] = nominal.backlash_rad;
-  Rig nominal_zeroed = nominal;  // the state is relative to the nominal mount
   Eigen::Vector3d u, v;
   across_axis(nominal.tilt_axis, u, v);
 
   // Pass 1: planes under the nominal rig, wide gates.
-  Association as = associate(sweeps, T_world_base, nominal_zeroed, opt, opt.max_plane_gate_m, opt.max_plane_angle_deg);
+  Association as = associate(sweeps, T_world_base, nominal, opt, opt.max_plane_gate_m, opt.max_plane_angle_deg);
   auto check_planes = [&](const Association& a) -> Result<void> {
     std::size_t shared = 0;
     Eigen::Matrix3d N = Eigen::Matrix3d::Zero();
