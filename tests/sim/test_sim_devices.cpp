@@ -146,13 +146,15 @@ struct SickLink {
     bool got = false;
     const double end = mono() + timeout;
     while (!got && mono() < end) {
+      // Every byte goes through the framer, also those after the reply in the same wait:
+      // dropping them would cut a scan telegram in half and lose it.
       port.stream(0.005, [&](double t, std::span<const std::uint8_t> b) {
-        if (got) return;
-        got = feed(t, b, [&](const sick::Frame& f) {
-          if (f.command != reply_cmd) return false;
+        const bool now = feed(t, b, [&](const sick::Frame& f) {
+          if (got || f.command != reply_cmd) return false;
           if (use) use(f);
           return true;
         });
+        got = got || now;
       });
     }
     return got && acks > acks_before;
@@ -374,7 +376,8 @@ TEST(SimDevices, ClientSessionAgainstTheEmulators) {
     std::lock_guard<std::mutex> lk(sim.mu);
     truth.assign(sim.truth.begin() + static_cast<std::ptrdiff_t>(truth_mark), sim.truth.end());
   }
-  ASSERT_GE(truth.size(), lms.scans.size());
+  // Every scan the emulator sent was decoded: none is lost at a reply, a stop or a baud switch.
+  ASSERT_EQ(truth.size(), lms.scans.size());
   // The scanner's own schedule (immune to the host's scheduling): at 38400 a telegram every
   // 7320/38400 s (the newest complete scan each time the line frees); at 500000 every scan
   // the mirror completes, 2 revolutions apart.
