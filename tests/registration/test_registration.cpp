@@ -126,14 +126,17 @@ TEST_P(RoomMotion, PlanesAndIcpConvergeWithoutPrior) {
   EXPECT_TRUE(rp.converged) << rp.message;
   EXPECT_GE(rp.planes_matched, 5u);
   EXPECT_FALSE(rp.degenerate);
-  EXPECT_LT(trans_err_m(rp.T_target_source, truth), 0.05);
-  EXPECT_LT(rot_err_deg(rp.T_target_source, truth), 0.5);
+  // docs/registration.md ("Synthetic") claims planes within 6 mm and 0.08 degree and
+  // planes+icp within 1.2 mm and 0.02 degree on these five motions; each bound is the claim
+  // with a margin of 50 % (the worst case measured is the claim itself: motion1).
+  EXPECT_LT(trans_err_m(rp.T_target_source, truth), 1.5 * 0.006);
+  EXPECT_LT(rot_err_deg(rp.T_target_source, truth), 1.5 * 0.08);
 
   opt.method = ws::RegistrationMethod::kPlanesIcp;
   const ws::RegistrationResult ri = ws::register_pair(b, a, std::nullopt, opt);
   EXPECT_TRUE(ri.converged) << ri.message;
-  EXPECT_LT(trans_err_m(ri.T_target_source, truth), 0.01);
-  EXPECT_LT(rot_err_deg(ri.T_target_source, truth), 0.1);
+  EXPECT_LT(trans_err_m(ri.T_target_source, truth), 1.5 * 0.0012);
+  EXPECT_LT(rot_err_deg(ri.T_target_source, truth), 1.5 * 0.02);
   EXPECT_GT(ri.overlap, 0.5);
   EXPECT_LT(ri.inlier_rmse_m, 0.05);  // includes the target's point spacing at range
   std::printf("motion (%.1f %.1f %.1f m, %.0f %.0f %.0f deg): planes %.3f m %.3f deg (%zu/%zu, %zu hyp), "
