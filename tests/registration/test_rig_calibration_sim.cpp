@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -17,18 +19,27 @@ namespace {
 
 int sh(const std::string& cmd) { return std::system(cmd.c_str()); }
 
-TEST(RigCalibrationSim, CalibrationRoomWithTheShippedErrors) {
+struct SimCalibration {
+  RigDifference before, after;
+  std::string stdout_text;
+};
+
+// Records `scene` with the shipped robot's errors, runs `lasercam calibrate-rig` on it and
+// compares the nominal and the estimated rig with the truth's rig.yaml.
+void calibrate_scene(const std::string& scene, const std::string& tag, SimCalibration& out) {
   const std::string src = LASERCAM_SOURCE_DIR;
-  const std::string dir = std::string(LASERCAM_BINARY_DIR) + "/test-tmp/rig-calibration-sim";
+  const std::string dir = std::string(LASERCAM_BINARY_DIR) + "/test-tmp/rig-calibration-sim-" + tag;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
-  ASSERT_EQ(sh(std::string(LASERCAM_SIM) + " record --scene " + src + "/sim/scenes/calibration-room.toml --rig " + src +
+  ASSERT_EQ(sh(std::string(LASERCAM_SIM) + " record --scene " + src + "/sim/scenes/" + scene + " --rig " + src +
                "/sim/scenes/robot-errors.toml --out " + dir + "/log.lcmlog --truth " + dir +
                "/truth --tilt-accel 40 --quiet"),
             0);
   ASSERT_EQ(sh(std::string(LASERCAM_EXE) + " calibrate-rig " + dir + "/log.lcmlog --out " + dir + "/rig.toml --report " +
                dir + "/report > " + dir + "/stdout.txt"),
             0);
+  std::ifstream so(dir + "/stdout.txt");
+  out.stdout_text.assign(std::istreambuf_iterator<char>(so), std::istreambuf_iterator<char>());
   auto est = load_rig(dir + "/rig.toml");
   ASSERT_TRUE(est.has_value()) << est.error().message;
   // The truth: the rig file's nominal rig with the true mount, zero and backlash.
@@ -45,19 +56,44 @@ TEST(RigCalibrationSim, CalibrationRoomWithTheShippedErrors) {
   truth->encoder_offset_rad = static_cast<double>(fs["encoder_zero_rad"]);
   truth->backlash_rad = static_cast<double>(fs["backlash_rad"]);
   auto nominal = load_rig(src + "/sim/scenes/robot-errors.toml");
-  const RigDifference before = observable_difference(*nominal, *truth);
-  const RigDifference after = observable_difference(*est, *truth);
-  std::printf("before: across %.3f deg, about %.3f deg, translation %.2f mm, backlash %.3f deg\n",
-              before.across_axis_deg, before.about_axis_deg, before.translation_m * 1e3, before.backlash_deg);
-  std::printf("after:  across %.3f deg, about %.3f deg, translation %.2f mm, backlash %.3f deg\n",
-              after.across_axis_deg, after.about_axis_deg, after.translation_m * 1e3, after.backlash_deg);
+  ASSERT_TRUE(nominal.has_value());
+  out.before = observable_difference(*nominal, *truth);
+  out.after = observable_difference(*est, *truth);
+  std::printf("%s before: across %.3f deg, about %.3f deg, translation %.2f mm, backlash %.3f deg\n", scene.c_str(),
+              out.before.across_axis_deg, out.before.about_axis_deg, out.before.translation_m * 1e3,
+              out.before.backlash_deg);
+  std::printf("%s after:  across %.3f deg, about %.3f deg, translation %.2f mm, backlash %.3f deg\n", scene.c_str(),
+              out.after.across_axis_deg, out.after.about_axis_deg, out.after.translation_m * 1e3,
+              out.after.backlash_deg);
+}
+
+TEST(RigCalibrationSim, CalibrationRoomWithTheShippedErrors) {
+  SimCalibration c;
+  ASSERT_NO_FATAL_FAILURE(calibrate_scene("calibration-room.toml", "room", c));
   // Issue 16's aims for the encoder zero (with the mount's pitch) and the backlash: 0.03 deg.
-  EXPECT_LT(std::abs(after.about_axis_deg), 0.03);
-  EXPECT_LT(std::abs(after.backlash_deg), 0.03);
+  EXPECT_LT(std::abs(c.after.about_axis_deg), 0.03);
+  EXPECT_LT(std::abs(c.after.backlash_deg), 0.03);
   // The rotation across the axis: its aim (0.05 deg) is NOT met on these 4 sweeps; the
   // rotation about the arm's z is weakly observed there and held (docs/rig-calibration.md
   // gives 0.30 deg). Held to what the docs state: no worse than the nominal rig's 0.39 deg.
-  EXPECT_LT(after.across_axis_deg, before.across_axis_deg);
+  EXPECT_LT(c.after.across_axis_deg, c.before.across_axis_deg);
+}
+
+// The corridor loop once gave a wrong minimum (the mount 80-105 mm along the arm's x, with a
+// formal sigma under 1 mm): its long walls leave the translation along x and the rotation
+// about z nearly free, and patch-correlated errors (footprints at edges, range bias) pulled
+// them. With the patch-robust covariance both are found weak and held; what the sweeps do
+// see meets the aims (docs/rig-calibration.md, "Corridor loop").
+TEST(RigCalibrationSim, CorridorLoopHoldsWhatItCannotSeeInsteadOfAWrongMinimum) {
+  SimCalibration c;
+  ASSERT_NO_FATAL_FAILURE(calibrate_scene("corridor-loop.toml", "corridor", c));
+  EXPECT_EQ(c.stdout_text.find("IMPLAUSIBLE"), std::string::npos) << c.stdout_text;
+  EXPECT_LT(std::abs(c.after.about_axis_deg), 0.03);
+  EXPECT_LT(std::abs(c.after.backlash_deg), 0.03);
+  // Not a wrong minimum: the translation no worse than the mount error itself (4.4 mm) plus
+  // 1 mm, the rotation across the axis no worse than the nominal rig's.
+  EXPECT_LT(c.after.translation_m, 0.0044 + 0.001);
+  EXPECT_LT(c.after.across_axis_deg, c.before.across_axis_deg);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <numeric>
 #include <random>
@@ -206,6 +207,53 @@ Association associate(const std::vector<RigSweepBeams>& sweeps, const std::vecto
   return a;
 }
 
+// The rig's covariance, robust to errors that are correlated within a patch.
+//
+// The textbook covariance, sigma^2 (J^T J)^-1, takes every point's residual as independent.
+// Those of one plane seen in one sweep are not: a footprint effect at its edges, a surface
+// that is not quite flat or a range bias by incidence moves a whole patch together, and
+// with 10^5 points the textbook sigma comes out a hundred times smaller than the error such
+// a patch can cause (a corridor gave 0.9 mm for a translation that was 80 mm off). So the
+// covariance is the cluster-robust ("sandwich") one, H^-1 (sum_c g_c g_c^T) H^-1 * G/(G-1),
+// with H = J^T J of the robust cost, g_c = J_c^T r_c the gradient of cluster c (one sweep's
+// points on one plane) and G clusters. Nuisance blocks (poses, planes) are in H and
+// eliminated by taking the rig's block of the result. Empty when H is singular.
+Eigen::MatrixXd cluster_robust_covariance(const ceres::CRSMatrix& J, const std::vector<double>& res,
+                                          const std::vector<PointSample>& samples,
+                                          const std::vector<int>& rig_cols, const std::vector<int>& other_cols,
+                                          const Eigen::MatrixXd& H) {
+  std::vector<int> cols = rig_cols;
+  cols.insert(cols.end(), other_cols.begin(), other_cols.end());
+  const int n = static_cast<int>(cols.size()), nr = static_cast<int>(rig_cols.size());
+  std::vector<int> index(static_cast<std::size_t>(H.cols()), -1);
+  for (int i = 0; i < n; ++i) index[static_cast<std::size_t>(cols[static_cast<std::size_t>(i)])] = i;
+  Eigen::MatrixXd Hr(n, n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) Hr(i, j) = H(cols[static_cast<std::size_t>(i)], cols[static_cast<std::size_t>(j)]);
+  }
+  // One score per (sweep, plane) patch; residual row r is sample r (blocks in sample order).
+  std::map<std::pair<std::size_t, std::size_t>, Eigen::VectorXd> score;
+  const int rows = std::min<int>(J.num_rows, static_cast<int>(samples.size()));
+  for (int r = 0; r < rows; ++r) {
+    const PointSample& smp = samples[static_cast<std::size_t>(r)];
+    auto [it, fresh] = score.try_emplace({smp.sweep, smp.plane});
+    if (fresh) it->second = Eigen::VectorXd::Zero(n);
+    for (int a = J.rows[r]; a < J.rows[r + 1]; ++a) {
+      const int i = index[static_cast<std::size_t>(J.cols[a])];
+      if (i >= 0) it->second(i) += J.values[a] * res[static_cast<std::size_t>(r)];
+    }
+  }
+  const double G = static_cast<double>(score.size());
+  if (G < 2) return {};
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n, n);
+  for (const auto& [key, g] : score) M.noalias() += g * g.transpose();
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(Hr + 1e-12 * Hr.diagonal().cwiseAbs().maxCoeff() * Eigen::MatrixXd::Identity(n, n));
+  if (ldlt.info() != Eigen::Success) return {};
+  const Eigen::MatrixXd HiM = ldlt.solve(M);
+  const Eigen::MatrixXd cov = ldlt.solve(HiM.transpose()).transpose() * (G / (G - 1.0));
+  return 0.5 * (cov.topLeftCorner(nr, nr) + cov.topLeftCorner(nr, nr).transpose());
+}
+
 struct Solved {
   RigState state;
   std::vector<Eigen::Matrix<double, 6, 1>> poses;
@@ -395,12 +443,13 @@ Solved solve(const Association& as, const std::vector<int>& first_of_group,
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(C + 1e-12 * Eigen::MatrixXd::Identity(nn, nn));
     S = A - B * ldlt.solve(B.transpose());
   }
-  const double dof = std::max(1.0, static_cast<double>(J.num_rows - nr - nn));
-  const double sigma2 = 2.0 * cost / dof;
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (S + S.transpose()));
-  const Eigen::VectorXd ev = es.eigenvalues();
-  if (ev.minCoeff() <= 1e-9 * std::max(1.0, ev.maxCoeff())) return out;
-  const Eigen::MatrixXd cov_t = sigma2 * es.eigenvectors() * ev.cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
+  {
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (S + S.transpose()));
+    const Eigen::VectorXd ev = es.eigenvalues();
+    if (ev.minCoeff() <= 1e-9 * std::max(1.0, ev.maxCoeff())) return out;
+  }
+  const Eigen::MatrixXd cov_t = cluster_robust_covariance(J, res, as.samples, rig_cols, other_cols, H);
+  if (cov_t.size() == 0) return out;
   for (int i = 0; i < 6; ++i) {
     for (int j = 0; j < 6; ++j) {
       const int a = comp_index[static_cast<std::size_t>(i)], b = comp_index[static_cast<std::size_t>(j)];
@@ -575,38 +624,46 @@ Result<RigCalibration> calibrate_rig(const std::vector<RigSweepBeams>& sweeps,
   for (auto& smp : as2.samples) smp.q = nominal.T_arm_laser * (rig1.T_arm_laser.inverse() * smp.q);
   if (auto r = check_planes(as2); !r) return tl::unexpected(r.error());
   Solved s2 = solve(as2, firsts, T1, nominal, s1.state, hold, opt, true);
-  if (s2.cov_ok) {
-    const double lim[6] = {deg_to_rad(opt.max_sigma_deg), deg_to_rad(opt.max_sigma_deg), opt.max_sigma_m,
-                           opt.max_sigma_m, deg_to_rad(opt.max_sigma_deg), deg_to_rad(opt.max_sigma_deg)};
-    bool changed = false;
-    bool* flags[6] = {&hold.rot[0], &hold.rot[1], &hold.trans[0], &hold.trans[1], &hold.offset, &hold.backlash};
-    const char* names[6] = {"mount rotation (first axis across the tilt axis)", "mount rotation (second axis across the tilt axis)",
-                            "mount translation (first axis across the tilt axis)", "mount translation (second axis across the tilt axis)",
-                            "encoder offset", "backlash"};
+  // Hold what the data cannot pin down, one parameter at a time: the worst determined
+  // (largest sigma against its limit) is held at nominal and the problem solved again, since
+  // holding one can leave another weak (or make it well determined), until every free one is
+  // within its limit.
+  const double lim[6] = {deg_to_rad(opt.max_sigma_deg), deg_to_rad(opt.max_sigma_deg), opt.max_sigma_m,
+                         opt.max_sigma_m, deg_to_rad(opt.max_sigma_deg), deg_to_rad(opt.max_sigma_deg)};
+  bool* flags[6] = {&hold.rot[0], &hold.rot[1], &hold.trans[0], &hold.trans[1], &hold.offset, &hold.backlash};
+  const char* names[6] = {"mount rotation (first axis across the tilt axis)", "mount rotation (second axis across the tilt axis)",
+                          "mount translation (first axis across the tilt axis)", "mount translation (second axis across the tilt axis)",
+                          "encoder offset", "backlash"};
+  for (int round = 0; round < 6 && s2.cov_ok; ++round) {
+    int worst = -1;
+    double worst_ratio = 1.0;
     for (int i = 0; i < 6; ++i) {
       if (*flags[i]) continue;
-      const double sd = std::sqrt(std::max(0.0, s2.cov(i, i)));
-      if (sd > lim[i]) {
-        *flags[i] = true;
-        changed = true;
-        char buf[200];
-        std::snprintf(buf, sizeof buf, "%s: weakly observed in these sweeps (sigma %.3g %s > %.3g), held at nominal", names[i],
-                      i == 2 || i == 3 ? sd * 1e3 : rad_to_deg(sd), i == 2 || i == 3 ? "mm" : "deg",
-                      i == 2 || i == 3 ? lim[i] * 1e3 : rad_to_deg(lim[i]));
-        out.held.push_back(buf);
+      const double ratio = std::sqrt(std::max(0.0, s2.cov(i, i))) / lim[i];
+      if (ratio > worst_ratio) {
+        worst = i;
+        worst_ratio = ratio;
       }
     }
-    if (changed) {
-      RigState restart = s2.state;
-      if (hold.rot[0]) restart.rot[0] = 0;
-      if (hold.rot[1]) restart.rot[1] = 0;
-      if (hold.trans[0]) restart.trans[0] = 0;
-      if (hold.trans[1]) restart.trans[1] = 0;
-      if (hold.offset) restart.offset[0] = start.offset[0];
-      if (hold.backlash) restart.backlash[0] = start.backlash[0];
-      s2 = solve(as2, firsts, T1, nominal, restart, hold, opt, true);
-    }
-  } else {
+    if (worst < 0) break;
+    const bool metres = worst == 2 || worst == 3;
+    const double sd = worst_ratio * lim[worst];
+    char buf[220];
+    std::snprintf(buf, sizeof buf, "%s: weakly observed in these sweeps (sigma %.3g %s > %.3g %s), held at nominal",
+                  names[worst], metres ? sd * 1e3 : rad_to_deg(sd), metres ? "mm" : "deg",
+                  metres ? lim[worst] * 1e3 : rad_to_deg(lim[worst]), metres ? "mm" : "deg");
+    out.held.push_back(buf);
+    *flags[worst] = true;
+    RigState restart = s2.state;
+    if (hold.rot[0]) restart.rot[0] = 0;
+    if (hold.rot[1]) restart.rot[1] = 0;
+    if (hold.trans[0]) restart.trans[0] = 0;
+    if (hold.trans[1]) restart.trans[1] = 0;
+    if (hold.offset) restart.offset[0] = start.offset[0];
+    if (hold.backlash) restart.backlash[0] = start.backlash[0];
+    s2 = solve(as2, firsts, T1, nominal, restart, hold, opt, true);
+  }
+  if (!s2.cov_ok && !hold.all()) {
     out.warnings.push_back("the rig's covariance could not be computed (some parameter is left free by the data); "
                            "treat the result with care");
   }
