@@ -4,6 +4,10 @@ lasercam_add_gtest(test_ws_cloud_io SOURCES test_cloud_io.cpp LIBS lasercam::ws_
 # The test compares with PCL's own readers.
 target_include_directories(test_ws_cloud_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 
+# LAS, our own writer and reader (no PCL).
+lasercam_add_gtest(test_ws_cloud_las SOURCES test_cloud_las.cpp LIBS lasercam::ws_core
+                   LABELS ws_core)
+
 # Synthetic logs with exact geometry (also used by the log fuzzer's seeds and the benchmark).
 add_library(lasercam_ws_synthetic STATIC synthetic_log.cpp)
 target_include_directories(lasercam_ws_synthetic PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")

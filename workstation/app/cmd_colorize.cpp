@@ -1,15 +1,17 @@
 // `lasercam colorize`: colour laser points from the camera (docs/colour.md).
 //
-//   lasercam colorize LOG --calib calib.yaml --out DIR [--rig RIG.toml]
+//   lasercam colorize LOG --calib calib.yaml --out DIR [--rig RIG.toml] [--format pcd|ply|las]
 //       every sweep with an image, coloured in the arm frame at the image's tilt:
-//       DIR/sweep_NNNN.pcd, and DIR/colorize.csv with the counts per sweep
+//       DIR/sweep_NNNN.pcd (or .ply, .las), and DIR/colorize.csv with the counts per sweep
 //   lasercam colorize --cloud CLOUD --image IMAGE --calib calib.yaml --out OUT
-//       any cloud (PCD or PLY, in the frame T_camera_arm maps from) with any image
+//       any cloud (PCD, PLY or LAS, in the frame T_camera_arm maps from) with any image;
+//       OUT's extension (.pcd, .ply, .las) is its format
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <optional>
 
+#include "cloud_option.hpp"
 #include "commands.hpp"
 #include "lasercam/config.hpp"
 #include "lasercam/rig.hpp"
@@ -30,6 +32,7 @@ struct Opts {
   std::string calib;
   std::string out;
   std::string rig;
+  std::string format;  // LOG: the sweeps' format (default pcd); --cloud: OUT's extension
   bool no_occlusion = false;
   double splat_scale = -1.0;
   double depth_tol = -1.0;
@@ -98,6 +101,7 @@ Rig read_rig(const std::string& path) {
 
 int run_cloud(const GlobalOptions& g, const ws::Calibration& cal) {
   if (opts.image.empty()) throw CommandError(exit_code::kUsage, "--cloud needs --image");
+  check_format_of_out(opts.format, opts.out);
   auto cloud = ws::read_cloud(opts.cloud);
   if (!cloud) throw CommandError(exit_code::kBadInput, cloud.error().message);
   auto img = ws::calib::read_image(opts.image);
@@ -117,6 +121,7 @@ int run_cloud(const GlobalOptions& g, const ws::Calibration& cal) {
 }
 
 int run_log(const GlobalOptions& g, const ws::Calibration& cal) {
+  const ws::CloudFormat format = cloud_format_option(opts.format.empty() ? "pcd" : opts.format);
   ws::SweepOptions so;
   if (!opts.rig.empty()) so.rig = read_rig(opts.rig);
   auto log = ws::read_log(opts.log);
@@ -148,7 +153,7 @@ int run_log(const GlobalOptions& g, const ws::Calibration& cal) {
     o.capture = static_cast<std::uint16_t>(std::max(0, sw.id));
     const ws::ColourResult r = colour_one(sw.cloud, to_rgb(*img), cal, o, origin, label);
     char name[32];
-    std::snprintf(name, sizeof name, "sweep_%04d.pcd", sw.id);
+    std::snprintf(name, sizeof name, "sweep_%04d.%s", sw.id, ws::cloud_extension(format));
     const std::string path = (std::filesystem::path(opts.out) / name).string();
     auto w = ws::write_cloud(path, r.cloud);
     if (!w) throw CommandError(exit_code::kFailure, w.error().message);
@@ -183,12 +188,14 @@ const Registration reg{{
     "Colour laser points from the camera (occlusion-aware, paper weights)",
     [](CLI::App& c) {
       c.add_option("LOG", opts.log, "lcm-logger file: colour every sweep with its image");
-      c.add_option("--cloud", opts.cloud, "a cloud (PCD/PLY) in the frame T_camera_arm maps from");
+      c.add_option("--cloud", opts.cloud, "a cloud (PCD/PLY/LAS) in the frame T_camera_arm maps from");
       c.add_option("--image", opts.image, "the image for --cloud (JPEG, PNG)");
       c.add_option("--calib", opts.calib, "calibration file (calib.yaml, or the simulator's rig.yaml)")
           ->required();
-      c.add_option("--out", opts.out, "LOG: output directory; --cloud: output cloud (.pcd/.ply)")
+      c.add_option("--out", opts.out, "LOG: output directory; --cloud: output cloud (.pcd/.ply/.las)")
           ->required();
+      c.add_option("--format", opts.format,
+                   "LOG: the sweeps' format, pcd (default), ply or las; --cloud: must match OUT's extension");
       c.add_option("--rig", opts.rig, "rig TOML ([rig]) overriding the log's rig");
       c.add_option("--capture", opts.capture, "capture index written with --cloud (default 0)");
       c.add_flag("--no-occlusion", opts.no_occlusion, "plain projection: no depth buffer");

@@ -1,8 +1,10 @@
 // `lasercam fuse CLOUD --radius R [--min-neighbors K --max-radius R2] [--voxel V]
-//  [--gain-compensation] --out OUT`: the paper's colour fusion (docs/colour.md).
+//  [--gain-compensation] --out OUT [--format pcd|ply|las]`: the paper's colour fusion
+// (docs/colour.md). CLOUD and OUT are PCD, PLY or LAS, by extension.
 #include <chrono>
 #include <cstdio>
 
+#include "cloud_option.hpp"
 #include "commands.hpp"
 #include "lasercam/ws/cloud_io.hpp"
 #include "lasercam/ws/fusion.hpp"
@@ -13,6 +15,7 @@ namespace {
 struct Opts {
   std::string cloud;
   std::string out;
+  std::string format;  // must agree with OUT's extension when given
   float radius = 0.0f;
   int min_neighbors = 0;
   float max_radius = 0.0f;
@@ -32,6 +35,7 @@ int run(const GlobalOptions& g) {
   if (opts.gain && !(opts.radius > 0.0f)) {
     throw CommandError(exit_code::kUsage, "--gain-compensation needs --radius (its neighbourhood)");
   }
+  check_format_of_out(opts.format, opts.out);
   auto in = ws::read_cloud(opts.cloud);
   if (!in) throw CommandError(exit_code::kBadInput, in.error().message);
   if (!in->has_colour()) {
@@ -96,7 +100,7 @@ const Registration reg{{
     "fuse",
     "Colour fusion: weighted mean colour of each point's neighbours (the paper's)",
     [](CLI::App& c) {
-      c.add_option("CLOUD", opts.cloud, "coloured cloud (PCD/PLY with rgb, weight[, capture])")->required();
+      c.add_option("CLOUD", opts.cloud, "coloured cloud (PCD/PLY/LAS with colour[, weight, capture])")->required();
       c.add_option("--radius", opts.radius, "neighbourhood radius r, metres");
       c.add_option("--min-neighbors", opts.min_neighbors,
                    "dynamic radius: grow r until K coloured neighbours are inside");
@@ -107,7 +111,8 @@ const Registration reg{{
       c.add_flag("--keep-uncoloured", opts.keep_uncoloured,
                  "points without colour stay so (default: they take their neighbours' mean)");
       c.add_option("--threads", opts.threads, "threads (default: all cores)");
-      c.add_option("--out", opts.out, "output cloud (.pcd or .ply)")->required();
+      c.add_option("--out", opts.out, "output cloud (.pcd, .ply or .las: the extension is the format)")->required();
+      c.add_option("--format", opts.format, "pcd, ply or las: a check that OUT has this extension");
     },
     run,
 }};

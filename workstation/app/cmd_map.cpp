@@ -10,6 +10,8 @@
 // with the sweep's start utime in seconds), DIR/map.json (per sweep, the graph: poses with
 // status and uncertainty, edges with verdicts and residuals), DIR/pairs.jsonl (per edge
 // registration diagnostics) and DIR/map_unfused.pcd (before gain compensation and fusion).
+// --format FMT[,FMT...] (pcd, ply, las) chooses the map's formats, DIR/map.FMT for each; the
+// default is pcd,ply (`lasercam report` reads map.pcd and map_unfused.pcd, which is always PCD).
 // Exit 6 when the map was written but some poses are flagged.
 #include <algorithm>
 #include <cstdio>
@@ -17,6 +19,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "cloud_option.hpp"
 #include "commands.hpp"
 #include "lasercam/ws/calib.hpp"
 #include "lasercam/ws/calibration.hpp"
@@ -45,6 +48,7 @@ struct Opts {
   int window = 3;
   bool no_loop_closure = false;
   bool no_odometry = false;
+  std::vector<std::string> formats = {"pcd", "ply"};
 } opts;
 
 struct SweepInfo {
@@ -105,6 +109,10 @@ ws::Cloud colour_sweep(const ws::Sweep& sw, const ws::Calibration& cal, std::uin
 int run(const GlobalOptions& g) {
   const auto method = ws::parse_method(opts.method);
   if (!method) throw CommandError(exit_code::kUsage, "--method: expected planes, icp or planes+icp, got '" + opts.method + "'");
+  if (opts.formats.empty()) throw CommandError(exit_code::kUsage, "--format: give at least one of pcd, ply, las");
+  std::vector<std::string> map_files;  // map.EXT per --format
+  for (const auto& f : opts.formats) map_files.push_back(std::string("map.") + ws::cloud_extension(cloud_format_option(f)));
+  const std::string unfused_file = "map_unfused.pcd";
   auto cal = ws::read_calibration(opts.calib);
   if (!cal) throw CommandError(exit_code::kBadInput, cal.error().message);
   ws::SweepOptions so;
@@ -180,7 +188,7 @@ int run(const GlobalOptions& g) {
     if (!r) throw CommandError(exit_code::kFailure, r.error().message);
   };
   // The merged map before any colour processing, for comparison (the report shows both).
-  write_or_throw(ws::write_pcd(dir + "/map_unfused.pcd", map));
+  write_or_throw(ws::write_pcd(dir + "/" + unfused_file, map));
 
   // Lighting changes between captures (the paper's colour bands): one gain per capture,
   // estimated where captures overlap, before fusion.
@@ -265,8 +273,12 @@ int run(const GlobalOptions& g) {
     gt << ws::graph_tsv(graph, ids);
     if (!gt) throw CommandError(exit_code::kFailure, dir + "/graph.tsv: cannot write");
   }
-  write_or_throw(ws::write_pcd(dir + "/map.pcd", map));
-  write_or_throw(ws::write_ply(dir + "/map.ply", map));
+  std::string written;  // for the summary: "map.pcd,map.ply,map_unfused.pcd"
+  for (const auto& f : map_files) {
+    write_or_throw(ws::write_cloud(dir + "/" + f, map));
+    written += f + ",";
+  }
+  written += unfused_file;
 
   const std::size_t flagged = graph.flagged_poses();
   if (!g.quiet) {
@@ -285,14 +297,14 @@ int run(const GlobalOptions& g) {
       for (const auto& r : graph.poses[k].reasons)
         std::fprintf(stderr, "sweep %d FLAGGED: %s\n", ids[k], r.c_str());
     std::printf("%zu sweeps (%zu placed, %zu flagged), %zu map points%s; graph: %zu sequential, %zu window, "
-                "%zu loop closures, %zu odometry edges, %zu rejected: wrote %s/{map.pcd,map.ply,map_unfused.pcd,"
+                "%zu loop closures, %zu odometry edges, %zu rejected: wrote %s/{%s,"
                 "trajectory.tum,map.json,pairs.jsonl,graph.tsv}\n",
                 base.size(), graph.placed_poses(), flagged, map.size(), fused ? " (colours fused)" : "",
                 graph.count(ws::EdgeKind::kSequential, true), graph.count(ws::EdgeKind::kWindow, true),
                 graph.count(ws::EdgeKind::kLoop, true), graph.count(ws::EdgeKind::kOdometry, true),
                 static_cast<std::size_t>(std::count_if(graph.edges.begin(), graph.edges.end(),
                                                        [](const ws::GraphEdge& e) { return e.rejected; })),
-                dir.c_str());
+                dir.c_str(), written.c_str());
   }
   if (flagged > 0)
     throw CommandError(exit_code::kUncertain, std::to_string(flagged) + " of " + std::to_string(base.size()) +
@@ -318,6 +330,10 @@ const Registration reg{{
       c.add_flag("--no-odometry", opts.no_odometry, "Ignore the log's ODOMETRY (register from the sweeps alone)");
       c.add_flag("--no-gain-compensation", opts.no_gain_compensation,
                  "Do not equalise the captures' lighting before fusion");
+      c.add_option("--format", opts.formats,
+                   "Map formats, comma separated: pcd, ply, las (map.FMT each; the report reads map.pcd)")
+          ->delimiter(',')
+          ->capture_default_str();
     },
     run,
 }};

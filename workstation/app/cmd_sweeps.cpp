@@ -1,4 +1,4 @@
-// `lasercam sweeps LOG --out DIR [--rig RIG.toml] [--format pcd|ply]`: every sweep of a log
+// `lasercam sweeps LOG --out DIR [--rig RIG.toml] [--format pcd|ply|las]`: every sweep of a log
 // as a cloud in the arm frame (docs/sweeps.md), with its image and a JSON summary.
 //
 // Exit codes: 0 all sweeps written from an intact log; 4 (partial) the log was damaged or a
@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "cloud_option.hpp"
 #include "commands.hpp"
 #include "lasercam/ws/cloud_io.hpp"
 #include "lasercam/ws/json.hpp"
@@ -102,8 +103,7 @@ void write_summary(const std::string& path, const ws::SweepSet& set, const ws::L
 }
 
 int run(const GlobalOptions& g) {
-  if (opts.format != "pcd" && opts.format != "ply")
-    throw CommandError(exit_code::kUsage, "--format " + opts.format + ": expected pcd or ply");
+  const ws::CloudFormat format = cloud_format_option(opts.format);
   if (opts.frame != "arm" && opts.frame != "base")
     throw CommandError(exit_code::kUsage, "--frame " + opts.frame + ": expected arm or base");
 
@@ -148,11 +148,11 @@ int run(const GlobalOptions& g) {
   Progress writing("writing sweeps", set->sweeps.size(), g);
   for (std::size_t i = 0; i < set->sweeps.size(); ++i) {
     const ws::Sweep& s = set->sweeps[i];
-    const std::string file = sweep_name(s.id) + "." + opts.format;
+    const std::string file = sweep_name(s.id) + "." + ws::cloud_extension(format);
     const std::string path = (std::filesystem::path(opts.out) / file).string();
     const ws::Cloud base_cloud = opts.frame == "base" ? ws::in_base_frame(s, s.cloud) : ws::Cloud{};
     const ws::Cloud& out = opts.frame == "base" ? base_cloud : s.cloud;
-    auto w = opts.format == "pcd" ? ws::write_pcd(path, out) : ws::write_ply(path, out);
+    auto w = ws::write_cloud(path, out);
     if (!w) throw CommandError(exit_code::kFailure, w.error().message);
     if (s.image && s.image->is_jpeg() && !opts.no_images) {
       const std::string jpg = (std::filesystem::path(opts.out) / (sweep_name(s.id) + ".jpg")).string();
@@ -189,13 +189,13 @@ int run(const GlobalOptions& g) {
 
 const Registration reg{{
     "sweeps",
-    "Rebuild every sweep of a log as a 3D cloud in the arm frame (PCD or PLY)",
+    "Rebuild every sweep of a log as a 3D cloud in the arm frame (PCD, PLY or LAS)",
     [](CLI::App& c) {
       c.add_option("LOG", opts.log, "lcm-logger file")->required();
-      c.add_option("--out", opts.out, "output directory (sweep_NNNN.pcd|ply, .jpg, sweeps.json)")
+      c.add_option("--out", opts.out, "output directory (sweep_NNNN.pcd|ply|las, .jpg, sweeps.json)")
           ->required();
       c.add_option("--rig", opts.rig, "rig TOML ([rig] table or parse_rig keys) overriding the log's LASERCAM_RIG");
-      c.add_option("--format", opts.format, "pcd (binary) or ply (binary)")->capture_default_str();
+      c.add_option("--format", opts.format, "pcd (binary), ply (binary) or las (1.4, point format 7; `lasercam formats`)")->capture_default_str();
       c.add_option("--frame", opts.frame,
                    "arm (at the reference tilt) or base (the robot's frame, what map registers)")
           ->capture_default_str();

@@ -293,19 +293,48 @@ Result<CloudFormat> cloud_format_of(const std::string& path) {
   const std::string ext = lower_extension(path);
   if (ext == "pcd") return CloudFormat::kPcd;
   if (ext == "ply") return CloudFormat::kPly;
-  return fail(path, ": unknown cloud format '.", ext, "' (expected .pcd or .ply)");
+  if (ext == "las") return CloudFormat::kLas;
+  if (ext == "laz")
+    return fail(path, ": LAZ (compressed LAS) is not supported: decompress it to .las first "
+                "(e.g. laszip -i FILE.laz -o FILE.las)");
+  return fail(path, ": unknown cloud format '.", ext, "' (expected .pcd, .ply or .las)");
+}
+
+Result<CloudFormat> cloud_format_named(const std::string& name) {
+  auto f = cloud_format_of("." + name);
+  if (!f) return fail("unknown cloud format '", name, "' (expected pcd, ply or las)");
+  return f;
+}
+
+const char* cloud_extension(CloudFormat format) {
+  switch (format) {
+    case CloudFormat::kPcd: return "pcd";
+    case CloudFormat::kPly: return "ply";
+    case CloudFormat::kLas: return "las";
+  }
+  return "";
 }
 
 Result<Cloud> read_cloud(const std::string& path) {
   auto format = cloud_format_of(path);
   if (!format) return tl::unexpected(format.error());
-  return *format == CloudFormat::kPcd ? read_pcd(path) : read_ply(path);
+  switch (*format) {
+    case CloudFormat::kPcd: return read_pcd(path);
+    case CloudFormat::kPly: return read_ply(path);
+    case CloudFormat::kLas: return read_las(path);
+  }
+  return fail(path, ": unknown cloud format");
 }
 
 Result<void> write_cloud(const std::string& path, const Cloud& cloud) {
   auto format = cloud_format_of(path);
   if (!format) return tl::unexpected(format.error());
-  return *format == CloudFormat::kPcd ? write_pcd(path, cloud) : write_ply(path, cloud);
+  switch (*format) {
+    case CloudFormat::kPcd: return write_pcd(path, cloud);
+    case CloudFormat::kPly: return write_ply(path, cloud);
+    case CloudFormat::kLas: return write_las(path, cloud);
+  }
+  return fail(path, ": unknown cloud format");
 }
 
 Result<void> write_pcd(const std::string& path, const Cloud& cloud) {
@@ -528,6 +557,10 @@ Result<Cloud> read_ply(const std::string& path) {
     }
   }
   return cloud;
+}
+
+Result<void> detail::check_attribute_sizes(const std::string& path, const Cloud& cloud) {
+  return check_sizes(path, cloud);
 }
 
 }  // namespace lasercam::ws
