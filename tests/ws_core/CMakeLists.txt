@@ -38,3 +38,15 @@ if(TARGET lasercam)
   target_compile_definitions(test_ws_cli PRIVATE LASERCAM_TOOL="$<TARGET_FILE:lasercam>")
   add_dependencies(test_ws_cli lasercam)
 endif()
+
+# LAS against laspy (an independent reader and writer, from the project venv) on the real
+# chain's log: `sweeps`/`colorize --format las` read by laspy against our PCDs, laspy's files
+# read by `fuse` and `register`. Skips only when the log fixture skipped; fails without .venv.
+if(TARGET lasercam)
+  add_test(NAME Las.LaspyReadsOursAndWeReadLaspys
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/run_las_laspy.sh" "${PROJECT_SOURCE_DIR}"
+            "$<TARGET_FILE:lasercam>" "${PROJECT_BINARY_DIR}/e2e/calibration-room"
+            "${PROJECT_BINARY_DIR}/test-tmp/las_laspy")
+  set_tests_properties(Las.LaspyReadsOursAndWeReadLaspys PROPERTIES
+    FIXTURES_REQUIRED log_calibration_room SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "ws_core;e2e")
+endif()

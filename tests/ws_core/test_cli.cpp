@@ -119,6 +119,13 @@ TEST(Cli, SweepsWritesCloudsImagesAndSummary) {
   EXPECT_EQ(run("sweeps " + logs().intact + " --out " + ply + " --format ply --quiet").code, 0);
   EXPECT_TRUE(fs::exists(ply + "/sweep_0000.ply"));
   EXPECT_EQ(run("sweeps " + logs().intact + " --out " + ply + " --format xyz").code, 2);
+  const std::string las = logs().dir + "/out_las";
+  EXPECT_EQ(run("sweeps " + logs().intact + " --out " + las + " --format las --quiet").code, 0);
+  auto l = ws::read_cloud(las + "/sweep_0001.las");
+  ASSERT_TRUE(l.has_value()) << l.error().message;
+  EXPECT_EQ(l->size(), c->size());
+  EXPECT_TRUE(l->has_grid() && l->has_time() && l->has_intensity() && !l->has_colour());
+  EXPECT_EQ(l->grid_cols, 361);
 }
 
 TEST(Cli, SweepsOnBadInput) {
