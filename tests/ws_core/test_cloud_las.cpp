@@ -314,6 +314,11 @@ TEST(CloudLas, ErrorsNameTheFileAndTheField) {
   std::memcpy(scale.data() + 139, &zero, 8);
   EXPECT_TRUE(has(read_error("scale.las", scale), "Y scale factor")) << read_error("scale.las", scale);
 
+  auto huge = good;
+  const double big = 1e30;
+  std::memcpy(huge.data() + 147, &big, 8);  // Z scale: int32 counts beyond float range
+  EXPECT_TRUE(has(read_error("huge.las", huge), "Z scale factor")) << read_error("huge.las", huge);
+
   const auto laz_name = read_cloud((temp_dir() / "points.laz").string());
   ASSERT_FALSE(laz_name.has_value());
   EXPECT_TRUE(has(laz_name.error().message, "LAZ")) << laz_name.error().message;

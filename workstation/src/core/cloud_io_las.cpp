@@ -424,6 +424,10 @@ Result<Cloud> read_las(const std::string& path) {
                   " is not a finite non-zero number");
     if (!std::isfinite(offset[a]))
       return fail(path, ": ", axis_name[a], " offset is not a finite number");
+    // Every int32 count must land inside float range (the cloud's coordinates are floats).
+    if (std::abs(scale[a]) * 2147483648.0 + std::abs(offset[a]) > 1e38)
+      return fail(path, ": ", axis_name[a], " scale factor ", std::to_string(scale[a]), " and offset ",
+                  std::to_string(offset[a]), " put coordinates beyond float range");
   }
   if (point_offset < header_size || point_offset > size)
     return fail(path, ": offset to point data ", num(point_offset), " is outside the file (header ",

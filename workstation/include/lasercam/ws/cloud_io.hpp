@@ -35,8 +35,8 @@
 //     0..3 become 0, 256, 512, 768); R G B = 257 x the 8-bit colour (0 where uncoloured);
 //     GPS time = Cloud::time_s, seconds since the sweep's first beam (0 without times);
 //     point source ID = Cloud::capture; classification 0, scan angle 0, user data 0.
-//     Extra bytes (an Extra Bytes VLR, LASF_Spec record 4, describes them, so laspy and
-//     PDAL read them by name): weight float (present when the cloud is coloured; kNoColour,
+//     Extra bytes (an Extra Bytes VLR, LASF_Spec record 4, describes them, so readers such as
+//     laspy get them by name): weight float (present when the cloud is coloured; kNoColour,
 //     -1, where a point got no colour), row and col unsigned short (when it has a grid).
 //     A VLR of user ID "lasercam", record 1, holds text lines "lasercam grid ROWS COLS" and
 //     "lasercam fields ..." (which of intensity, rgb, time, capture the cloud carries).
