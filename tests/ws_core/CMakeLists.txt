@@ -4,6 +4,10 @@ lasercam_add_gtest(test_ws_cloud_io SOURCES test_cloud_io.cpp LIBS lasercam::ws_
 # The test compares with PCL's own readers.
 target_include_directories(test_ws_cloud_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 
+# LAS, our own writer and reader (no PCL).
+lasercam_add_gtest(test_ws_cloud_las SOURCES test_cloud_las.cpp LIBS lasercam::ws_core
+                   LABELS ws_core)
+
 # Synthetic logs with exact geometry (also used by the log fuzzer's seeds and the benchmark).
 add_library(lasercam_ws_synthetic STATIC synthetic_log.cpp)
 target_include_directories(lasercam_ws_synthetic PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
@@ -33,4 +37,16 @@ if(TARGET lasercam)
                      LIBS lasercam::ws_core lasercam_ws_synthetic LABELS ws_core)
   target_compile_definitions(test_ws_cli PRIVATE LASERCAM_TOOL="$<TARGET_FILE:lasercam>")
   add_dependencies(test_ws_cli lasercam)
+endif()
+
+# LAS against laspy (an independent reader and writer, from the project venv) on the real
+# chain's log: `sweeps`/`colorize --format las` read by laspy against our PCDs, laspy's files
+# read by `fuse` and `register`. Skips only when the log fixture skipped; fails without .venv.
+if(TARGET lasercam)
+  add_test(NAME Las.LaspyReadsOursAndWeReadLaspys
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/run_las_laspy.sh" "${PROJECT_SOURCE_DIR}"
+            "$<TARGET_FILE:lasercam>" "${PROJECT_BINARY_DIR}/e2e/calibration-room"
+            "${PROJECT_BINARY_DIR}/test-tmp/las_laspy")
+  set_tests_properties(Las.LaspyReadsOursAndWeReadLaspys PROPERTIES
+    FIXTURES_REQUIRED log_calibration_room SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "ws_core;e2e")
 endif()
