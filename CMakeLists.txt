@@ -99,6 +99,8 @@ endforeach()
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/systemd/CMakeLists.txt")
   add_subdirectory(systemd)
 endif()
+# Last: CPack takes the install rules of every folder above (Debian packages).
+add_subdirectory(packaging)
 if(LASERCAM_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

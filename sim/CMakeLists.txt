@@ -14,5 +14,9 @@ target_link_libraries(lasercam_sim
 
 add_executable(lasercam-sim app/main.cpp)
 target_link_libraries(lasercam-sim PRIVATE lasercam::sim lasercam::warnings)
-install(TARGETS lasercam-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/lasercam/scenes PATTERN gen EXCLUDE)
+# In the workstation's Debian package (component lasercam, packaging/), with the scenes and
+# the daemon's configuration for the simulator.
+install(TARGETS lasercam-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT lasercam)
+install(DIRECTORY scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/lasercam/scenes COMPONENT lasercam
+        PATTERN gen EXCLUDE)
+install(FILES lasercamd-sim.toml DESTINATION ${CMAKE_INSTALL_DATADIR}/lasercam COMPONENT lasercam)

@@ -1,7 +1,7 @@
 #!/bin/sh
 # `cmake --install --component lasercamd` into a staging root (DESTDIR) puts the binary, both
 # units (paths rewritten to the prefix), the logger script, sysusers/tmpfiles entries and the
-# config in place.
+# config in place, and leaves an edited config alone on a second install.
 #   test_install.sh BUILD_DIR STAGE_DIR
 set -eu
 build=$1 stage=$2
@@ -15,7 +15,14 @@ for f in sbin/lasercamd lib/systemd/system/lasercamd.service lib/systemd/system/
 done
 grep -q "ExecStart=$prefix/sbin/lasercamd " "$stage$prefix/lib/systemd/system/lasercamd.service" ||
   fail "ExecStart not rewritten to the prefix"
-cfg=$(find "$stage" -name lasercamd.toml | head -n 1)
-[ -n "$cfg" ] || fail "no lasercamd.toml installed"
+if [ "$prefix" = /usr ]; then etc=/etc/lasercam; else etc=$prefix/etc/lasercam; fi
+grep -q -- "--config $etc/lasercamd.toml" "$stage$prefix/lib/systemd/system/lasercamd.service" ||
+  fail "ExecStart's --config is not $etc/lasercamd.toml"
+cfg=$stage$etc/lasercamd.toml
+[ -f "$cfg" ] || fail "no $etc/lasercamd.toml installed (under DESTDIR exactly once)"
 "$stage$prefix/sbin/lasercamd" --check-config "$cfg" || fail "installed config does not check"
+# A second install keeps an edited configuration.
+echo "# edited" >> "$cfg"
+DESTDIR="$stage" cmake --install "$build" --component lasercamd >/dev/null
+tail -n 1 "$cfg" | grep -q '^# edited$' || fail "a second install overwrote the edited $cfg"
 echo "install: OK ($prefix)"

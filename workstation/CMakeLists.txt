@@ -54,4 +54,4 @@ add_executable(lasercam ${app_sources})
 target_include_directories(lasercam PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/app"
                                             "${CMAKE_CURRENT_SOURCE_DIR}/src")
 target_link_libraries(lasercam PRIVATE lasercam::workstation CLI11::CLI11 lasercam::warnings)
-install(TARGETS lasercam RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS lasercam RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT lasercam)
