@@ -50,7 +50,7 @@ for c in $components; do
 done
 echo "built:$(for d in $debs; do printf ' %s (%s bytes)' "$(basename "$d")" "$(stat -c %s "$d")"; done)"
 
-# 2. lintian: no error, no warning (informational tags are printed, not failed on).
+# 2. lintian: no error and no warning (its informational tags are neither shown nor failed on).
 # shellcheck disable=SC2086
 if ! lintian --fail-on error,warning --tag-display-limit 0 $debs > "$out/lintian.txt" 2>&1; then
   cat "$out/lintian.txt"
@@ -102,8 +102,10 @@ for bin in usr/sbin/lasercamd:lasercamd usr/bin/lasercam:lasercam usr/bin/laserc
   dpkg-deb -f "$out/debs/${pkg}_${version}_$arch.deb" Depends | tr ',|' '\n\n' | sed 's/(.*//; s/ //g' \
     > "$out/names"
   for lib in $(objdump -p "$out/x/$bin" | awk '$1 == "NEEDED" { print $2 }'); do
-    path=$(ldconfig -p | awk -v l="$lib" '$1 == l && /x86-64/ { print $NF; exit }')
-    [ -n "$path" ] || fail "/$bin links $lib, which ldconfig does not know"
+    # ldd: "libx.so.1 => /path (addr)", or "/path/ld-linux...so.2 (addr)" for the loader.
+    path=$(ldd "$out/x/$bin" | awk -v l="$lib" '$1 == l && $2 == "=>" { print $3; exit }
+                                              { n = split($1, p, "/") } n > 1 && p[n] == l { print $1; exit }')
+    [ -f "$path" ] || fail "/$bin links $lib, which the dynamic loader does not find here"
     owner=$(owner_of "$path") || fail "/$bin links $path, which no package owns"
     grep -qxF "$owner" "$out/names" ||
       fail "/$bin links $lib of package $owner, but the Depends of $pkg lack it"
