@@ -64,6 +64,12 @@ class ReportTest : public ::testing::Test {
     est_cal.T_camera_arm = est_cal.T_camera_arm * make_transform_rpy(0, 0, 0, {-0.005, 0, 0});
     ASSERT_TRUE(write_calibration(truth_cal, (dir_ / "rig.yaml").string()));
     ASSERT_TRUE(write_calibration(est_cal, (dir_ / "calib.yaml").string()));
+    // A stand-in for libjs-three (the viewer's page is run in a browser by
+    // test_viewer_browser.py; here only its files and its place on the page are checked).
+    fs::create_directories(dir_ / "three" / "build");
+    fs::create_directories(dir_ / "three" / "examples" / "js" / "controls");
+    std::ofstream(dir_ / "three" / "build" / "three.min.js") << "var THREE = {};\n";
+    std::ofstream(dir_ / "three" / "examples" / "js" / "controls" / "OrbitControls.js") << "//\n";
   }
 
   fs::path dir_;
@@ -79,6 +85,7 @@ TEST_F(ReportTest, ComputesFiguresAndWritesPageWithImages) {
   in.poses_truth = (dir_ / "poses.tum").string();
   in.render_width = 320;
   in.render_height = 240;
+  in.three_js_dir = (dir_ / "three").string();
   auto f = write_report(in);
   ASSERT_TRUE(f) << f.error().message;
   EXPECT_TRUE(f->notes.empty()) << f->notes.front();
@@ -100,6 +107,17 @@ TEST_F(ReportTest, ComputesFiguresAndWritesPageWithImages) {
   EXPECT_NE(html.find("calibration translation error"), std::string::npos);
   EXPECT_NE(html.find("0.50 cm"), std::string::npos);
   EXPECT_NE(html.find("trajectory ATE"), std::string::npos);
+  // The 3D viewer heads the map section, every point of this small map in it, with the
+  // perspective render as its fallback.
+  ASSERT_TRUE(f->viewer_points);
+  EXPECT_EQ(*f->viewer_points, map_points_);
+  EXPECT_EQ(*f->viewer_voxel_m, 0.0);
+  EXPECT_NE(html.find("<script src=\"viewer/viewer.js\"></script>"), std::string::npos);
+  EXPECT_TRUE(fs::exists(fs::path(in.out_dir) / "viewer" / "viewer_data.js"));
+  EXPECT_LT(html.find("id=\"viewer\""), html.find("src=\"img/map_fused_0.png\""));
+  EXPECT_NE(html.find("<img src=\"img/map_fused_1.png\" alt=\"the map, static render\">"),
+            std::string::npos);
+  EXPECT_NE(html.find("points in the 3D viewer"), std::string::npos);
   const std::string summary = summary_text(*f, in);
   EXPECT_NE(summary.find("0.50 cm"), std::string::npos) << summary;
 }

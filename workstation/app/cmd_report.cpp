@@ -36,7 +36,7 @@ int run(const GlobalOptions& g) {
 
 const Registration reg{{
     "report",
-    "Write report.html (figures, calibration overlays, map renders, trajectory) into a folder",
+    "Write report.html (figures, calibration overlays, map renders, a 3D map viewer, trajectory) into a folder",
     [](CLI::App& c) {
       c.add_option("--out", opts.in.out_dir, "Folder for report.html and img/")->required();
       c.add_option("--title", opts.in.title, "Page title")->capture_default_str();
@@ -55,6 +55,13 @@ const Registration reg{{
       c.add_option("--width", opts.in.render_width, "Render width, pixels")->capture_default_str();
       c.add_option("--height", opts.in.render_height, "Render height, pixels")
           ->capture_default_str();
+      c.add_flag("!--no-viewer", opts.in.viewer, "Leave out the interactive 3D viewer");
+      c.add_option("--viewer-max-points", opts.in.viewer_max_points,
+                   "The 3D viewer's most points: a larger map is thinned on a voxel grid")
+          ->capture_default_str();
+      c.add_option("--three-js", opts.in.three_js_dir, "libjs-three's folder (three.js for the viewer)")
+          ->capture_default_str()
+          ->check(CLI::ExistingDirectory);
     },
     run,
 }};

@@ -6,6 +6,7 @@
 #include <limits>
 #include <numbers>
 #include <sstream>
+#include <tuple>
 
 namespace lasercam::ws {
 namespace {
@@ -25,21 +26,11 @@ std::pair<float, float> robust_range(std::vector<float> v) {
   return {a, std::max(b, a + 1e-3f)};
 }
 
-// A perceptually ordered ramp (dark blue - teal - green - yellow), t in [0, 1].
-Rgb ramp(float t) {
-  static constexpr std::array<std::array<float, 3>, 5> stops{{{68, 1, 84},
-                                                               {59, 82, 139},
-                                                               {33, 145, 140},
-                                                               {94, 201, 98},
-                                                               {253, 231, 37}}};
-  t = std::clamp(t, 0.0f, 1.0f) * (stops.size() - 1);
-  const auto i = std::min(static_cast<std::size_t>(t), stops.size() - 2);
-  const float f = t - static_cast<float>(i);
-  Rgb c;
-  c.r = static_cast<std::uint8_t>(stops[i][0] + f * (stops[i + 1][0] - stops[i][0]));
-  c.g = static_cast<std::uint8_t>(stops[i][1] + f * (stops[i + 1][1] - stops[i][1]));
-  c.b = static_cast<std::uint8_t>(stops[i][2] + f * (stops[i + 1][2] - stops[i][2]));
-  return c;
+// The intensity that maps to the top of the ramp: the cloud's largest, at least 1.
+float intensity_max(const Cloud& cloud) {
+  float imax = 1.0f;
+  for (float v : cloud.intensity) imax = std::max(imax, v);
+  return imax;
 }
 
 struct Projector {
@@ -67,7 +58,51 @@ struct Projector {
   }
 };
 
+// A perceptually ordered ramp (dark blue - teal - green - yellow), t in [0, 1].
+Rgb ramp(float t) {
+  static constexpr std::array<std::array<float, 3>, 5> stops{{{68, 1, 84},
+                                                               {59, 82, 139},
+                                                               {33, 145, 140},
+                                                               {94, 201, 98},
+                                                               {253, 231, 37}}};
+  t = std::clamp(t, 0.0f, 1.0f) * (stops.size() - 1);
+  const auto i = std::min(static_cast<std::size_t>(t), stops.size() - 2);
+  const float f = t - static_cast<float>(i);
+  Rgb c;
+  c.r = static_cast<std::uint8_t>(stops[i][0] + f * (stops[i + 1][0] - stops[i][0]));
+  c.g = static_cast<std::uint8_t>(stops[i][1] + f * (stops[i + 1][1] - stops[i][1]));
+  c.b = static_cast<std::uint8_t>(stops[i][2] + f * (stops[i + 1][2] - stops[i][2]));
+  return c;
+}
+
 }  // namespace
+
+Rgb point_colour(const Cloud& cloud, std::size_t i, ColourMode mode, const ColourScale& s) {
+  const float h = (cloud.xyz[i].z() - s.z0) / (s.z1 - s.z0);
+  switch (mode) {
+    case ColourMode::kAuto:
+      return cloud.coloured(i) ? cloud.rgb[i] : ramp(h);
+    case ColourMode::kRgb:
+      return cloud.coloured(i) ? cloud.rgb[i] : Rgb{150, 150, 150};
+    case ColourMode::kHeight:
+      return ramp(h);
+    case ColourMode::kIntensity:
+      return cloud.has_intensity() ? ramp(cloud.intensity[i] / s.imax) : ramp(h);
+  }
+  return ramp(h);
+}
+
+ColourScale colour_scale(const Cloud& cloud) {
+  std::vector<float> zs;
+  zs.reserve(cloud.size());
+  for (const auto& p : cloud.xyz) {
+    if (p.allFinite()) zs.push_back(p.z());
+  }
+  ColourScale s;
+  std::tie(s.z0, s.z1) = robust_range(std::move(zs));
+  s.imax = intensity_max(cloud);
+  return s;
+}
 
 RgbImage render_cloud(const Cloud& cloud, const RenderOptions& opts, RenderStats* stats) {
   RgbImage img;
@@ -140,12 +175,7 @@ RgbImage render_cloud(const Cloud& cloud, const RenderOptions& opts, RenderStats
   const std::size_t npx = static_cast<std::size_t>(img.width) * img.height;
   std::vector<float> zbuf(npx, kEmpty);
   std::vector<Rgb> cbuf(npx);
-  const float zspan = z1 - z0;
-  const bool has_int = cloud.has_intensity();
-  float imax = 1.0f;
-  if (has_int) {
-    for (float v : cloud.intensity) imax = std::max(imax, v);
-  }
+  const ColourScale scale{z0, z1, intensity_max(cloud)};
 
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const Eigen::Vector3f& p = cloud.xyz[i];
@@ -153,22 +183,7 @@ RgbImage render_cloud(const Cloud& cloud, const RenderOptions& opts, RenderStats
     if (clip_top && p.z() > opts.max_z) continue;
     float u = 0, v = 0, depth = 0;
     if (!proj.project(p, u, v, depth)) continue;
-    Rgb c;
-    const float h = (p.z() - z0) / zspan;
-    switch (opts.colour) {
-      case ColourMode::kAuto:
-        c = cloud.coloured(i) ? cloud.rgb[i] : ramp(h);
-        break;
-      case ColourMode::kRgb:
-        c = cloud.coloured(i) ? cloud.rgb[i] : Rgb{150, 150, 150};
-        break;
-      case ColourMode::kHeight:
-        c = ramp(h);
-        break;
-      case ColourMode::kIntensity:
-        c = has_int ? ramp(cloud.intensity[i] / imax) : ramp(h);
-        break;
-    }
+    const Rgb c = point_colour(cloud, i, opts.colour, scale);
     float splat = base_splat;
     if (opts.view == ViewKind::kPerspective) {
       splat = std::clamp(base_splat * ref_depth / depth, 1.0f, 4.0f * base_splat);
@@ -195,7 +210,7 @@ RgbImage render_cloud(const Cloud& cloud, const RenderOptions& opts, RenderStats
 
   // Depth shading: darken pixels that lie behind their neighbours (eye-dome lighting idea),
   // which outlines edges and steps without normals.
-  const float depth_unit = opts.view == ViewKind::kTop ? std::max(zspan, 0.5f) * 0.05f : 0.0f;
+  const float depth_unit = opts.view == ViewKind::kTop ? std::max(z1 - z0, 0.5f) * 0.05f : 0.0f;
   for (int y = 0; y < img.height; ++y) {
     for (int x = 0; x < img.width; ++x) {
       const std::size_t k = static_cast<std::size_t>(y) * img.width + x;

@@ -14,6 +14,7 @@
 #include "lasercam/ws/log.hpp"
 #include "lasercam/ws/render.hpp"
 #include "lasercam/ws/trajectory.hpp"
+#include "lasercam/ws/viewer.hpp"
 
 namespace lasercam::ws {
 namespace fs = std::filesystem;
@@ -177,9 +178,11 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
 
   // The map: before and after fusion, and the trajectory over it.
   Trajectory est;
+  Result<Cloud> fused = fail("no map");  // the fused map: its views, the plots, the viewer
+  ViewerScene viewer;
   if (in.map_dir) {
     const fs::path dir(*in.map_dir);
-    auto fused = read_cloud((dir / "map.pcd").string());
+    fused = read_cloud((dir / "map.pcd").string());
     if (!fused) {
       f.notes.push_back(fused.error().message);
     } else {
@@ -190,6 +193,10 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
       for (const auto& [rel, cap] : render_views(*fused, "map_fused", "after fusion", in, f.notes)) {
         f.images.push_back(rel);
         map_html += figure(rel, "Coloured map " + cap);
+        // Without WebGL the viewer shows the render of its own default view (south-west).
+        if (viewer.fallback_image.empty() || cap.find("south-west") != std::string::npos) {
+          viewer.fallback_image = rel;
+        }
       }
     }
     for (const char* name : {"map_unfused.pcd", "map_raw.pcd"}) {
@@ -221,9 +228,11 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
       // The trajectory over the map seen from above: estimate in red, truth in blue.
       RenderStats s;
       RgbImage img = top_view(*fused, in, s);
-      auto path_px = [&](const Trajectory& t, const Isometry& to_map, Rgb c, float width) {
+      auto path_px = [&](const Trajectory& t, const Isometry& to_map, Rgb c, float width,
+                         std::vector<Eigen::Vector3d>& in_map) {
         for (std::size_t i = 0; i < t.size(); ++i) {
           const Eigen::Vector3d p = to_map * t[i].T.translation();
+          in_map.push_back(p);
           const Eigen::Vector2f px = top_view_pixel(s, img, static_cast<float>(p.x()),
                                                     static_cast<float>(p.y()));
           draw_disc(img, px, 1.6f * width, c);
@@ -251,9 +260,9 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
           if (std::abs(p.t_s - est.front().t_s) < std::abs(first->t_s - est.front().t_s)) first = &p;
         }
         // The truth wide underneath, the estimate narrow on top: both stay visible.
-        path_px(truth, est.front().T * first->T.inverse(), Rgb{30, 90, 230}, 8.0f);
+        path_px(truth, est.front().T * first->T.inverse(), Rgb{30, 90, 230}, 8.0f, viewer.truth);
       }
-      path_px(est, Isometry::Identity(), Rgb{220, 30, 30}, 3.0f);
+      path_px(est, Isometry::Identity(), Rgb{220, 30, 30}, 3.0f, viewer.trajectory);
       const std::string rel = "img/trajectory.png";
       if (auto w = write_png(img, (fs::path(in.out_dir) / rel).string()); w) {
         f.images.push_back(rel);
@@ -289,17 +298,8 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
   // The pose graph over the map (graph.tsv): sequential and window edges grey, loop
   // closures green, rejected edges magenta, flagged poses orange.
   if (in.map_dir && fs::exists(fs::path(*in.map_dir) / "graph.tsv")) {
-    struct GPose {
-      Eigen::Vector3d p;
-      bool placed, flagged;
-    };
-    std::vector<GPose> poses;
-    struct GEdge {
-      std::string kind;
-      bool in_graph, rejected;
-      int from, to;
-    };
-    std::vector<GEdge> edges;
+    std::vector<GraphPose>& poses = viewer.poses;
+    std::vector<GraphEdge>& edges = viewer.edges;
     std::istringstream gs(read_text(fs::path(*in.map_dir) / "graph.tsv"));
     std::string line;
     while (std::getline(gs, line)) {
@@ -314,7 +314,7 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
         std::string reasons;
         std::getline(ls, reasons);
         if (!ls && !ls.eof()) continue;
-        if (poses.size() <= idx) poses.resize(idx + 1, GPose{Eigen::Vector3d::Zero(), false, false});
+        if (poses.size() <= idx) poses.resize(idx + 1);
         poses[idx] = {Eigen::Vector3d(x, y, z), placed != 0, flagged != 0};
         if (flagged || !placed) {
           const auto b = reasons.find_first_not_of(" \t");
@@ -322,7 +322,7 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
                                     (b == std::string::npos ? std::string("flagged") : reasons.substr(b)));
         }
       } else if (tag == "edge") {
-        GEdge e;
+        GraphEdge e;
         std::string verdict;
         int ig = 0, rj = 0;
         ls >> e.kind >> verdict >> ig >> rj >> e.from >> e.to;
@@ -334,16 +334,15 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
     }
     f.graph_poses = poses.size();
     f.graph_flagged = f.flagged_poses.size();
-    f.graph_loops = static_cast<std::size_t>(std::count_if(edges.begin(), edges.end(), [](const GEdge& e) {
+    f.graph_loops = static_cast<std::size_t>(std::count_if(edges.begin(), edges.end(), [](const GraphEdge& e) {
       return e.kind == "loop" && e.in_graph && !e.rejected;
     }));
-    f.graph_rejected = static_cast<std::size_t>(std::count_if(edges.begin(), edges.end(), [](const GEdge& e) {
+    f.graph_rejected = static_cast<std::size_t>(std::count_if(edges.begin(), edges.end(), [](const GraphEdge& e) {
       return e.rejected && e.kind != "odometry";
     }));
-    auto cloud = read_cloud((fs::path(*in.map_dir) / "map.pcd").string());
-    if (cloud && !poses.empty()) {
+    if (fused && !poses.empty()) {
       RenderStats st;
-      RgbImage img = top_view(*cloud, in, st);
+      RgbImage img = top_view(*fused, in, st);
       const auto px = [&](int i) {
         const Eigen::Vector3d& p = poses[static_cast<std::size_t>(i)].p;
         return top_view_pixel(st, img, static_cast<float>(p.x()), static_cast<float>(p.y()));
@@ -371,13 +370,28 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
         traj_html += figure(rel, "The pose graph over the map: edges in the graph grey (sequential thick, window thin), "
                                  "loop closures green, rejected edges magenta, flagged poses orange");
       }
-    } else if (!cloud) {
-      f.notes.push_back(cloud.error().message);
     }
     if (!f.flagged_poses.empty()) {
       traj_html += "<p class=\"note\">Flagged poses (their place in the map is uncertain):</p><ul>\n";
       for (const auto& fp : f.flagged_poses) traj_html += "<li class=\"note\">" + html_escape(fp) + "</li>\n";
       traj_html += "</ul>\n";
+    }
+  }
+
+  // The 3D viewer over all of it, at the head of the map section; the static renders stay
+  // below it (and are its fallback without WebGL).
+  if (fused && in.viewer) {
+    viewer.map = &*fused;
+    ViewerOptions vo;
+    vo.max_points = in.viewer_max_points;
+    vo.three_dir = in.three_js_dir;
+    ViewerFigures vf;
+    if (auto v = write_viewer(viewer, in.out_dir, vo, &vf); !v) {
+      f.notes.push_back("3D viewer: " + v.error().message);
+    } else {
+      map_html = *v + map_html;
+      f.viewer_points = vf.shown_points;
+      f.viewer_voxel_m = vf.voxel_m;
     }
   }
 
@@ -425,6 +439,13 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
     rows.push_back({"points in the map", std::to_string(*f.map_points), ""});
     rows.push_back({"coloured points", std::to_string(*f.map_coloured_points), ""});
   }
+  if (f.viewer_points) {
+    rows.push_back({"points in the 3D viewer", std::to_string(*f.viewer_points),
+                    *f.viewer_voxel_m > 0.0
+                        ? "one per voxel of " + fmt(100.0 * *f.viewer_voxel_m, 1) + " cm (the map has more than " +
+                              std::to_string(in.viewer_max_points) + ")"
+                        : "every point of the map"});
+  }
   if (f.graph_poses) {
     rows.push_back({"poses in the graph", std::to_string(*f.graph_poses),
                     std::to_string(*f.graph_loops) + " loop closures, " + std::to_string(*f.graph_rejected) +
@@ -451,6 +472,9 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
           "figure{display:inline-block;margin:0.5em;vertical-align:top}\n"
           "figure img{max-width:520px;border:1px solid #ddd}figcaption{font-size:90%;color:#555}\n"
           ".note{color:#a40}pre{background:#f7f7f7;padding:8px;overflow:auto;max-height:30em}\n"
+          ".viewer{margin:1em 0}.viewer-canvas{width:100%;height:560px;border:1px solid #ddd}\n"
+          ".viewer-canvas canvas{display:block}.viewer-bar{margin:0.3em 0}.viewer-bar label{margin-right:1em}\n"
+          ".viewer-fallback img{max-width:100%;border:1px solid #ddd}.viewer-info{font-size:90%;color:#555}\n"
           "</style></head>\n<body>\n<h1>" +
           html_escape(in.title) + "</h1>\n<h2>Figures</h2>\n" + table(rows);
   for (const auto& n : f.notes) page += "<p class=\"note\">" + html_escape(n) + "</p>\n";
@@ -493,6 +517,11 @@ std::string summary_text(const ReportFigures& f, const ReportInputs& in) {
   if (f.map_points) {
     s << "  points in the map:      " << *f.map_points << " (" << *f.map_coloured_points
       << " coloured)\n";
+  }
+  if (f.viewer_points) {
+    s << "  3D viewer:              " << *f.viewer_points << " points";
+    if (*f.viewer_voxel_m > 0.0) s << ", one per " << fmt(100.0 * *f.viewer_voxel_m, 1) << " cm voxel";
+    s << "\n";
   }
   if (f.graph_poses) {
     s << "  pose graph:             " << *f.graph_poses << " poses, " << *f.graph_loops << " loop closures, "

@@ -65,6 +65,15 @@ void draw_disc(RgbImage& img, Eigen::Vector2f c, float radius, Rgb colour);
 
 RgbImage render_cloud(const Cloud& cloud, const RenderOptions& opts, RenderStats* stats = nullptr);
 
+// How render_cloud colours points: the height ramp spans [z0, z1], intensity ramps over
+// [0, imax]; uncoloured points are grey in kRgb and height-shaded in kAuto.
+struct ColourScale {
+  float z0 = 0.0f, z1 = 1.0f;  // the robust height range (1st and 99th percentiles)
+  float imax = 1.0f;           // the largest intensity, at least 1
+};
+[[nodiscard]] ColourScale colour_scale(const Cloud& cloud);
+[[nodiscard]] Rgb point_colour(const Cloud& cloud, std::size_t i, ColourMode mode, const ColourScale& s);
+
 // Parses "top", "persp" / "persp:AZ:EL" (degrees).
 Result<RenderOptions> parse_view(const std::string& spec, RenderOptions base = {});
 

@@ -22,6 +22,10 @@ struct ReportInputs {
   std::vector<std::string> logs;                // lcm-logger files, for message counts
   int render_width = 1024;
   int render_height = 768;
+  // The interactive 3D viewer (lasercam/ws/viewer.hpp) in the map section.
+  bool viewer = true;
+  std::size_t viewer_max_points = 1'500'000;  // above it, decimated on a voxel grid
+  std::string three_js_dir = "/usr/share/javascript/three";  // libjs-three
 };
 
 struct ReportFigures {
@@ -37,6 +41,9 @@ struct ReportFigures {
       rpe_rot_rmse_deg;
   // Map.
   std::optional<std::size_t> map_points, map_coloured_points;
+  // The 3D viewer: points it shows, and the voxel edge they were thinned on (0: all shown).
+  std::optional<std::size_t> viewer_points;
+  std::optional<double> viewer_voxel_m;
   // The map's pose graph (graph.tsv): poses, flagged poses, edges by kind, rejected edges.
   std::optional<std::size_t> graph_poses, graph_flagged, graph_loops, graph_rejected;
   std::vector<std::string> flagged_poses;  // "sweep N: reason"
