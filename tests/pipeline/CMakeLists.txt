@@ -21,3 +21,15 @@ target_compile_definitions(test_pipeline PRIVATE PIPELINE_DIR="${e2e_out}/pipeli
                            E2E_DIR="${e2e_out}")
 gtest_discover_tests(test_pipeline DISCOVERY_TIMEOUT 60
                      PROPERTIES FIXTURES_REQUIRED pipeline_outputs LABELS "e2e")
+
+# The report's 3D viewer on the real map, in headless Chromium with software WebGL (the same
+# checks as tests/report's report_viewer_browser, on this run's report; skips, 77, when the
+# pipeline skipped or chromium or libjs-three is missing).
+find_program(LASERCAM_PYTHON3 python3)
+if(LASERCAM_PYTHON3)
+  add_test(NAME pipeline_report_viewer
+           COMMAND ${LASERCAM_PYTHON3} ${PROJECT_SOURCE_DIR}/tests/report/test_viewer_browser.py
+                   --report "${e2e_out}/pipeline/report.html" --work "${CMAKE_CURRENT_BINARY_DIR}/viewer")
+  set_tests_properties(pipeline_report_viewer PROPERTIES
+    FIXTURES_REQUIRED pipeline_outputs SKIP_RETURN_CODE 77 TIMEOUT 180 LABELS "e2e")
+endif()

@@ -419,7 +419,9 @@ def main():
               (default[0], default[1], sd, ncol, 100 * ink))
         check(sd > 15, "canvas not blank: luminance spread > 15 (%.1f)" % sd)
         check(ncol > 40, "canvas not blank: > 40 distinct colours (%d)" % ncol)
-        check(ink > 0.10, "canvas not blank: > 10 %% of it drawn (%.0f %%)" % (100 * ink))
+        # A long map seen across its diagonal leaves much of the canvas white (the corridor loop
+        # of the pipeline: 9 %); a blank canvas is 0 %.
+        check(ink > 0.05, "canvas not blank: > 5 %% of it drawn (%.0f %%)" % (100 * ink))
         # A scripted camera move, as a link would give it.
         b.dt.js("location.hash = '#view=60,70,9'")
         moved = b.shot("#viewer-canvas", os.path.join(args.work, "viewer-moved.png"))

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 
 #include "lasercam/ws/render.hpp"
 #include "registration/voxel_key.hpp"
@@ -18,16 +19,20 @@ constexpr const char* kViewerJs =
 #include "report/viewer_js.inc"
     ;
 
-// The occupied voxels of edge `voxel_m`, counted up to `limit + 1` (enough to know the
-// grid leaves too many): the set never holds more than that.
-std::size_t occupied_voxels(const Cloud& cloud, float voxel_m, std::size_t limit) {
+// The first finite point of each occupied voxel of edge `voxel_m`, in order; nothing when
+// there are more than `limit` voxels (the set never holds more than limit + 1).
+std::optional<std::vector<std::uint32_t>> one_per_voxel(const Cloud& cloud, float voxel_m,
+                                                       std::size_t limit) {
   detail::VoxelSet seen(limit + 1);
-  std::size_t n = 0;
-  for (const auto& p : cloud.xyz) {
-    if (!p.allFinite()) continue;
-    if (seen.insert(detail::pack_key(detail::voxel_key(p, voxel_m))) && ++n > limit) break;
+  std::vector<std::uint32_t> kept;
+  kept.reserve(limit + 1);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const Eigen::Vector3f& p = cloud.xyz[i];
+    if (!p.allFinite() || !seen.insert(detail::pack_key(detail::voxel_key(p, voxel_m)))) continue;
+    if (kept.size() == limit) return std::nullopt;
+    kept.push_back(static_cast<std::uint32_t>(i));
   }
-  return n;
+  return kept;
 }
 
 // RFC 4648 base64, streamed.
@@ -96,26 +101,26 @@ ViewerDecimation decimate_for_viewer(const Cloud& cloud, std::size_t max_points)
     }
     return d;
   }
-  // Grow the voxel by half until the grid leaves few enough voxels, then bisect between
-  // the last edge that left too many and the first that did not, to within 2 %.
+  // Double the voxel until the grid leaves few enough voxels, then bisect (geometrically)
+  // between the last edge that left too many and the first that did not, to within 5 %.
   float too_fine = 0.0f, fits = 0.005f;
-  while (occupied_voxels(cloud, fits, max_points) > max_points) {
+  auto best = one_per_voxel(cloud, fits, max_points);
+  while (!best) {
     too_fine = fits;
-    fits *= 1.5f;
+    fits *= 2.0f;
+    best = one_per_voxel(cloud, fits, max_points);
   }
-  while (too_fine > 0.0f && fits > 1.02f * too_fine) {
+  while (too_fine > 0.0f && fits > 1.05f * too_fine) {
     const float mid = std::sqrt(too_fine * fits);
-    (occupied_voxels(cloud, mid, max_points) > max_points ? too_fine : fits) = mid;
-  }
-  d.voxel_m = fits;
-  detail::VoxelSet seen(max_points);
-  d.kept.reserve(max_points);
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const Eigen::Vector3f& p = cloud.xyz[i];
-    if (p.allFinite() && seen.insert(detail::pack_key(detail::voxel_key(p, fits)))) {
-      d.kept.push_back(static_cast<std::uint32_t>(i));
+    if (auto k = one_per_voxel(cloud, mid, max_points)) {
+      fits = mid;
+      best = std::move(k);
+    } else {
+      too_fine = mid;
     }
   }
+  d.voxel_m = fits;
+  d.kept = std::move(*best);
   return d;
 }
 

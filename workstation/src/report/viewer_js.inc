@@ -114,7 +114,7 @@ R"JS(// lasercam report: the 3D map viewer. three.js (libjs-three) and its Orbit
   }
   var centre = new THREE.Vector3((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2);
   var radius = Math.max(0.5, 0.5 * Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]));
-  var fov = 55;
+  var fov = 50;  // vertical, degrees
 
   var box = byId('viewer-canvas');
   var renderer;
@@ -124,6 +124,7 @@ R"JS(// lasercam report: the 3D map viewer. three.js (libjs-three) and its Orbit
     return fallback('WebGL could not start (' + err.message + '), so the 3D viewer cannot run.');
   }
   renderer.setPixelRatio(window.devicePixelRatio || 1);
+  renderer.domElement.tabIndex = 0;  // focusable: OrbitControls' arrow keys pan once it is clicked
   box.appendChild(renderer.domElement);
   var camera = new THREE.PerspectiveCamera(fov, 1, radius / 1000, radius * 50);
   camera.up.set(0, 0, 1);  // the map's z is up
@@ -151,8 +152,25 @@ R"JS(// lasercam report: the 3D map viewer. three.js (libjs-three) and its Orbit
                         target.z + dist * Math.sin(el * r));
     controls.update();
   }
+  // The distance at which the extent's box just fits the canvas seen from (az, el): each
+  // corner, at (x right, y up, z towards the camera) from the centre, needs
+  // dist >= z + |x| / tan(horizontal fov / 2) and dist >= z + |y| / tan(vertical fov / 2).
+  function framing(az, el) {
+    var r = Math.PI / 180;
+    var back = new THREE.Vector3(Math.cos(el * r) * Math.cos(az * r), Math.cos(el * r) * Math.sin(az * r),
+                                 Math.sin(el * r));
+    var right = new THREE.Vector3().crossVectors(back.clone().negate(), camera.up).normalize();
+    var up = new THREE.Vector3().crossVectors(right, back.clone().negate());
+    var tv = Math.tan(fov * r / 2), th = tv * camera.aspect, dist = 0;
+    for (var c = 0; c < 8; ++c) {
+      var p = new THREE.Vector3(c & 1 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1], c & 4 ? hi[2] : lo[2]).sub(centre);
+      var z = p.dot(back);
+      dist = Math.max(dist, z + Math.abs(p.dot(right)) / th, z + Math.abs(p.dot(up)) / tv);
+    }
+    return 1.05 * Math.max(dist, radius / 10);
+  }
   function defaultView() {
-    look(225, 35, 1.05 * radius / Math.sin(fov * Math.PI / 360), centre);
+    look(225, 35, framing(225, 35), centre);
   }
 
   var colourSelect = byId('viewer-colour'), sizeSlider = byId('viewer-size');
