@@ -15,25 +15,13 @@
 #include "lasercam/ws/render.hpp"
 #include "lasercam/ws/trajectory.hpp"
 #include "lasercam/ws/viewer.hpp"
+#include "report/html.hpp"
 
 namespace lasercam::ws {
 namespace fs = std::filesystem;
 namespace {
 
-std::string html_escape(const std::string& s) {
-  std::string out;
-  out.reserve(s.size());
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
+using detail::html_escape;
 
 std::string fmt(double v, int decimals) {
   char buf[64];

@@ -10,6 +10,7 @@
 
 #include "lasercam/ws/render.hpp"
 #include "registration/voxel_key.hpp"
+#include "report/html.hpp"
 
 namespace lasercam::ws {
 namespace fs = std::filesystem;
@@ -75,17 +76,6 @@ const char* edge_class(const GraphEdge& e) {
   if (e.rejected) return "rejected";
   if (!e.in_graph) return nullptr;
   return e.kind == "loop" || e.kind == "injected" ? "loop" : "odometry";
-}
-
-std::string html_attr(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '"') out += "&quot;";
-    else if (c == '&') out += "&amp;";
-    else if (c == '<') out += "&lt;";
-    else out += c;
-  }
-  return out;
 }
 
 }  // namespace
@@ -248,7 +238,7 @@ Result<std::string> write_viewer(const ViewerScene& scene, const std::string& ou
        "<div id=\"viewer-fallback\" class=\"viewer-fallback\" hidden>"
        "<p id=\"viewer-why\" class=\"note\"></p>";
   if (!scene.fallback_image.empty()) {
-    h += "<img src=\"" + html_attr(scene.fallback_image) + "\" alt=\"the map, static render\">";
+    h += "<img src=\"" + detail::html_escape(scene.fallback_image) + "\" alt=\"the map, static render\">";
   }
   char info[200];
   if (d.voxel_m > 0.0) {
