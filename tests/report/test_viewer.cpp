@@ -78,6 +78,20 @@ TEST(ViewerDecimation, LargeMapOnePointPerVoxelEveryVoxelKeptUnderTheCap) {
             << 100 * d.voxel_m << " cm\n";
 }
 
+TEST(ViewerDecimation, ATinyCapEndsWithAtMostEightVoxels) {
+  // Points on both sides of 0 never share a voxel, however large: the cap is raised to 8.
+  Cloud c;
+  for (float x : {-1.0f, 1.0f}) {
+    for (float y : {-1.0f, 1.0f}) {
+      for (float z : {-1.0f, 1.0f}) c.xyz.emplace_back(x, y, z);
+    }
+  }
+  c.xyz.emplace_back(0.5f, 0.5f, 0.5f);
+  const auto d = decimate_for_viewer(c, 1);
+  EXPECT_EQ(d.kept.size(), 8u);
+  EXPECT_GT(d.voxel_m, 1.0);
+}
+
 std::vector<std::uint8_t> unbase64(const std::string& s) {
   const std::string a = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::vector<std::uint8_t> out;

@@ -2,6 +2,7 @@
 // libjs-three, and the viewer's own script (viewer_js.inc).
 #include "lasercam/ws/viewer.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -82,6 +83,8 @@ const char* edge_class(const GraphEdge& e) {
 
 ViewerDecimation decimate_for_viewer(const Cloud& cloud, std::size_t max_points) {
   ViewerDecimation d;
+  // A voxel larger than the cloud leaves at most 8 (2 along each axis): the doubling ends.
+  if (max_points > 0) max_points = std::max<std::size_t>(max_points, 8);
   std::size_t finite = 0;
   for (const auto& p : cloud.xyz) finite += p.allFinite() ? 1 : 0;
   if (finite <= max_points || max_points == 0) {

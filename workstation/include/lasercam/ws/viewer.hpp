@@ -34,8 +34,8 @@
 namespace lasercam::ws {
 
 // Which points of a map the viewer shows: every finite point when there are at most
-// max_points (or max_points is 0), else the first point of each occupied cube of a voxel grid whose edge is the
-// smallest (within 5 %) that leaves at most max_points.
+// max_points (or max_points is 0), else the first point of each occupied cube of a voxel grid
+// whose edge is the smallest (within 5 %) that leaves at most max_points (at least 8).
 struct ViewerDecimation {
   std::vector<std::uint32_t> kept;  // indices into the cloud, in order
   double voxel_m = 0.0;             // 0: no decimation
