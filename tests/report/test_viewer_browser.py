@@ -9,7 +9,8 @@ the DevTools protocol (a small websocket client here, standard library only):
   - the viewer says it drew a frame (data-viewer="ok") and says "N of M points shown, voxel";
   - a screenshot of its canvas is not blank (luminance spread, distinct colours);
   - a scripted camera move (#view=AZ,EL,DIST, as a person would link a view) changes the image,
-    and so does the colour mode;
+    and so do the colour mode and the mouse (drag orbits, right-drag pans, the wheel zooms);
+  - the default view comes back, the same image, through the hash and the "reset view" button;
   - without WebGL (--disable-webgl) the viewer shows the static render and says why.
 Exit 0 pass, 1 fail, 77 skip (no chromium, or no libjs-three).
 
@@ -268,7 +269,10 @@ class Browser:
 
     def shot(self, selector, save_as):
         """The element's pixels: (width, height, rows of RGB bytes); the PNG kept as save_as."""
-        r = self.dt.js("(() => { const e = document.querySelector(%s); e.scrollIntoView(); "
+        # The element at the top of the viewport, the page scrolled by whole pixels: every
+        # shot of the same view samples the same pixels.
+        r = self.dt.js("(() => { const e = document.querySelector(%s); "
+                       "scrollTo(0, Math.floor(e.getBoundingClientRect().top + scrollY)); "
                        "const b = e.getBoundingClientRect(); return [b.left + scrollX, b.top + scrollY, "
                        "b.width, b.height]; })()" % json.dumps(selector))
         self.frame()
@@ -278,6 +282,27 @@ class Browser:
         with open(save_as, "wb") as f:
             f.write(png)
         return decode_png(png)
+
+    def _canvas_centre(self):
+        return self.dt.js("(() => { const e = document.querySelector('#viewer-canvas canvas'); "
+                          "scrollTo(0, Math.floor(e.getBoundingClientRect().top + scrollY)); "
+                          "const b = e.getBoundingClientRect(); "
+                          "return [b.left + b.width / 2, b.top + b.height / 2]; })()")
+
+    def drag(self, button, dx, dy):
+        """A mouse drag from the canvas's centre, in 10 steps."""
+        x, y = self._canvas_centre()
+        mask = {"left": 1, "right": 2}[button]
+        ev = lambda kind, px, py, buttons: self.dt.call(
+            "Input.dispatchMouseEvent", type=kind, x=px, y=py, button=button, buttons=buttons, clickCount=1)
+        ev("mousePressed", x, y, mask)
+        for k in range(1, 11):
+            ev("mouseMoved", x + dx * k / 10, y + dy * k / 10, mask)
+        ev("mouseReleased", x + dx, y + dy, 0)
+
+    def wheel(self, delta_y):
+        x, y = self._canvas_centre()
+        self.dt.call("Input.dispatchMouseEvent", type="mouseWheel", x=x, y=y, deltaX=0, deltaY=delta_y)
 
     def close(self):
         if self.proc.poll() is None:
@@ -348,17 +373,21 @@ def stats(img):
     return sd, len(colours), ink / len(lum)
 
 
-def difference(a, b):
-    """Share of pixels whose colour differs by more than 24 in some channel."""
+def difference(a, b, margin=2, of_drawn=False):
+    """Share of pixels whose colour differs by more than 24 in some channel, leaving out a
+    margin (the screenshot's resampling at the clip's edges varies from shot to shot); of the
+    pixels drawn (not white) in either image when of_drawn."""
     if a[0] != b[0] or a[1] != b[1]:
         return 1.0
     changed = total = 0
-    for ra, rb in zip(a[2], b[2]):
-        for i in range(0, len(ra), 3):
+    for ra, rb in zip(a[2][margin:-margin], b[2][margin:-margin]):
+        for i in range(3 * margin, len(ra) - 3 * margin, 3):
+            if of_drawn and min(ra[i:i + 3]) >= 235 and min(rb[i:i + 3]) >= 235:
+                continue
             total += 1
             if max(abs(ra[i] - rb[i]), abs(ra[i + 1] - rb[i + 1]), abs(ra[i + 2] - rb[i + 2])) > 24:
                 changed += 1
-    return changed / total
+    return changed / max(total, 1)
 
 
 def main():
@@ -413,7 +442,7 @@ def main():
             check(of == total, "of the map's %d points (says %d)" % (total, of))
             check(0.5 * cap < shown <= cap, "shows at most the cap %d and more than half of it (%d)" % (cap, shown))
             check(m.group(4) is not None, "says the voxel it thinned on")
-        default = b.shot("#viewer-canvas", os.path.join(args.work, "viewer-default.png"))
+        default = b.shot("#viewer-canvas canvas", os.path.join(args.work, "viewer-default.png"))
         sd, ncol, ink = stats(default)
         print("default view: %dx%d, luminance sd %.1f, %d colours, %.0f %% non-white" %
               (default[0], default[1], sd, ncol, 100 * ink))
@@ -424,15 +453,43 @@ def main():
         check(ink > 0.05, "canvas not blank: > 5 %% of it drawn (%.0f %%)" % (100 * ink))
         # A scripted camera move, as a link would give it.
         b.dt.js("location.hash = '#view=60,70,9'")
-        moved = b.shot("#viewer-canvas", os.path.join(args.work, "viewer-moved.png"))
+        moved = b.shot("#viewer-canvas canvas", os.path.join(args.work, "viewer-moved.png"))
         d = difference(default, moved)
         print("after #view=60,70,9: %.0f %% of pixels changed" % (100 * d))
         check(d > 0.10, "the camera move changes > 10 %% of the canvas (%.0f %%)" % (100 * d))
         b.dt.js("location.hash = '#view=60,70,9&colour=height'")
-        height = b.shot("#viewer-canvas", os.path.join(args.work, "viewer-height.png"))
+        height = b.shot("#viewer-canvas canvas", os.path.join(args.work, "viewer-height.png"))
         d = difference(moved, height)
         print("colour by height: %.0f %% of pixels changed" % (100 * d))
         check(d > 0.05, "colour by height changes the image (%.0f %%)" % (100 * d))
+        # The mouse, as a person uses it: drag orbits, right-drag pans, the wheel zooms.
+        last = height
+        for what, gesture in (("left-drag (orbit)", lambda: b.drag("left", 160, 40)),
+                              ("right-drag (pan)", lambda: b.drag("right", 120, -60)),
+                              ("wheel (zoom)", lambda: b.wheel(-400))):
+            gesture()
+            now = b.shot("#viewer-canvas canvas", os.path.join(args.work, "viewer-mouse.png"))
+            d = difference(last, now)
+            print("%s: %.0f %% of pixels changed" % (what, 100 * d))
+            check(d > 0.10, "%s changes > 10 %% of the canvas (%.0f %%)" % (what, 100 * d))
+            last = now
+        # Back to the default view: through the hash (no view in it), and through the button
+        # after another drag; both give the first image again.
+        b.dt.js("location.hash = '#colour=rgb'")
+        again = b.shot("#viewer-canvas canvas", os.path.join(args.work, "viewer-again.png"))
+        d = difference(default, again)
+        check(d < 0.002, "a hash without a view gives the default view back (%.1f %% differ)" % (100 * d))
+        b.dt.js("location.hash = '#colour=rgb&size=6'")
+        big = b.shot("#viewer-canvas canvas", os.path.join(args.work, "viewer-size.png"))
+        d = difference(again, big, of_drawn=True)
+        print("point size 6: %.0f %% of the drawn pixels changed" % (100 * d))
+        check(d > 0.20, "a larger point size changes > 20 %% of the drawn pixels (%.0f %%)" % (100 * d))
+        b.dt.js("location.hash = '#colour=rgb&size=2'")
+        b.drag("left", -200, 30)
+        b.dt.js("document.getElementById('viewer-reset').click()")
+        reset = b.shot("#viewer-canvas canvas", os.path.join(args.work, "viewer-reset.png"))
+        d = difference(default, reset)
+        check(d < 0.002, "'reset view' after a drag gives the default view back (%.1f %% differ)" % (100 * d))
         errs = console_errors(b.dt.events)
         for e in errs:
             print("  " + e)
