@@ -11,7 +11,7 @@
 //     Float32, 3 per point), rgb / height / intensity (base64 Uint8, 3 per point: the
 //     colours of the static renders' kRgb, kHeight and kIntensity; intensity null when the
 //     map has none), trajectory and truth ([[x,y,z], ...] relative to origin), poses
-//     ([[x,y,z,placed,flagged], ...]) and edges ([[from,to,"class"], ...] with class
+//     ([[x,y,z,placed,flagged], ...], relative to origin) and edges ([[from,to,"class"], ...] with class
 //     "odometry" (sequential, window and wheel-odometry edges in the graph), "loop" (loop
 //     closures in the graph) or "rejected").
 // A script file, not data fetched at run time: Chromium blocks fetch()/XHR from file://.
