@@ -112,7 +112,9 @@ TEST(Pipeline, ReportOpensInChromiumWithEveryImageAndTheMap) {
   ASSERT_EQ(std::system((browser + flags + " --dump-dom " + url + " > " + dom.string() +
                          " 2>/dev/null").c_str()),
             0);
-  ASSERT_EQ(std::system((browser + flags + " --window-size=1200,1800 --screenshot=" +
+  // 2400 px: the 3D viewer (a canvas of mostly background, about 600 px) sits above the
+  // static renders, which a 1800 px window then no longer reaches.
+  ASSERT_EQ(std::system((browser + flags + " --window-size=1200,2400 --screenshot=" +
                          shot.string() + " " + url + " >/dev/null 2>&1").c_str()),
             0);
   const std::string html = slurp(dom);
