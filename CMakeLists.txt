@@ -56,7 +56,8 @@ pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 find_package(tl-expected REQUIRED)
-find_program(LCM_GEN lcm-gen REQUIRED)
+# lcm-gen of the same LCM as the library (.venv/bin has LCM 1.5.3's, for an activated venv).
+find_program(LCM_GEN lcm-gen HINTS "${LCM_PREFIX}/bin" REQUIRED)
 if(LASERCAM_BUILD_WORKSTATION)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d)
   find_package(PCL REQUIRED COMPONENTS common io kdtree search filters features registration
