@@ -324,5 +324,40 @@ TEST(Sweeps, DamagedLogStillGivesTheIntactSweeps) {
   EXPECT_LT(median(surface_distances(set->sweeps[1])), 1e-5);
 }
 
+// TiltTrack::still_window against a hand-made track: at rest at 0.1 rad for 1 s (a reading
+// every 10 ms), 1 s at 0.5 rad/s, at rest again. tol = 0.01 deg = 1.745e-4 rad is left
+// 1.745e-4 / 0.5 s = 0.349 ms into a motion.
+TEST(TiltTrack, StillWindowIsTheRestAroundAnInstant) {
+  std::vector<lasercam::tilt_state_t> rs;
+  for (int i = 0; i <= 300; ++i) {
+    lasercam::tilt_state_t r{};
+    r.utime = 10'000'000 + i * 10'000;
+    const double t = i * 0.01;
+    r.position_rad = static_cast<float>(t < 1.0 ? 0.1 : t < 2.0 ? 0.1 + 0.5 * (t - 1.0) : 0.6);
+    r.seq = i;
+    rs.push_back(r);
+  }
+  const TiltTrack track(rs);
+  const double tol = 0.01 * M_PI / 180.0, move_s = tol / 0.5;
+  // Resting, half-way through the first rest: back to the track's start, on to the motion.
+  auto w = track.still_window(10'000'000 + 0.5e6, tol, 5.0);
+  EXPECT_NEAR(w.before_s, 0.5, 1e-6);
+  EXPECT_NEAR(w.after_s, 0.5 + move_s, 2e-5);
+  EXPECT_NEAR(w.rate_rad_s, 0.0, 1e-6);
+  // Capped at max_s.
+  w = track.still_window(10'000'000 + 0.5e6, tol, 0.2);
+  EXPECT_DOUBLE_EQ(w.before_s, 0.2);
+  EXPECT_DOUBLE_EQ(w.after_s, 0.2);
+  // In the motion: the window is the time the arm takes to move tol either way.
+  w = track.still_window(10'000'000 + 1.5e6, tol, 5.0);
+  EXPECT_NEAR(w.before_s, move_s, 2e-5);
+  EXPECT_NEAR(w.after_s, move_s, 2e-5);
+  EXPECT_NEAR(w.rate_rad_s, 0.5, 1e-3);
+  // In the second rest, 0.3 s after the arrival: back to the arrival, on to the track's end.
+  w = track.still_window(10'000'000 + 2.3e6, tol, 5.0);
+  EXPECT_NEAR(w.before_s, 0.3 + move_s, 2e-5);
+  EXPECT_NEAR(w.after_s, 0.7, 1e-6);
+}
+
 }  // namespace
 }  // namespace lasercam::ws

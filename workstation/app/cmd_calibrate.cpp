@@ -1,5 +1,6 @@
 // `lasercam calibrate LOG`: T_camera_arm from the retro-reflective targets seen in the log's
 // sweeps and their images (docs/calibration.md).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -88,6 +89,35 @@ void print_summary(const ws::calib::Solution& s) {
   }
 }
 
+// The camera's time offset (its stamps late of the true exposure) matters only as far as the
+// arm moved between the true exposure and the stamp. The daemon takes each image while the
+// arm rests at a limit, so the offset is seen only as a window of offsets that change no
+// capture's tilt by more than kOffsetTolDeg: within it the offset needs no calibration (and
+// no image can measure it); beyond it, or with images taken in motion, it would have to be
+// estimated, which this command does not do yet (docs/calibration.md, "Camera time offset").
+constexpr double kOffsetTolDeg = 0.01;
+void print_time_offset(const ws::TiltTrack& tilt, const std::vector<std::int64_t>& utimes) {
+  if (tilt.size() < 2 || utimes.empty()) {
+    std::printf("camera time offset: unknown (no tilt readings around the images)\n");
+    return;
+  }
+  double before = 1e9, after = 1e9, rate = 0.0;
+  for (std::int64_t u : utimes) {
+    const auto w = tilt.still_window(static_cast<double>(u), deg_to_rad(kOffsetTolDeg), 1.0);
+    before = std::min(before, w.before_s);
+    after = std::min(after, w.after_s);
+    rate = std::max(rate, w.rate_rad_s);
+  }
+  std::printf("camera time offset: not observable here, and harmless from %+.0f to %+.0f ms: the arm was still "
+              "(within %.2f deg) over that range around every image (largest tilt rate at an image %.2f deg/s)\n",
+              -after * 1e3, before * 1e3, kOffsetTolDeg, rad_to_deg(rate));
+  if (before < 0.02 || after < 0.02) {
+    std::printf("warning: an image was taken with the arm moving: a camera time offset of 20 ms would move that "
+                "capture's tilt by more than %.2f deg, and this calibration does not estimate the offset\n",
+                kOffsetTolDeg);
+  }
+}
+
 int run(const GlobalOptions& g) {
   if (opts.method != "pnp" && opts.method != "homography") {
     throw CommandError(exit_code::kUsage, "--method must be pnp or homography");
@@ -121,6 +151,8 @@ int run(const GlobalOptions& g) {
 
   std::vector<ws::calib::Capture> captures;
   std::vector<std::string> skipped;
+  const ws::TiltTrack tilt(log->tilts);
+  std::vector<std::int64_t> capture_utime;
   for (const ws::Sweep& sw : set->sweeps) {
     if (!sw.image || !sw.reference_is_image) continue;
     const std::string label = "sweep " + std::to_string(sw.id);
@@ -140,6 +172,7 @@ int run(const GlobalOptions& g) {
                              std::to_string(camera->height));
     }
     captures.push_back({sw.cloud, std::move(*img), label});
+    capture_utime.push_back(sw.image->utime);
   }
   if (!g.quiet) {
     std::fprintf(stderr, "%s: %zu sweeps, %zu with an image used\n", opts.log.c_str(), set->sweeps.size(),
@@ -181,6 +214,7 @@ int run(const GlobalOptions& g) {
   if (!g.quiet) {
     print_summary(s);
     for (const auto& warn : s.warnings) std::fprintf(stderr, "warning: %s\n", warn.c_str());
+    print_time_offset(tilt, capture_utime);
     std::printf("wrote %s\n", opts.out.c_str());
   }
   return exit_code::kOk;

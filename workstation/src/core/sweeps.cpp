@@ -169,6 +169,43 @@ int TiltTrack::direction(double utime) const {
   return dir_[segment(utime)];
 }
 
+TiltTrack::StillWindow TiltTrack::still_window(double utime, double tol_rad, double max_s) const {
+  StillWindow w;
+  if (t_.size() < 2) return w;
+  const double p0 = at(utime);
+  const std::size_t seg = segment(utime);
+  w.rate_rad_s = utime < static_cast<double>(t_.front()) || utime > static_cast<double>(t_.back())
+                     ? 0.0
+                     : std::abs(slope_[seg]) * 1e6;
+  // The time (utime units) at which the track, walked from `from` through the readings in
+  // `step` order, first leaves p0 +- tol_rad; the track's end when it never does.
+  auto leave = [&](double from, std::ptrdiff_t first, std::ptrdiff_t step) {
+    double t_prev = from, p_prev = p0;
+    for (std::ptrdiff_t i = first; i >= 0 && i < static_cast<std::ptrdiff_t>(t_.size()); i += step) {
+      const auto k = static_cast<std::size_t>(i);
+      const double t = static_cast<double>(t_[k]), p = p_[k];
+      if (std::abs(p - p0) > tol_rad) {
+        // The crossing on the segment from (t_prev, p_prev) to (t, p).
+        const double edge = p > p0 ? p0 + tol_rad : p0 - tol_rad;
+        const double f = std::clamp((edge - p_prev) / (p - p_prev), 0.0, 1.0);
+        return t_prev + f * (t - t_prev);
+      }
+      t_prev = t;
+      p_prev = p;
+    }
+    return t_prev;
+  };
+  // The last reading at or before utime (-1: none).
+  const std::ptrdiff_t before_first =
+      std::upper_bound(t_.begin(), t_.end(), utime, [](double u, std::int64_t t) { return u < static_cast<double>(t); }) -
+      t_.begin() - 1;
+  const double t_before = leave(utime, before_first, -1);
+  const double t_after = leave(utime, before_first + 1, +1);
+  w.before_s = std::clamp((utime - t_before) * 1e-6, 0.0, max_s);
+  w.after_s = std::clamp((t_after - utime) * 1e-6, 0.0, max_s);
+  return w;
+}
+
 std::size_t TiltTrack::segment(double utime) const {
   if (t_.size() < 2) return 0;
   const auto it = std::upper_bound(t_.begin(), t_.end(), utime,

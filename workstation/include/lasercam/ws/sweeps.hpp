@@ -137,6 +137,18 @@ class TiltTrack {
   [[nodiscard]] int direction(double utime) const;
   static constexpr double kMotionRadPerS = 0.002;
 
+  // How long the arm stayed still around utime: the tilt at utime - d is within tol_rad of
+  // the tilt at utime for every d in [-after_s, before_s] (each capped at max_s, and at the
+  // readings' ends). A camera whose stamps are d late of the true exposure, d in that range,
+  // sees the arm where its stamp says: the time offset changes nothing and no image can
+  // measure it. rate_rad_s is |tilt rate| at utime.
+  struct StillWindow {
+    double before_s = 0.0;
+    double after_s = 0.0;
+    double rate_rad_s = 0.0;
+  };
+  [[nodiscard]] StillWindow still_window(double utime, double tol_rad, double max_s) const;
+
  private:
   std::vector<std::int64_t> t_;
   std::vector<double> p_;
