@@ -26,24 +26,20 @@ scene_file="$src/sim/scenes/$scene.toml"
 command -v ip >/dev/null || skip "no ip(8)"
 command -v lcm-logger >/dev/null || skip "no lcm-logger"
 
+. "$(dirname "$0")/netns.sh"
 ns="lasercam-e2e-$$"
 run=$(mktemp -d /tmp/lasercam-e2e.XXXXXX)
 pids=()
 cleanup() {
-  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null; done
-  for p in "${pids[@]}"; do
-    for _ in $(seq 50); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
-    kill -KILL "$p" 2>/dev/null
-  done
+  stop_pids "${pids[@]}"
   ip netns del "$ns" 2>/dev/null
   rm -rf "$run"
 }
 trap cleanup EXIT
 trap 'exit 1' INT TERM
 
-ip netns add "$ns" 2>/dev/null || skip "cannot create a network namespace (needs root)"
-ip netns exec "$ns" ip link set lo up || exit 1
-ip netns exec "$ns" ip route add 224.0.0.0/4 dev lo || exit 1
+netns_up "$ns"
+case $? in 0) ;; 2) skip "cannot create a network namespace (needs root)" ;; *) exit 1 ;; esac
 
 mkdir -p "$out/truth"
 tilt_speed=()
