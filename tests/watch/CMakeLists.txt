@@ -12,4 +12,4 @@ endif()
 
 # The core (ws/watch.hpp) on synthetic messages and a fake clock.
 lasercam_add_gtest(test_ws_watch SOURCES test_watch.cpp
-                   LIBS lasercam::ws_core lasercam_ws_synthetic LABELS "ws_core;watch")
+                   LIBS lasercam::ws_core lasercam_ws_synthetic LABELS watch)

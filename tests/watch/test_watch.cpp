@@ -116,6 +116,10 @@ TEST(Watch, LowRateIsAWarningAndSilenceAnError) {
   EXPECT_EQ(row(s, "LASER_SCAN").level, Level::kError);
   // The daemon's other channels were never seen: lost since the start.
   EXPECT_TRUE(has_warning(s, "LOST TILT_STATE: no message since watch started", Level::kError));
+  EXPECT_TRUE(has_warning(s, "LOST SWEEP: no message since watch started", Level::kError) ==
+              false);  // per-sweep channels: two sweep periods (20 s while none is known)
+  s = mon.snapshot(t + 21'000'000);
+  EXPECT_TRUE(has_warning(s, "LOST SWEEP: no message since watch started", Level::kError));
   // Errors come first.
   EXPECT_EQ(s.warnings.front().level, Level::kError);
 }
@@ -127,6 +131,33 @@ TEST(Watch, SequenceGapsAreCounted) {
   const auto s = mon.snapshot(t);
   EXPECT_EQ(row(s, "LASER_SCAN").gaps, 5u);  // 3, 4, 7, 8, 9
   EXPECT_TRUE(has_warning(s, "LASER_SCAN: 5 messages missing", Level::kWarn));
+}
+
+TEST(Watch, WhichChannelsAreExpected) {
+  Config cfg;
+  cfg.expected_hz["ODOMETRY"] = 20.0;
+  Monitor mon(cfg);
+  mon.update(kT0);
+  lasercam::status_t st{};
+  st.camera_state = "none";  // a daemon without a camera
+  st.sick_state = "streaming";
+  st.tilt_state = "nodding";
+  for (int i = 0; i < 26; ++i) {
+    st.uptime_s = i;
+    feed(mon, "LASERCAMD_STATUS", st, kT0 + i * 1'000'000);
+  }
+  mon.on_message("SOMEBODY_ELSES", std::vector<std::uint8_t>{1}, kT0);
+  const auto s = mon.snapshot(kT0 + 25'500'000);
+  // LASER_SCAN before any rig says its rate: still expected.
+  EXPECT_FALSE(row(s, "LASER_SCAN").expected_hz);
+  EXPECT_TRUE(has_warning(s, "LOST LASER_SCAN", Level::kError));
+  EXPECT_TRUE(has_warning(s, "LOST SWEEP", Level::kError));
+  EXPECT_FALSE(has_warning(s, "LOST CAMERA_IMAGE", Level::kError));  // no camera
+  EXPECT_EQ(row(s, "CAMERA_IMAGE").expected_note, "no camera");
+  EXPECT_FALSE(has_warning(s, "LOST LASERCAMD_STATUS", Level::kError));
+  EXPECT_FALSE(has_warning(s, "LOST SOMEBODY_ELSES", Level::kError));  // nothing expected of it
+  // --expect makes a channel expected, seen or not.
+  EXPECT_TRUE(has_warning(s, "LOST ODOMETRY: no message since watch started", Level::kError));
 }
 
 TEST(Watch, UndecodableMessagesAndUnknownChannelsAreCountedNotDecoded) {

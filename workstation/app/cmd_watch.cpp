@@ -157,8 +157,8 @@ int run(const GlobalOptions&) {
 
   const bool once = opts.once_s > 0.0;
   const bool live = !once && isatty(STDOUT_FILENO);
-  const bool colour = !opts.no_colour && (once || live) && std::getenv("NO_COLOR") == nullptr &&
-                      (isatty(STDOUT_FILENO) || once);
+  // Colour on a terminal only (a pipe or a file gets plain text), and never with $NO_COLOR.
+  const bool colour = !opts.no_colour && isatty(STDOUT_FILENO) && std::getenv("NO_COLOR") == nullptr;
   Screen screen(live);
 
   const auto period_us = static_cast<std::int64_t>(opts.refresh_s * 1e6);
@@ -223,7 +223,7 @@ const Registration reg{{
       c.add_option("--url", opts.url, "LCM URL (default: LCM's, $LCM_DEFAULT_URL or udpm://239.255.76.67:7667)");
       c.add_option("--once", opts.once_s, "Listen this many seconds, print one frame and exit (1 if it shows an error)")
           ->check(CLI::PositiveNumber);
-      c.add_flag("--no-colour,--no-color", opts.no_colour, "No ANSI colours (also when $NO_COLOR is set)");
+      c.add_flag("--no-colour,--no-color", opts.no_colour, "No ANSI colours (none either when stdout is no terminal or $NO_COLOR is set)");
       c.add_flag("--ascii", opts.ascii, "Draw the top view with ASCII characters instead of braille dots");
       c.add_option("--refresh", opts.refresh_s, "Seconds between frames")->capture_default_str();
       c.add_option("--expect", opts.expect, "CHANNEL=HZ: an expected rate (repeatable), e.g. ODOMETRY=20");

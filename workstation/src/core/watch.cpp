@@ -87,6 +87,7 @@ Level device_level(const std::string& device, const std::string& state) {
 
 Monitor::Monitor(Config config) : cfg_(std::move(config)) {
   for (const auto& n : daemon_channels()) channels_[n];
+  for (const auto& [n, hz] : cfg_.expected_hz) channels_[n];  // listed (and lost) before any message
 }
 
 void Monitor::sequence(Channel& c, std::int64_t seq) {
@@ -312,8 +313,10 @@ Snapshot Monitor::snapshot(std::int64_t now_us) const {
     r.gaps = c.gaps;
     r.undecodable = c.undecodable;
     r.expected_hz = expected(name, r.expected_note);
-    const bool is_expected = r.expected_hz.has_value() || name == channel::kSweep ||
-                             (name == channel::kCameraImage && r.expected_note == "1/sweep");
+    // The daemon's channels are always expected (the camera's unless it has none); others
+    // when --expect gives them a rate.
+    const bool is_daemon = std::find(daemon.begin(), daemon.end(), name) != daemon.end();
+    const bool is_expected = (is_daemon && r.expected_note != "no camera") || r.expected_hz.has_value();
     // The rate over the window, from the intervals between the messages in it; when the
     // channel has been silent for more than two of its intervals, up to now (so it decays).
     const double w = window_s(name);
