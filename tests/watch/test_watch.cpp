@@ -62,8 +62,9 @@ const ChannelRow& row(const Snapshot& s, const std::string& name) {
 }
 
 bool has_warning(const Snapshot& s, const std::string& start, Level level) {
-  return std::any_of(s.warnings.begin(), s.warnings.end(),
-                     [&](const Warning& w) { return w.level == level && w.text.rfind(start, 0) == 0; });
+  return std::any_of(s.warnings.begin(), s.warnings.end(), [&](const Warning& w) {
+    return w.level == level && w.text.rfind(start, 0) == 0;
+  });
 }
 
 // Scans at `hz` for `seconds` from t (and a rig and status every second), returns the end.
@@ -259,7 +260,8 @@ TEST(Watch, SweepProgressFromTheTiltAgainstTheRigLimits) {
   EXPECT_EQ(p.last_closed, 3);
   EXPECT_DOUBLE_EQ(p.last_duration_s, 2.0);
   // Its SWEEP had no image: a warning (the daemon has a camera).
-  EXPECT_TRUE(has_warning(mon.snapshot(kT0 + 720'000), "sweep 3 closed without an image", Level::kWarn));
+  EXPECT_TRUE(
+      has_warning(mon.snapshot(kT0 + 720'000), "sweep 3 closed without an image", Level::kWarn));
 }
 
 // The synthetic room's messages in receive order (as tests/ws_core writes its logs).
@@ -297,7 +299,8 @@ TEST(Watch, TopViewOfTheLastSweepLiesOnTheRoomsSurfaces) {
       ASSERT_GT(top.points, 1000u);
       // Every point where the room is (the same geometry the synthetic ranges were cast in).
       std::vector<double> d;
-      for (const auto& p : top.xyz_base) d.push_back(synth::SynthLog::surface_distance(p.cast<double>()));
+      for (const auto& p : top.xyz_base)
+        d.push_back(synth::SynthLog::surface_distance(p.cast<double>()));
       std::sort(d.begin(), d.end());
       EXPECT_LT(d[d.size() / 2], 1e-4);
       EXPECT_LT(d[d.size() * 99 / 100], 1e-3);
@@ -353,8 +356,10 @@ TEST(Watch, TopViewPutsForwardUpAndLeftLeft) {
       for (std::size_t i = 0; i < l.size(); ++col) {
         const unsigned char c = static_cast<unsigned char>(l[i]);
         const int len = c < 0x80 ? 1 : 3;
-        if (c == '^') robot_row = r, robot_col = col;
-        else if (c != ' ') ++marks, left_col = std::min(left_col, col);
+        if (c == '^')
+          robot_row = r, robot_col = col;
+        else if (c != ' ')
+          ++marks, left_col = std::min(left_col, col);
         i += static_cast<std::size_t>(len);
       }
       if (marks > 15 && ahead_row < 0) ahead_row = r;  // the first long horizontal line

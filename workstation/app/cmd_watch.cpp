@@ -80,11 +80,13 @@ watch::DiskState measure_disk(const std::string& dir) {
     return d;
   }
   d.free_mb = static_cast<double>(v.f_bavail) * static_cast<double>(v.f_frsize) / (1024.0 * 1024.0);
-  d.total_mb = static_cast<double>(v.f_blocks) * static_cast<double>(v.f_frsize) / (1024.0 * 1024.0);
+  d.total_mb =
+      static_cast<double>(v.f_blocks) * static_cast<double>(v.f_frsize) / (1024.0 * 1024.0);
   std::error_code ec;
   std::filesystem::file_time_type newest{};
   for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
-    if (!e.is_regular_file(ec) || e.path().filename().string().find(".lcmlog") == std::string::npos) continue;
+    if (!e.is_regular_file(ec) || e.path().filename().string().find(".lcmlog") == std::string::npos)
+      continue;
     const auto t = e.last_write_time(ec);
     if (ec) continue;
     if (d.newest_log.empty() || t > newest) {
@@ -94,7 +96,9 @@ watch::DiskState measure_disk(const std::string& dir) {
     }
   }
   if (!d.newest_log.empty())
-    d.newest_log_age_s = std::chrono::duration<double>(std::filesystem::file_time_type::clock::now() - newest).count();
+    d.newest_log_age_s =
+        std::chrono::duration<double>(std::filesystem::file_time_type::clock::now() - newest)
+            .count();
   return d;
 }
 
@@ -133,8 +137,10 @@ int run(const GlobalOptions&) {
     const auto eq = e.find('=');
     char* end = nullptr;
     const double hz = eq == std::string::npos ? 0.0 : std::strtod(e.c_str() + eq + 1, &end);
-    if (eq == std::string::npos || eq == 0 || end == e.c_str() + eq + 1 || *end != '\0' || !(hz >= 0.0))
-      throw CommandError(exit_code::kUsage, "--expect " + e + ": want CHANNEL=HZ, e.g. ODOMETRY=20");
+    if (eq == std::string::npos || eq == 0 || end == e.c_str() + eq + 1 || *end != '\0' ||
+        !(hz >= 0.0))
+      throw CommandError(exit_code::kUsage,
+                         "--expect " + e + ": want CHANNEL=HZ, e.g. ODOMETRY=20");
     cfg.expected_hz[e.substr(0, eq)] = hz;
   }
   if (!opts.log_dir.empty()) cfg.disk_floor_mb = opts.disk_floor_mb;
@@ -144,7 +150,8 @@ int run(const GlobalOptions&) {
   lcm::LCM lcm(opts.url);
   if (!lcm.good())
     throw CommandError(exit_code::kFailure,
-                       "cannot open LCM at '" + (opts.url.empty() ? std::string("default URL") : opts.url) +
+                       "cannot open LCM at '" +
+                           (opts.url.empty() ? std::string("default URL") : opts.url) +
                            "' (multicast route? see docs/robot-guide.md)");
   watch::Monitor monitor(cfg);
   lcm.subscribeFunction(".*", &on_message, &monitor);
@@ -158,7 +165,8 @@ int run(const GlobalOptions&) {
   const bool once = opts.once_s > 0.0;
   const bool live = !once && isatty(STDOUT_FILENO);
   // Colour on a terminal only (a pipe or a file gets plain text), and never with $NO_COLOR.
-  const bool colour = !opts.no_colour && isatty(STDOUT_FILENO) && std::getenv("NO_COLOR") == nullptr;
+  const bool colour =
+      !opts.no_colour && isatty(STDOUT_FILENO) && std::getenv("NO_COLOR") == nullptr;
   Screen screen(live);
 
   const auto period_us = static_cast<std::int64_t>(opts.refresh_s * 1e6);
@@ -202,8 +210,9 @@ int run(const GlobalOptions&) {
     fo.refresh_s = opts.refresh_s;
     fo.clock = wall_clock();
     const auto snap = monitor.snapshot(now);
-    error_shown = std::any_of(snap.warnings.begin(), snap.warnings.end(),
-                              [](const watch::Warning& w) { return w.level == watch::Level::kError; });
+    error_shown =
+        std::any_of(snap.warnings.begin(), snap.warnings.end(),
+                    [](const watch::Warning& w) { return w.level == watch::Level::kError; });
     if (live && (fo.cols != last_cols || fo.rows != last_rows)) Screen::put("\x1b[2J");
     last_cols = fo.cols;
     last_rows = fo.rows;
@@ -218,29 +227,39 @@ int run(const GlobalOptions&) {
 
 const Registration reg{{
     "watch",
-    "Live terminal view of the robot while it records: channel rates, daemon states and fault counters, sweep progress, warnings, a top view of the last sweep",
+    "Live terminal view of the robot while it records: channel rates, daemon states and fault "
+    "counters, sweep progress, warnings, a top view of the last sweep",
     [](CLI::App& c) {
-      c.add_option("--url", opts.url, "LCM URL (default: LCM's, $LCM_DEFAULT_URL or udpm://239.255.76.67:7667)");
-      c.add_option("--once", opts.once_s, "Listen this many seconds, print one frame and exit (1 if it shows an error)")
+      c.add_option("--url", opts.url,
+                   "LCM URL (default: LCM's, $LCM_DEFAULT_URL or udpm://239.255.76.67:7667)");
+      c.add_option("--once", opts.once_s,
+                   "Listen this many seconds, print one frame and exit (1 if it shows an error)")
           ->check(CLI::PositiveNumber);
-      c.add_flag("--no-colour,--no-color", opts.no_colour, "No ANSI colours (none either when stdout is no terminal or $NO_COLOR is set)");
-      c.add_flag("--ascii", opts.ascii, "Draw the top view with ASCII characters instead of braille dots");
+      c.add_flag("--no-colour,--no-color", opts.no_colour,
+                 "No ANSI colours (none either when stdout is no terminal or $NO_COLOR is set)");
+      c.add_flag("--ascii", opts.ascii,
+                 "Draw the top view with ASCII characters instead of braille dots");
       c.add_option("--refresh", opts.refresh_s, "Seconds between frames")->capture_default_str();
-      c.add_option("--expect", opts.expect, "CHANNEL=HZ: an expected rate (repeatable), e.g. ODOMETRY=20");
-      c.add_option("--tilt-hz", opts.cfg.tilt_hz, "Expected TILT_STATE rate: the daemon's [powercube] poll_hz")
+      c.add_option("--expect", opts.expect,
+                   "CHANNEL=HZ: an expected rate (repeatable), e.g. ODOMETRY=20");
+      c.add_option("--tilt-hz", opts.cfg.tilt_hz,
+                   "Expected TILT_STATE rate: the daemon's [powercube] poll_hz")
           ->capture_default_str()
           ->check(CLI::PositiveNumber);
       c.add_option("--status-hz", opts.cfg.status_hz,
                    "Expected LASERCAMD_STATUS and LASERCAM_RIG rate: 1 / [daemon] status_period_s")
           ->capture_default_str()
           ->check(CLI::PositiveNumber);
-      c.add_option("--lost-after", opts.cfg.lost_after_s, "Seconds of silence on an expected channel that make it lost")
+      c.add_option("--lost-after", opts.cfg.lost_after_s,
+                   "Seconds of silence on an expected channel that make it lost")
           ->capture_default_str()
           ->check(CLI::PositiveNumber);
-      c.add_option("--log-dir", opts.log_dir, "The logger's folder: watch its free space and newest log (statvfs)")
+      c.add_option("--log-dir", opts.log_dir,
+                   "The logger's folder: watch its free space and newest log (statvfs)")
           ->check(CLI::ExistingDirectory);
       c.add_option("--disk-floor-mb", opts.disk_floor_mb,
-                   "The logger's free-space floor (LASERCAM_LOG_FREE_FLOOR_MB): red below it, yellow below twice it")
+                   "The logger's free-space floor (LASERCAM_LOG_FREE_FLOOR_MB): red below it, "
+                   "yellow below twice it")
           ->capture_default_str()
           ->check(CLI::NonNegativeNumber);
     },

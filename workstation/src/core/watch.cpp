@@ -14,15 +14,15 @@ namespace lasercam::ws::watch {
 namespace {
 
 constexpr double kUs = 1e-6;
-constexpr std::size_t kClosedKept = 8;       // SWEEP messages kept (the sweep period)
-constexpr double kMovingRadPerS = 0.01;      // slower: the arm waits at a limit
+constexpr std::size_t kClosedKept = 8;   // SWEEP messages kept (the sweep period)
+constexpr double kMovingRadPerS = 0.01;  // slower: the arm waits at a limit
 constexpr double kMaxWindowS = 60.0;
 
 // The daemon's channels: always listed, expected once the watcher has run a while.
 const std::vector<std::string>& daemon_channels() {
-  static const std::vector<std::string> names{channel::kLaserScan, channel::kTiltState,
+  static const std::vector<std::string> names{channel::kLaserScan,   channel::kTiltState,
                                               channel::kCameraImage, channel::kSweep,
-                                              channel::kStatus, channel::kRig};
+                                              channel::kStatus,      channel::kRig};
   return names;
 }
 
@@ -87,12 +87,14 @@ Level device_level(const std::string& device, const std::string& state) {
 
 Monitor::Monitor(Config config) : cfg_(std::move(config)) {
   for (const auto& n : daemon_channels()) channels_[n];
-  for (const auto& [n, hz] : cfg_.expected_hz) channels_[n];  // listed (and lost) before any message
+  for (const auto& [n, hz] : cfg_.expected_hz)
+    channels_[n];  // listed (and lost) before any message
 }
 
 void Monitor::sequence(Channel& c, std::int64_t seq) {
   // A jump backwards is a restart of the publisher, not a gap.
-  if (c.last_seq >= 0 && seq > c.last_seq + 1) c.gaps += static_cast<std::uint64_t>(seq - c.last_seq - 1);
+  if (c.last_seq >= 0 && seq > c.last_seq + 1)
+    c.gaps += static_cast<std::uint64_t>(seq - c.last_seq - 1);
   c.last_seq = seq;
 }
 
@@ -100,7 +102,9 @@ void Monitor::on_message(std::string_view name, std::span<const std::uint8_t> da
                          std::int64_t now_us) {
   if (start_us_ < 0) start_us_ = now_us;
   ++messages_;
-  Channel& c = channels_[std::string(name)];
+  auto it = channels_.find(name);  // no string made per message once the channel is known
+  if (it == channels_.end()) it = channels_.emplace(std::string(name), Channel{}).first;
+  Channel& c = it->second;
   if (c.count == 0) c.first_us = now_us;
   ++c.count;
   c.bytes += data.size();
@@ -134,8 +138,8 @@ void Monitor::on_message(std::string_view name, std::span<const std::uint8_t> da
       image_us_ = now_us;
       image_note_ = std::to_string(m.width) + "x" + std::to_string(m.height) + " " +
                     fourcc(m.pixelformat) + " " + fixed(m.size / 1024.0, 0) + " kB, seq " +
-                    std::to_string(m.seq) + ", sweep " + std::to_string(m.sweep_id) +
-                    ", tilt " + fixed(m.tilt_rad * 180.0 / M_PI, 1) + " deg";
+                    std::to_string(m.seq) + ", sweep " + std::to_string(m.sweep_id) + ", tilt " +
+                    fixed(m.tilt_rad * 180.0 / M_PI, 1) + " deg";
     }
   } else if (name == channel::kSweep) {
     lasercam::sweep_t m;
@@ -316,7 +320,8 @@ Snapshot Monitor::snapshot(std::int64_t now_us) const {
     // The daemon's channels are always expected (the camera's unless it has none); others
     // when --expect gives them a rate.
     const bool is_daemon = std::find(daemon.begin(), daemon.end(), name) != daemon.end();
-    const bool is_expected = (is_daemon && r.expected_note != "no camera") || r.expected_hz.has_value();
+    const bool is_expected =
+        (is_daemon && r.expected_note != "no camera") || r.expected_hz.has_value();
     // The rate over the window, from the intervals between the messages in it; when the
     // channel has been silent for more than two of its intervals, up to now (so it decays).
     const double w = window_s(name);
@@ -333,8 +338,10 @@ Snapshot Monitor::snapshot(std::int64_t now_us) const {
     const double lost = lost_after_s(name);
     if (is_expected && r.age_s > lost && running_s > lost) {
       r.level = Level::kError;
-      s.warnings.push_back({Level::kError, c.count ? "LOST " + name + ": no message for " + fixed(r.age_s, 1) + " s"
-                                                   : "LOST " + name + ": no message since watch started " + fixed(running_s, 0) + " s ago"});
+      s.warnings.push_back(
+          {Level::kError, c.count ? "LOST " + name + ": no message for " + fixed(r.age_s, 1) + " s"
+                                  : "LOST " + name + ": no message since watch started " +
+                                        fixed(running_s, 0) + " s ago"});
     } else if (r.expected_hz && c.count >= 2 && (now_us - c.first_us) * kUs > w &&
                r.rate_hz < cfg_.low_rate_fraction * *r.expected_hz) {
       r.level = Level::kWarn;
@@ -345,9 +352,11 @@ Snapshot Monitor::snapshot(std::int64_t now_us) const {
       r.level = Level::kGood;
     }
     if (c.undecodable)
-      s.warnings.push_back({Level::kWarn, name + ": " + std::to_string(c.undecodable) + " messages did not decode"});
+      s.warnings.push_back(
+          {Level::kWarn, name + ": " + std::to_string(c.undecodable) + " messages did not decode"});
     if (c.gaps)
-      s.warnings.push_back({Level::kWarn, name + ": " + std::to_string(c.gaps) + " messages missing (sequence gaps)"});
+      s.warnings.push_back({Level::kWarn, name + ": " + std::to_string(c.gaps) +
+                                              " messages missing (sequence gaps)"});
     s.channels.push_back(std::move(r));
   }
 
@@ -358,12 +367,14 @@ Snapshot Monitor::snapshot(std::int64_t now_us) const {
     for (const auto& [dev, state] : devices) {
       const Level l = device_level(dev, *state);
       if (l == Level::kError || l == Level::kWarn)
-        s.warnings.push_back({l, std::string(l == Level::kError ? "DEVICE " : "device ") + dev + " " + *state});
+        s.warnings.push_back(
+            {l, std::string(l == Level::kError ? "DEVICE " : "device ") + dev + " " + *state});
     }
     for (const auto& [name, growth] : s.counter_growth)
       if (growth > 0)
-        s.warnings.push_back({Level::kWarn, "counter " + name + " +" + std::to_string(growth) + " in the last " +
-                                                fixed(cfg_.counter_window_s, 0) + " s"});
+        s.warnings.push_back({Level::kWarn, "counter " + name + " +" + std::to_string(growth) +
+                                                " in the last " + fixed(cfg_.counter_window_s, 0) +
+                                                " s"});
   }
 
   // Sweep progress from the last tilt reading.
@@ -375,7 +386,8 @@ Snapshot Monitor::snapshot(std::int64_t now_us) const {
     p.last_nscans = last.nscans;
     const bool camera = !s.status || s.status->camera_state != "none";
     if (camera && last.image_utime == 0)
-      s.warnings.push_back({Level::kWarn, "sweep " + std::to_string(last.sweep_id) + " closed without an image"});
+      s.warnings.push_back(
+          {Level::kWarn, "sweep " + std::to_string(last.sweep_id) + " closed without an image"});
   }
   if (!tilts_.empty() && rig_) {
     const auto& t = tilts_.back();
@@ -412,14 +424,17 @@ Snapshot Monitor::snapshot(std::int64_t now_us) const {
     } else if (cfg_.disk_floor_mb) {
       const double floor = *cfg_.disk_floor_mb;
       if (d.free_mb < floor)
-        s.warnings.push_back({Level::kError, "DISK FULL " + d.dir + ": " + fixed(d.free_mb, 0) + " MB free < floor " +
-                                                 fixed(floor, 0) + " MB (the logger deletes old logs)"});
+        s.warnings.push_back({Level::kError, "DISK FULL " + d.dir + ": " + fixed(d.free_mb, 0) +
+                                                 " MB free < floor " + fixed(floor, 0) +
+                                                 " MB (the logger deletes old logs)"});
       else if (d.free_mb < 2.0 * floor)
-        s.warnings.push_back({Level::kWarn, "disk nearly full " + d.dir + ": " + fixed(d.free_mb, 0) +
-                                                " MB free < 2 x floor " + fixed(floor, 0) + " MB"});
+        s.warnings.push_back({Level::kWarn, "disk nearly full " + d.dir + ": " +
+                                                fixed(d.free_mb, 0) + " MB free < 2 x floor " +
+                                                fixed(floor, 0) + " MB"});
     }
     if (d.error.empty() && !d.newest_log.empty() && d.newest_log_age_s > 10.0)
-      s.warnings.push_back({Level::kWarn, "logger: " + d.newest_log + " unchanged for " + fixed(d.newest_log_age_s, 0) + " s"});
+      s.warnings.push_back({Level::kWarn, "logger: " + d.newest_log + " unchanged for " +
+                                              fixed(d.newest_log_age_s, 0) + " s"});
   }
   // Errors first.
   std::stable_sort(s.warnings.begin(), s.warnings.end(),

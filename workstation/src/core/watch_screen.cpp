@@ -33,11 +33,16 @@ std::string clip(const std::string& s, int cols) {
 
 const char* ansi(Level l) {
   switch (l) {
-    case Level::kGood: return "\x1b[32m";
-    case Level::kDim: return "\x1b[2m";
-    case Level::kWarn: return "\x1b[33;1m";
-    case Level::kError: return "\x1b[31;1m";
-    case Level::kPlain: break;
+    case Level::kGood:
+      return "\x1b[32m";
+    case Level::kDim:
+      return "\x1b[2m";
+    case Level::kWarn:
+      return "\x1b[33;1m";
+    case Level::kError:
+      return "\x1b[31;1m";
+    case Level::kPlain:
+      break;
   }
   return "";
 }
@@ -79,7 +84,8 @@ std::string right_pad(std::string s, std::size_t w) {
 
 double percentile(std::vector<float> v, double q) {
   if (v.empty()) return 0.0;
-  const auto k = static_cast<std::size_t>(std::clamp(q, 0.0, 1.0) * static_cast<double>(v.size() - 1));
+  const auto k =
+      static_cast<std::size_t>(std::clamp(q, 0.0, 1.0) * static_cast<double>(v.size() - 1));
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
   return v[k];
 }
@@ -95,7 +101,8 @@ std::string braille(unsigned bits) {
 // 4-5-6-8 on the right (Unicode's braille patterns block).
 constexpr unsigned kBrailleBit[4][2] = {{0x01, 0x08}, {0x02, 0x10}, {0x04, 0x20}, {0x40, 0x80}};
 
-void counter(Line& line, const Snapshot& s, const char* key, const char* label, std::int64_t value) {
+void counter(Line& line, const Snapshot& s, const char* key, const char* label,
+             std::int64_t value) {
   const auto it = s.counter_growth.find(key);
   const std::int64_t growth = it == s.counter_growth.end() ? 0 : it->second;
   std::string t = std::string(label) + " " + std::to_string(value);
@@ -106,8 +113,9 @@ void counter(Line& line, const Snapshot& s, const char* key, const char* label, 
 
 std::vector<Line> left_panel(const Snapshot& s, const FrameOptions& o, int max_warnings) {
   std::vector<Line> L;
-  L.push_back({{"lasercam watch", Level::kGood}, {"  " + (o.url.empty() ? std::string("LCM default URL") : o.url) +
-                                                   "  " + o.clock + "  " + std::to_string(s.messages) + " messages"}});
+  L.push_back({{"lasercam watch", Level::kGood},
+               {"  " + (o.url.empty() ? std::string("LCM default URL") : o.url) + "  " + o.clock +
+                "  " + std::to_string(s.messages) + " messages"}});
   // Warnings at the top: what needs looking at first.
   if (s.warnings.empty()) {
     L.push_back({{"WARNINGS "}, {"none", Level::kGood}});
@@ -116,48 +124,62 @@ std::vector<Line> left_panel(const Snapshot& s, const FrameOptions& o, int max_w
     const int shown = std::min<int>(max_warnings, static_cast<int>(s.warnings.size()));
     for (int i = 0; i < shown; ++i) {
       const bool last = i == shown - 1 && shown < static_cast<int>(s.warnings.size());
-      L.push_back({{"  " + (last ? "... and " + std::to_string(s.warnings.size() - static_cast<std::size_t>(i)) + " more" : s.warnings[static_cast<std::size_t>(i)].text),
-                    s.warnings[static_cast<std::size_t>(i)].level}});
+      L.push_back(
+          {{"  " + (last ? "... and " +
+                               std::to_string(s.warnings.size() - static_cast<std::size_t>(i)) +
+                               " more"
+                         : s.warnings[static_cast<std::size_t>(i)].text),
+            s.warnings[static_cast<std::size_t>(i)].level}});
     }
   }
 
   L.push_back({{"CHANNEL            RATE Hz  EXPECTED   LAST s     COUNT  GAPS", Level::kDim}});
   for (const auto& r : s.channels) {
     std::string expected = r.expected_hz ? fmt("%.1f", *r.expected_hz) : "-";
-    if (!r.expected_note.empty()) expected = r.expected_hz ? expected + " " + r.expected_note : r.expected_note;
+    if (!r.expected_note.empty())
+      expected = r.expected_hz ? expected + " " + r.expected_note : r.expected_note;
     const std::string age = r.count ? fmt("%.1f", r.age_s) : "never";
-    L.push_back({{right_pad(r.name, 17) + left_pad(fmt("%.1f", r.rate_hz), 8) + "  " + right_pad(expected, 10) +
-                      left_pad(age, 7) + left_pad(std::to_string(r.count), 10) + left_pad(std::to_string(r.gaps), 6),
+    L.push_back({{right_pad(r.name, 17) + left_pad(fmt("%.1f", r.rate_hz), 8) + "  " +
+                      right_pad(expected, 10) + left_pad(age, 7) +
+                      left_pad(std::to_string(r.count), 10) + left_pad(std::to_string(r.gaps), 6),
                   r.level}});
   }
 
   if (s.status) {
     const auto& st = *s.status;
     const bool stale = s.status_age_s > 3.0;
-    L.push_back({{"DAEMON uptime " + std::to_string(st.uptime_s) + " s, status " + fmt("%.1f", s.status_age_s) + " s ago" +
-                      (stale ? " (stale)" : ""),
+    L.push_back({{"DAEMON uptime " + std::to_string(st.uptime_s) + " s, status " +
+                      fmt("%.1f", s.status_age_s) + " s ago" + (stale ? " (stale)" : ""),
                   stale ? Level::kError : Level::kPlain}});
     auto state = [&](const char* dev, const std::string& v) {
       return Seg{v, stale ? Level::kDim : device_level(dev, v)};
     };
-    L.push_back({{"  sick   "}, state("sick", st.sick_state),
-                 {"  " + (st.sick_baud ? std::to_string(st.sick_baud) + " Bd" : std::string("baud ?")) + "  " +
-                  fmt("%.1f", st.scan_rate_hz) + " Hz  latency " + fmt("%.1f", st.telegram_latency_us / 1000.0) +
-                  " ms  scans " + std::to_string(st.scans_published)}});
-    L.push_back({{"  tilt   "}, state("tilt", st.tilt_state),
-                 {"  " + fmt("%.1f", st.tilt_rate_hz) + " Hz  readings " + std::to_string(st.tilt_readings) +
-                  "  sweeps " + std::to_string(st.sweeps)}});
-    L.push_back({{"  camera "}, state("camera", st.camera_state),
-                 {"  frames " + std::to_string(st.frames_captured) + " captured, " + std::to_string(st.frames_published) +
-                  " published"}});
+    L.push_back(
+        {{"  sick   "},
+         state("sick", st.sick_state),
+         {"  " + (st.sick_baud ? std::to_string(st.sick_baud) + " Bd" : std::string("baud ?")) +
+          "  " + fmt("%.1f", st.scan_rate_hz) + " Hz  latency " +
+          fmt("%.1f", st.telegram_latency_us / 1000.0) + " ms  scans " +
+          std::to_string(st.scans_published)}});
+    L.push_back({{"  tilt   "},
+                 state("tilt", st.tilt_state),
+                 {"  " + fmt("%.1f", st.tilt_rate_hz) + " Hz  readings " +
+                  std::to_string(st.tilt_readings) + "  sweeps " + std::to_string(st.sweeps)}});
+    L.push_back({{"  camera "},
+                 state("camera", st.camera_state),
+                 {"  frames " + std::to_string(st.frames_captured) + " captured, " +
+                  std::to_string(st.frames_published) + " published"}});
     for (const char* dev : {"sick", "tilt", "camera"}) {
       Line f{{std::string(dev == std::string("sick") ? "  faults " : "         ") + dev + ": "}};
       for (const auto& c : fault_counters())
         if (c.device == std::string_view(dev)) counter(f, s, c.key, c.label, st.*c.field);
-      if (dev == std::string("camera")) f.push_back({"eeprom writes " + std::to_string(st.eeprom_writes)});
+      if (dev == std::string("camera"))
+        f.push_back({"eeprom writes " + std::to_string(st.eeprom_writes)});
       L.push_back(f);
     }
-    L.push_back({{"  last error: "}, {st.last_error.empty() ? "none" : st.last_error, st.last_error.empty() ? Level::kDim : Level::kPlain}});
+    L.push_back({{"  last error: "},
+                 {st.last_error.empty() ? "none" : st.last_error,
+                  st.last_error.empty() ? Level::kDim : Level::kPlain}});
   } else {
     L.push_back({{"DAEMON no LASERCAMD_STATUS yet", Level::kDim}});
   }
@@ -169,18 +191,21 @@ std::vector<Line> left_panel(const Snapshot& s, const FrameOptions& o, int max_w
     const std::string bar = "[" + std::string(static_cast<std::size_t>(filled), '#') +
                             std::string(static_cast<std::size_t>(kBar - filled), '-') + "]";
     std::string what = p.moving ? (p.velocity_rad_s > 0 ? "rising " : "falling") : "waiting";
-    L.push_back({{"SWEEP " + (p.sweep_id >= 0 ? std::to_string(p.sweep_id) : std::string("-")) + " " + bar + " " +
-                  left_pad(fmt("%.0f", 100.0 * p.fraction), 3) + " % " + what + " " +
-                  fmt("%+.1f", p.tilt_rad * 180.0 / M_PI) + " deg " + std::to_string(p.scans) + " scans " +
-                  fmt("%.1f", p.elapsed_s) + " s"}});
+    L.push_back({{"SWEEP " + (p.sweep_id >= 0 ? std::to_string(p.sweep_id) : std::string("-")) +
+                  " " + bar + " " + left_pad(fmt("%.0f", 100.0 * p.fraction), 3) + " % " + what +
+                  " " + fmt("%+.1f", p.tilt_rad * 180.0 / M_PI) + " deg " +
+                  std::to_string(p.scans) + " scans " + fmt("%.1f", p.elapsed_s) + " s"}});
   } else {
     L.push_back({{"SWEEP no TILT_STATE and LASERCAM_RIG yet", Level::kDim}});
   }
   if (p.last_closed >= 0)
-    L.push_back({{"  last closed: sweep " + std::to_string(p.last_closed) + ", " + fmt("%.2f", p.last_duration_s) +
-                  " s, " + std::to_string(p.last_nscans) + " scans"}});
+    L.push_back(
+        {{"  last closed: sweep " + std::to_string(p.last_closed) + ", " +
+          fmt("%.2f", p.last_duration_s) + " s, " + std::to_string(p.last_nscans) + " scans"}});
   if (s.image_age_s)
-    L.push_back({{"IMAGE  "}, {fmt("%.1f", *s.image_age_s) + " s old", Level::kPlain}, {"  " + s.image_note}});
+    L.push_back({{"IMAGE  "},
+                 {fmt("%.1f", *s.image_age_s) + " s old", Level::kPlain},
+                 {"  " + s.image_note}});
   else
     L.push_back({{"IMAGE  none yet", Level::kDim}});
   if (s.disk) {
@@ -188,10 +213,11 @@ std::vector<Line> left_panel(const Snapshot& s, const FrameOptions& o, int max_w
     if (!d.error.empty()) {
       L.push_back({{"DISK   " + d.dir + ": " + d.error, Level::kWarn}});
     } else {
-      L.push_back({{"DISK   " + d.dir + "  " + fmt("%.0f", d.free_mb) + " MB free of " + fmt("%.0f", d.total_mb)}});
+      L.push_back({{"DISK   " + d.dir + "  " + fmt("%.0f", d.free_mb) + " MB free of " +
+                    fmt("%.0f", d.total_mb)}});
       if (!d.newest_log.empty())
-        L.push_back({{"  newest " + d.newest_log + "  " + fmt("%.1f", d.newest_log_mb) + " MB, written " +
-                      fmt("%.1f", d.newest_log_age_s) + " s ago"}});
+        L.push_back({{"  newest " + d.newest_log + "  " + fmt("%.1f", d.newest_log_mb) +
+                      " MB, written " + fmt("%.1f", d.newest_log_age_s) + " s ago"}});
     }
   }
   return L;
@@ -199,7 +225,8 @@ std::vector<Line> left_panel(const Snapshot& s, const FrameOptions& o, int max_w
 
 }  // namespace
 
-std::vector<std::string> draw_top_view(const std::vector<Eigen::Vector3f>& xyz, int cols, int rows, bool ascii) {
+std::vector<std::string> draw_top_view(const std::vector<Eigen::Vector3f>& xyz, int cols, int rows,
+                                       bool ascii) {
   std::vector<std::string> out;
   if (cols < 4 || rows < 4) return out;
   if (xyz.empty()) {
@@ -229,7 +256,10 @@ std::vector<std::string> draw_top_view(const std::vector<Eigen::Vector3f>& xyz, 
   double x0 = std::min(0.0, percentile(xs, 0.01)), x1 = std::max(0.0, percentile(xs, 0.99));
   double y0 = std::min(0.0, percentile(ys, 0.01)), y1 = std::max(0.0, percentile(ys, 0.99));
   const double mx = 0.05 * (x1 - x0) + 0.1, my = 0.05 * (y1 - y0) + 0.1;
-  x0 -= mx; x1 += mx; y0 -= my; y1 += my;
+  x0 -= mx;
+  x1 += mx;
+  y0 -= my;
+  y1 += my;
   const int cell_rows = rows - 2;  // two lines of caption
   // A braille dot is about square on a terminal (cells are ~1:2, 2 x 4 dots); a cell in the
   // ASCII view is counted as 1 x 2 units for the same reason.
@@ -249,7 +279,8 @@ std::vector<std::string> draw_top_view(const std::vector<Eigen::Vector3f>& xyz, 
   }
   // Two lines of caption: the axes and scale, the extent.
   char caption[160];
-  std::snprintf(caption, sizeof caption, "x up, y left, %.2f m a line, robot ^", ascii ? s : s * 4.0);
+  std::snprintf(caption, sizeof caption, "x up, y left, %.2f m a line, robot ^",
+                ascii ? s : s * 4.0);
   out.push_back(clip(caption, cols));
   std::snprintf(caption, sizeof caption, "x %.1f..%.1f y %.1f..%.1f z %.1f..%.1f m", xc - H * s / 2,
                 xc + H * s / 2, yc - W * s * unit_w / 2, yc + W * s * unit_w / 2, z_lo, z_hi);
@@ -269,13 +300,15 @@ std::vector<std::string> draw_top_view(const std::vector<Eigen::Vector3f>& xyz, 
       if (ascii) {
         const int n = count[static_cast<std::size_t>(r * W + c)];
         static const char kShades[] = " .:+#";
-        const int k = n == 0 ? 0 : 1 + static_cast<int>(3.0 * std::log1p(n) / std::log1p(max_count) + 0.5);
+        const int k =
+            n == 0 ? 0 : 1 + static_cast<int>(3.0 * std::log1p(n) / std::log1p(max_count) + 0.5);
         line += kShades[std::min(k, 4)];
       } else {
         unsigned bits = 0;
         for (int dy = 0; dy < 4; ++dy)
           for (int dx = 0; dx < 2; ++dx)
-            if (count[static_cast<std::size_t>((r * 4 + dy) * W + c * 2 + dx)] > 0) bits |= kBrailleBit[dy][dx];
+            if (count[static_cast<std::size_t>((r * 4 + dy) * W + c * 2 + dx)] > 0)
+              bits |= kBrailleBit[dy][dx];
         line += braille(bits);
       }
     }
@@ -298,13 +331,17 @@ std::string render_frame(const Snapshot& s, const TopView& top, const FrameOptio
   const int right_rows = side ? body_rows : body_rows - static_cast<int>(L.size());
   if (right_rows >= 2) {
     if (top.sweep_id < 0) {
-      R.push_back(clip(top.problem.empty() ? "top view: waiting for a sweep to close" : "top view: " + top.problem, right_cols));
+      R.push_back(clip(top.problem.empty() ? "top view: waiting for a sweep to close"
+                                           : "top view: " + top.problem,
+                       right_cols));
     } else {
-      R.push_back(clip("top view of sweep " + std::to_string(top.sweep_id) + ", " + std::to_string(top.points) +
-                           " points, " + fmt("%.0f", top.assemble_ms) + " ms",
+      R.push_back(clip("top view of sweep " + std::to_string(top.sweep_id) + ", " +
+                           std::to_string(top.points) + " points, " + fmt("%.0f", top.assemble_ms) +
+                           " ms",
                        right_cols));
       if (!top.problem.empty()) R.push_back(clip(top.problem, right_cols));
-      auto view = draw_top_view(top.xyz_base, right_cols, right_rows - static_cast<int>(R.size()), o.ascii);
+      auto view =
+          draw_top_view(top.xyz_base, right_cols, right_rows - static_cast<int>(R.size()), o.ascii);
       R.insert(R.end(), view.begin(), view.end());
     }
   }
@@ -314,7 +351,9 @@ std::string render_frame(const Snapshot& s, const TopView& top, const FrameOptio
     for (int i = 0; i < body_rows; ++i) {
       const bool has_l = i < static_cast<int>(L.size()), has_r = i < static_cast<int>(R.size());
       if (!has_l && !has_r) break;
-      std::string line = has_l ? emit(L[static_cast<std::size_t>(i)], kLeft, o.colour, has_r ? kLeft : 0) : std::string(has_r ? kLeft : 0, ' ');
+      std::string line =
+          has_l ? emit(L[static_cast<std::size_t>(i)], kLeft, o.colour, has_r ? kLeft : 0)
+                : std::string(has_r ? kLeft : 0, ' ');
       if (has_r) line += " " + R[static_cast<std::size_t>(i)];
       lines.push_back(line);
     }
@@ -322,8 +361,9 @@ std::string render_frame(const Snapshot& s, const TopView& top, const FrameOptio
     for (const auto& l : L) lines.push_back(emit(l, cols, o.colour));
     for (const auto& r : R) lines.push_back(r);
   }
-  Line footer{{"cpu " + fmt("%.1f", o.cpu_percent) + " % of a core  refresh " + fmt("%.1f", o.refresh_s) + " s  frame " +
-                   std::to_string(o.frame) + "  Ctrl-C quits",
+  Line footer{{"cpu " + fmt("%.1f", o.cpu_percent) + " % of a core  refresh " +
+                   fmt("%.1f", o.refresh_s) + " s  frame " + std::to_string(o.frame) +
+                   "  Ctrl-C quits",
                Level::kDim}};
   lines.push_back(emit(footer, cols, o.colour));
 

@@ -29,6 +29,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <map>
 #include <optional>
 #include <span>
@@ -73,9 +74,9 @@ struct Config {
   double tilt_hz = 50.0;           // the daemon's [powercube] poll_hz
   double status_hz = 1.0;          // 1 / the daemon's [daemon] status_period_s
   std::map<std::string, double> expected_hz;  // per channel, overrides the above
-  double counter_window_s = 10.0;  // a fault counter that grew within this: warning
-  double history_s = 30.0;         // scans and tilt readings kept for the sweep assembly
-  std::optional<double> disk_floor_mb;  // the logger's free floor (only with a DiskState)
+  double counter_window_s = 10.0;             // a fault counter that grew within this: warning
+  double history_s = 30.0;                    // scans and tilt readings kept for the sweep assembly
+  std::optional<double> disk_floor_mb;        // the logger's free floor (only with a DiskState)
 };
 
 // The logger's disk, as the command measured it (statvfs of --log-dir, newest log file).
@@ -84,7 +85,7 @@ struct DiskState {
   std::string error;  // non-empty: could not be measured (the message says why)
   double free_mb = 0.0;
   double total_mb = 0.0;
-  std::string newest_log;      // newest *.lcmlog* file in dir, "" if none
+  std::string newest_log;  // newest *.lcmlog* file in dir, "" if none
   double newest_log_mb = 0.0;
   double newest_log_age_s = 0.0;  // since its last modification
 };
@@ -97,7 +98,7 @@ struct ChannelRow {
   double age_s = 0.0;                 // since the last message
   std::uint64_t count = 0;
   std::uint64_t bytes = 0;
-  std::uint64_t gaps = 0;             // messages missing from the sequence numbers
+  std::uint64_t gaps = 0;  // messages missing from the sequence numbers
   std::uint64_t undecodable = 0;
   Level level = Level::kPlain;
 };
@@ -114,9 +115,9 @@ struct SweepProgress {
   double fraction = 0.0;  // of the way from the start limit to the end limit, 0..1
   double tilt_rad = 0.0;
   double velocity_rad_s = 0.0;
-  int scans = 0;          // LASER_SCAN messages of this sweep so far
-  double elapsed_s = 0.0; // since the sweep's first scan
-  int last_closed = -1;   // the last SWEEP's id
+  int scans = 0;           // LASER_SCAN messages of this sweep so far
+  double elapsed_s = 0.0;  // since the sweep's first scan
+  int last_closed = -1;    // the last SWEEP's id
   double last_duration_s = 0.0;
   int last_nscans = 0;
 };
@@ -175,17 +176,17 @@ class Monitor {
   void prune(std::int64_t now_us);
 
   Config cfg_;
-  std::map<std::string, Channel> channels_;
+  std::map<std::string, Channel, std::less<>> channels_;
   std::optional<Rig> rig_;
   std::optional<lasercam::rig_t> rig_msg_;
   std::deque<std::pair<std::int64_t, lasercam::status_t>> statuses_;  // receive time, status
   std::deque<lasercam::laser_scan_t> scans_;
   std::deque<lasercam::tilt_state_t> tilts_;
-  std::deque<lasercam::sweep_t> closed_;  // the last few SWEEP messages
+  std::deque<lasercam::sweep_t> closed_;      // the last few SWEEP messages
   std::optional<lasercam::sweep_t> pending_;  // closed, not assembled yet
-  std::int64_t start_us_ = -1;  // the first message or update
-  int interlace_ = 0;           // of the last scan
-  int scan_sweep_ = -2;         // sweep id of the last scan, its scans so far, the first's time
+  std::int64_t start_us_ = -1;                // the first message or update
+  int interlace_ = 0;                         // of the last scan
+  int scan_sweep_ = -2;  // sweep id of the last scan, its scans so far, the first's time
   int scan_sweep_count_ = 0;
   std::int64_t scan_sweep_first_us_ = 0;
   std::int64_t image_us_ = 0;
@@ -212,7 +213,7 @@ struct FrameOptions {
   double cpu_percent = 0.0;  // the watcher's own CPU share, shown in the footer
   std::int64_t frame = 0;
   double refresh_s = 0.5;
-  std::string clock;         // wall-clock time shown in the title
+  std::string clock;  // wall-clock time shown in the title
 };
 
 // One screen: channels, devices and counters, sweep progress, image age, disk, warnings, the
