@@ -1,5 +1,6 @@
 # `lasercam watch` in tmux against the real chain (lasercam-sim -> lasercamd) in a private
-# network namespace, with the SICK unplugged for 10 s (run_watch.sh says what is checked).
+# network namespace, with the SICK unplugged for 10 s and the camera stalled for 6 s
+# (run_watch.sh says what is checked).
 # Needs root, ip(8) and tmux; skips (77) with the reason otherwise.
 if(TARGET lasercam AND TARGET lasercamd AND TARGET lasercam-sim)
   add_test(NAME watch_tmux

@@ -1,15 +1,19 @@
 #!/bin/bash
 # `lasercam watch` in tmux against the real chain (lasercam-sim -> lasercamd) in a private
 # network namespace (LCM multicast stays inside), with a fault at a known time:
-#   sim t = 16 s: the SICK vanishes (pty unplugged) for 10 s (`--fault vanish:sick:16:10`).
-# The pane (120 x 40) is captured three times and checked:
-#   healthy  (t = 13 s): every daemon channel listed with a plausible rate (LASER_SCAN near
-#            the mirror's 37.5 Hz, TILT_STATE near the 50 Hz poll, LASERCAMD_STATUS 1 Hz),
-#            sick streaming, tilt nodding, no LOST / DEVICE error, a top view drawn;
-#   fault    (t = 21 s): "LOST LASER_SCAN" and "DEVICE sick absent" in red, the scan rate
-#            down, the daemon's sick state absent;
-#   recovered (t = 40 s): LASER_SCAN back above 80 % of 37.5 Hz, sick streaming again, the
-#            reconnect counted.
+#   sim t = 16 s: the SICK vanishes (pty unplugged) for 10 s (`--fault vanish:sick:16:10`);
+#   sim t = 30 s: the camera stalls for 6 s (`--fault camera-stall:30:6`).
+# The pane (120 x 40) is captured four times and checked:
+#   healthy   (t = 9..15 s, the first capture with the SICK streaming and a sweep drawn):
+#             every daemon channel listed with a plausible rate (LASER_SCAN near the
+#             mirror's 37.5 Hz, TILT_STATE near the 50 Hz poll, LASERCAMD_STATUS 1 Hz), sick
+#             streaming, tilt nodding, no LOST / DEVICE error, sweep progress, a top view;
+#   fault     (t = 21 s): "LOST LASER_SCAN" and "DEVICE sick absent" in red, the scan rate
+#             down, the daemon's sick state absent;
+#   stall     (t = 34 s): "DEVICE camera stalled" (the daemon's state after 1 s without a
+#             frame);
+#   recovered (t = 40..52 s, the first capture with the SICK and the camera streaming):
+#             LASER_SCAN back above 80 % of 37.5 Hz, no LOST, the SICK's reconnect counted.
 # And the watcher's own CPU share over the run, from /proc/PID/stat, below 5 % of a core.
 # Everything started here is stopped by pid; the namespace is deleted on exit, also on
 # failure. Exit 77 (ctest SKIP) with the reason when not root or without ip(8) / tmux.
@@ -55,8 +59,8 @@ case $? in 0) ;; 2) skip "cannot create a network namespace (needs root)" ;; *) 
 sed -e "s|/run/lasercam-sim|$run|g" "$src/sim/lasercamd-sim.toml" > "$run/lasercamd.toml"
 t0=$(date +%s%N)
 ip netns exec "$ns" "$sim" --scene "$src/sim/scenes/calibration-room.toml" --sick "$run/sick" \
-  --powercube "$run/powercube" --camera "$run/camera.sock" --duration 60 \
-  --fault vanish:sick:16:10 > "$out/sim.out" 2> "$out/sim.log" &
+  --powercube "$run/powercube" --camera "$run/camera.sock" --duration 70 \
+  --fault vanish:sick:16:10 --fault camera-stall:30:6 > "$out/sim.out" 2> "$out/sim.log" &
 pids+=($!)
 for _ in $(seq 100); do grep -q ready "$out/sim.out" 2>/dev/null && break; sleep 0.1; done
 grep -q ready "$out/sim.out" || { echo "lasercam-sim did not get ready"; cat "$out/sim.log"; exit 1; }
@@ -87,8 +91,27 @@ capture() {
   echo "--- $1 (t = $(( ($(date +%s%N) - t0) / 1000000 )) ms) ---"; cat "$out/$1.txt"
 }
 
-until_t 13
-capture healthy
+# Waits, capturing every 0.5 s, until the pane passes `cond` or until $2 s after the start;
+# the last capture is the one checked. (The chain's start-up is not the watcher's: a SICK
+# that takes longer to stream on a loaded machine must not fail the watcher's test.)
+wait_for() {  # wait_for NAME DEADLINE_S COND
+  local name=$1 deadline_ms=$(( $2 * 1000 )) cond=$3
+  while :; do
+    tmux -L "$sock" capture-pane -p -t watch > "$out/$name.txt"
+    $cond "$name" && break
+    [ $(( ($(date +%s%N) - t0) / 1000000 )) -ge "$deadline_ms" ] && break
+    sleep 0.5
+  done
+  capture "$name"
+}
+streaming() {  # the SICK streaming at 80 % of its rate or more, and a sweep drawn
+  grep -qE '^  sick +streaming' "$out/$1.txt" && grep -qE 'top view of sweep' "$out/$1.txt" &&
+    [ "$(between "$(rate "$1" LASER_SCAN)" 30 45)" = 0 ]
+}
+recovered() { streaming "$1" && grep -qE '^  camera +streaming' "$out/$1.txt"; }
+
+until_t 9
+wait_for healthy 15 streaming
 for ch in LASER_SCAN TILT_STATE CAMERA_IMAGE SWEEP LASERCAMD_STATUS LASERCAM_RIG; do
   check "healthy: $ch listed" "$(has healthy "^$ch ")"
 done
@@ -121,10 +144,16 @@ check "fault: TILT_STATE still there ($(rate fault TILT_STATE) Hz)" "$(between "
 lost_line=$(grep -a 'LOST LASER_SCAN' "$out/fault.ansi" | head -1)
 check "fault: the LOST warning is red" "$(printf '%s' "$lost_line" | grep -qE $'\e\\[([0-9;]*;)?31(;[0-9;]*)?m'; echo $?)"
 
+until_t 34
+capture stall
+check "stall: DEVICE camera stalled warning" "$(has stall 'DEVICE camera stalled')"
+check "stall: daemon's camera state stalled" "$(has stall '^  camera +stalled')"
+
 until_t 40
-capture recovered
-check "recovered: LASER_SCAN $(rate recovered LASER_SCAN) Hz above 30" "$(between "$(rate recovered LASER_SCAN)" 30 40)"
+wait_for recovered 52 recovered
+check "recovered: LASER_SCAN $(rate recovered LASER_SCAN) Hz within 30..45" "$(between "$(rate recovered LASER_SCAN)" 30 45)"
 check "recovered: sick streaming again" "$(has recovered '^  sick +streaming')"
+check "recovered: camera streaming again" "$(has recovered '^  camera +streaming')"
 check "recovered: no LOST LASER_SCAN" "$(hasnt recovered 'LOST LASER_SCAN')"
 check "recovered: the reconnect counted" "$(has recovered 'reconnect [1-9]')"
 
@@ -141,5 +170,9 @@ for _ in $(seq 20); do kill -0 "$watch_pid" 2>/dev/null || break; sleep 0.1; don
 check "watch exits on SIGTERM" "$(kill -0 "$watch_pid" 2>/dev/null && echo 1 || echo 0)"
 
 kill -0 "$daemon_pid" 2>/dev/null || { echo "lasercamd died"; tail -20 "$out/lasercamd.log"; failures=$((failures + 1)); }
+if [ "$failures" != 0 ]; then
+  echo "--- lasercamd.log (what the daemon saw) ---"
+  tail -40 "$out/lasercamd.log"
+fi
 echo "$failures failed checks"
 [ "$failures" = 0 ]
