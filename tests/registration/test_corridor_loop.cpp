@@ -92,32 +92,31 @@ TEST_P(CorridorLoop, PosesAgainstTheTruth) {
   }
   EXPECT_EQ(err->matched, static_cast<int>(l->base.size()));
   if (opt.method == ws::RegistrationMethod::kPlanesIcp) {
-    // The aim per pair is 2 cm and 0.3 degree: met in RMS; the worst pairs (the
-    // first ones, where icp alone errs the same way) reach 3 cm and 0.5 degree.
+    // The aim per pair is 2 cm and 0.3 degree: met in RMS; the worst pair within
+    // 5 cm and 0.6 degree; ATE within 5 cm (docs/registration.md, "Corridor loop").
     EXPECT_LT(err->rpe_trans_rmse_m, 0.02);
     EXPECT_LT(err->rpe_rot_rmse_deg, 0.3);
     EXPECT_LT(err->rpe_trans_max_m, 0.05);
     EXPECT_LT(err->rpe_rot_max_deg, 0.6);
     EXPECT_LT(err->ate_rmse_m, 0.05);
-  } else if (opt.method == ws::RegistrationMethod::kPlanes) {
-    // Planes alone (no point refinement): on about one corridor log in three a pair that the
-    // point check sends back to the prior comes out 1.0-1.3 degrees off (docs/registration.md;
-    // seen with the daemon before and after its wake-up change of 2026-12-13). Not traced.
+  } else {
+    // Planes alone (no point refinement): the rotation bound is back at 1 degree. It had
+    // been widened to 2 degrees for a pair that came out 1-2.1 degrees and 10 cm off on
+    // some logs: the plane matches kept the search's wide gates (8 degrees, 25 cm) while
+    // refining, so a plane matched a parallel neighbour; the gates now shrink each round.
+    // Without points the offsets' small errors add up along the corridor, so the ATE
+    // (2.5-5.3 cm) is not bounded here.
     EXPECT_LT(err->rpe_trans_rmse_m, 0.06);
     EXPECT_LT(err->rpe_trans_max_m, 0.20);
-    EXPECT_LT(err->rpe_rot_max_deg, 2.0);
-  } else {
-    // ICP alone is the baseline people use today, measured (printed above), not promised:
-    // from no prior it converges or not depending on the steps of the recorded path (a
-    // 2 m step between corridor sweeps sends it to a wrong minimum). What it must do is
-    // register every pair to a finite pose.
-    for (const auto& T : s.T_first_k) EXPECT_TRUE(T.matrix().allFinite());
+    EXPECT_LT(err->rpe_rot_max_deg, 1.0);
   }
 }
 
+// ICP alone is measured against the others in bench/registration (docs/registration.md,
+// "Benchmark"), not here: from no prior it converges or not depending on the recorded path's
+// steps, so no bound of ours would hold it.
 INSTANTIATE_TEST_SUITE_P(Methods, CorridorLoop,
-                         ::testing::Values(ws::RegistrationMethod::kPlanes, ws::RegistrationMethod::kIcp,
-                                           ws::RegistrationMethod::kPlanesIcp),
+                         ::testing::Values(ws::RegistrationMethod::kPlanes, ws::RegistrationMethod::kPlanesIcp),
                          [](const auto& info) {
                            std::string n = ws::method_name(info.param);
                            std::replace(n.begin(), n.end(), '+', '_');

@@ -428,11 +428,23 @@ RegistrationResult register_planes(const std::vector<PlanePatch>& source,
   std::vector<PlaneMatch> matches = match_all(source, target, T, opt, &score_T);
   PlaneMotion pm = solve_plane_motion(source, target, matches, T.translation(), opt.degenerate_ratio);
   pm.T_target_source = T;
+  // The search's gates are wide (a hypothesis from three planes is rough); kept that wide,
+  // they let a plane match a parallel neighbour centimetres away, which the closed form then
+  // averages in. Each round halves them, down to a floor (kRefineAngleDeg, kRefineOffsetM),
+  // and compares the estimate and its refinement under the same gates.
+  constexpr double kRefineAngleDeg = 2.0, kRefineOffsetM = 0.05;
+  PlaneMatchOptions gates = opt;
   for (int round = 0; round < std::max(1, opt.refine_rounds) && !matches.empty(); ++round) {
     const PlaneMotion cand = trimmed_solve(matches, T);
+    gates.max_normal_angle_deg = std::max(std::min(kRefineAngleDeg, opt.max_normal_angle_deg), 0.5 * gates.max_normal_angle_deg);
+    gates.max_offset_m = std::max(std::min(kRefineOffsetM, opt.max_offset_m), 0.5 * gates.max_offset_m);
     double sc = 0.0;
-    std::vector<PlaneMatch> m2 = match_all(source, target, cand.T_target_source, opt, &sc);
-    if (sc + 1e-9 < score_T) break;
+    std::vector<PlaneMatch> m2 = match_all(source, target, cand.T_target_source, gates, &sc);
+    std::vector<PlaneMatch> m_here = match_all(source, target, T, gates, &score_T);
+    if (m2.size() < 3 || sc + 1e-9 < score_T) {
+      if (m_here.size() >= 3) matches = std::move(m_here);
+      break;
+    }
     T = cand.T_target_source;
     pm = cand;
     score_T = sc;
