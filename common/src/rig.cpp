@@ -45,8 +45,13 @@ Rig parse_rig(config::Table& t) {
   const auto axis = t.numbers("tilt_axis", 3, false);
   if (axis.size() == 3) {
     r.tilt_axis = Eigen::Vector3d(axis[0], axis[1], axis[2]);
-    t.check(r.tilt_axis.norm() > 1e-9, "tilt_axis", "must not be zero");
-    if (r.tilt_axis.norm() > 1e-9) r.tilt_axis.normalize();
+    // Finite (an infinite entry normalised to NaN; fuzz_rig, docs/fuzzing.md), and divided
+    // by its largest entry before normalising, so that a huge axis does not overflow.
+    const bool finite = r.tilt_axis.allFinite();
+    const double scale = finite ? r.tilt_axis.cwiseAbs().maxCoeff() : 0.0;
+    t.check(finite, "tilt_axis", "must be finite");
+    t.check(!finite || scale > 1e-9, "tilt_axis", "must not be zero");
+    if (scale > 1e-9) r.tilt_axis = (r.tilt_axis / scale).normalized();
   }
   r.fov_deg = static_cast<int>(t.integer("fov_deg", r.fov_deg));
   r.resolution_cdeg = static_cast<int>(t.integer("resolution_cdeg", r.resolution_cdeg));
@@ -61,6 +66,8 @@ Rig parse_rig(config::Table& t) {
   r.units_mm = units == "mm";
   r.tilt_min_rad = deg_to_rad(t.number("tilt_min_deg", rad_to_deg(r.tilt_min_rad)));
   r.tilt_max_rad = deg_to_rad(t.number("tilt_max_deg", rad_to_deg(r.tilt_max_rad)));
+  t.check(std::isfinite(r.tilt_min_rad), "tilt_min_deg", "must be finite");
+  t.check(std::isfinite(r.tilt_max_rad), "tilt_max_deg", "must be finite");
   t.check(r.tilt_min_rad < r.tilt_max_rad, "tilt_max_deg", "must be greater than tilt_min_deg");
   r.laser_model = t.string("laser_model", r.laser_model);
   r.encoder_offset_rad = deg_to_rad(t.number("encoder_offset_deg", 0.0));

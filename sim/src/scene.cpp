@@ -38,7 +38,11 @@ Eigen::Vector3d vec3(config::Table& t, std::string_view key, const Eigen::Vector
   if (!required && !t.has(key)) return fallback;
   const auto v = t.numbers(key, 3, required);
   if (v.size() != 3) return fallback;
-  return {v[0], v[1], v[2]};
+  const Eigen::Vector3d out(v[0], v[1], v[2]);
+  // inf and nan are TOML numbers; no position, angle, direction or colour may be one (a nan
+  // rpy_deg made a pose NaN; fuzz_scene, docs/fuzzing.md).
+  t.check(out.allFinite(), key, "must be finite");
+  return out.allFinite() ? out : fallback;
 }
 
 Colour colour_of(config::Table& t, std::string_view key, const Colour& fallback) {

@@ -169,5 +169,142 @@ TEST(CalibrationIo, MissingAndGarbageFiles) {
   EXPECT_NE(g.error().message.find("garbage.yaml"), std::string::npos) << g.error().message;
 }
 
+// Fuzzer reproducer (docs/fuzzing.md): OpenCV's `FileNode >> Mat` allocated 16 GiB for this
+// file. Matrices are now read entry by entry after their declared size is checked.
+TEST(CalibrationIo, CraftedMatrixSizesAreRefusedBeforeAllocating) {
+  const std::string regress = std::string(LASERCAM_SOURCE_DIR) +
+                              "/tests/fuzz_files/corpus/calibration/regress-opencv-filestorage-16gib-malloc.yaml";
+  auto r = read_calibration(regress);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("regress-opencv-filestorage-16gib-malloc.yaml:"), std::string::npos)
+      << r.error().message;
+  EXPECT_NE(r.error().message.find("field 'distortion_coefficients'"), std::string::npos) << r.error().message;
+
+  const std::vector<BadCase> cases = {
+      {"huge_D",
+       std::string(kHead) + kK +
+           "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 2000000000\n   dt: d\n"
+           "   data: [ 0., 0., 0., 0., 0. ]\n" +
+           kSize + kT,
+       ":8: field 'distortion_coefficients' declares 1x2000000000 (rows and cols must be 1 to 16)"},
+      {"huge_K",
+       std::string(kHead) +
+           "camera_matrix: !!opencv-matrix\n   rows: 65536\n   cols: 65536\n   dt: d\n"
+           "   data: [ 1., 0., 0., 1. ]\n" +
+           kD + kSize + kT,
+       ":3: field 'camera_matrix' expected 3x3, found 65536x65536"},
+      {"short_data",
+       std::string(kHead) + kK +
+           "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n"
+           "   data: [ 0., 0., 0. ]\n" +
+           kSize + kT,
+       ":8: field 'distortion_coefficients' data has 3 entries, 1x5 needs 5"},
+      {"multichannel",
+       std::string(kHead) + kK +
+           "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: q\n"
+           "   data: [ 0., 0., 0., 0., 0. ]\n" +
+           kSize + kT,
+       ":8: field 'distortion_coefficients' dt 'q' is not one channel of u, c, w, s, i, f or d"},
+      {"text_entry",
+       std::string(kHead) + kK +
+           "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n"
+           "   data: [ 0., 0., zero, 0., 0. ]\n" +
+           kSize + kT,
+       ":8: field 'distortion_coefficients' data entry 2 is not a number"},
+  };
+  for (const BadCase& c : cases) {
+    const std::string path = temp_path(std::string(c.name) + ".yaml");
+    write_text(path, c.text);
+    auto e = read_calibration(path);
+    ASSERT_FALSE(e) << c.name;
+    EXPECT_NE(e.error().message.find(path + c.expected), std::string::npos)
+        << c.name << ": " << e.error().message;
+  }
+  // A file far larger than any calibration is refused before OpenCV parses it.
+  const std::string big = temp_path("big.yaml");
+  write_text(big, std::string(kHead) + kK + kD + kSize + kT + "# " + std::string(2u << 20, 'x') + "\n");
+  auto b = read_calibration(big);
+  ASSERT_FALSE(b);
+  EXPECT_NE(b.error().message.find("too large for a calibration file"), std::string::npos) << b.error().message;
+}
+
+// Fuzzer reproducer (docs/fuzzing.md): OpenCV 4.6's YAML parser looped for ever on this file
+// (its first key is commented out, so the document starts indented, and a later line starts
+// at column 0). The layout is checked before OpenCV sees the file.
+TEST(CalibrationIo, LayoutsThatHangOpenCvAreRefused) {
+  const std::string regress = std::string(LASERCAM_SOURCE_DIR) +
+                              "/tests/fuzz_files/corpus/calibration/regress-opencv-yaml-dedent-hang.yaml";
+  auto r = read_calibration(regress);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("regress-opencv-yaml-dedent-hang.yaml:4: the first key is indented by 3 spaces"),
+            std::string::npos)
+      << r.error().message;
+  const std::vector<BadCase> cases = {
+      {"dots", std::string(kHead) + kK + kD + kSize + kT + "...\n-\n", ":20: '...' ends the YAML document"},
+      {"second_doc", std::string(kHead) + kK + kD + kSize + kT + "---\na: 1\n", ":20: '---' ends the YAML document"},
+      {"after_dashes", std::string("%YAML:1.0\n--- a: 1\n") + kK, ":2: text after '---'"},
+  };
+  for (const BadCase& c : cases) {
+    const std::string path = temp_path(std::string(c.name) + ".yaml");
+    write_text(path, c.text);
+    auto e = read_calibration(path);
+    ASSERT_FALSE(e) << c.name;
+    EXPECT_NE(e.error().message.find(path + c.expected), std::string::npos)
+        << c.name << ": " << e.error().message;
+  }
+  // A NUL byte made OpenCV see other lines than the layout check did, and hang (found by the
+  // long run of 2026-12-17).
+  const std::string nul = std::string(LASERCAM_SOURCE_DIR) +
+                          "/tests/fuzz_files/corpus/calibration/regress-opencv-nul-byte-hang.yaml";
+  auto n = read_calibration(nul);
+  ASSERT_FALSE(n);
+  EXPECT_NE(n.error().message.find("regress-opencv-nul-byte-hang.yaml:1: control character 0x01 in column 9"),
+            std::string::npos)
+      << n.error().message;
+  const std::string lone_cr = temp_path("lone_cr.yaml");
+  write_text(lone_cr, std::string(kHead) + kK + kD + "image_width: 640\rimage_height: 480\n" + kT);
+  auto cr = read_calibration(lone_cr);
+  ASSERT_FALSE(cr);
+  EXPECT_NE(cr.error().message.find(lone_cr + ":13: control character 0x0d in column 17"), std::string::npos)
+      << cr.error().message;
+  // Comments, blank lines and indented comments anywhere are fine; so are CRLF line ends.
+  const std::string path = temp_path("comments.yaml");
+  write_text(path, std::string("%YAML:1.0\n# made by hand\n\n---  # start\n   # indented comment\n") + kK +
+                       kD + "\n# sizes\n" + kSize + kT);
+  auto ok = read_calibration(path);
+  EXPECT_TRUE(ok) << ok.error().message;
+  std::string crlf = std::string(kHead) + kK + kD + kSize + kT;
+  for (std::size_t at = crlf.find('\n'); at != std::string::npos; at = crlf.find('\n', at + 2))
+    crlf.replace(at, 1, "\r\n");
+  const std::string crlf_path = temp_path("crlf.yaml");
+  write_text(crlf_path, crlf);
+  auto c = read_calibration(crlf_path);
+  EXPECT_TRUE(c) << c.error().message;
+}
+
+// Fuzzer reproducers (docs/fuzzing.md): OpenCV threw out of read_calibration, a cv::Exception
+// from FileStorage::operator[] on a top level that is a sequence, and std::length_error from
+// its parser on a line starting with ':' (an empty key).
+TEST(CalibrationIo, OpenCvExceptionsBecomeErrors) {
+  const std::string dir = std::string(LASERCAM_SOURCE_DIR) + "/tests/fuzz_files/corpus/calibration/";
+  // The reproducer also holds a NUL byte, now refused first; the sequence case is made below.
+  auto seq = read_calibration(dir + "regress-opencv-filenode-index-throws.yaml");
+  ASSERT_FALSE(seq);
+  EXPECT_NE(seq.error().message.find("regress-opencv-filenode-index-throws.yaml:3: control character 0x00"),
+            std::string::npos)
+      << seq.error().message;
+  auto key = read_calibration(dir + "regress-opencv-empty-key-length-error.yaml");
+  ASSERT_FALSE(key);
+  EXPECT_NE(key.error().message.find("regress-opencv-empty-key-length-error.yaml:6: a key is empty"),
+            std::string::npos)
+      << key.error().message;
+  const std::string path = temp_path("top_level_seq.yaml");
+  write_text(path, "%YAML:1.0\n---\n- 1\n- 2\n");
+  auto r = read_calibration(path);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find(path + ": the top level is not a map"), std::string::npos)
+      << r.error().message;
+}
+
 }  // namespace
 }  // namespace lasercam::ws

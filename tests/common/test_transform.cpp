@@ -1,5 +1,8 @@
 #include "lasercam/transform.hpp"
 
+#include <cmath>
+#include <string>
+
 #include <gtest/gtest.h>
 
 namespace lasercam {
@@ -94,6 +97,32 @@ TEST(Rig, ParsesAndChecks) {
   ASSERT_FALSE(bad);
   EXPECT_EQ(bad.error().key, "rig.resolution_cdeg");
   EXPECT_EQ(bad.error().line, 3);
+}
+
+// Fuzzer reproducer (tests/fuzz_config/corpus/rig/regress-tilt-axis-inf.toml, docs/fuzzing.md):
+// an infinite tilt_axis entry was accepted and normalised to NaN.
+TEST(Rig, NonFiniteOrHugeValuesAreCheckedBeforeNormalising) {
+  auto parse = [](const std::string& text) {
+    return config::load_string<Rig>(text, "rig.toml", [](config::Table& root) {
+      auto t = root.table("rig");
+      return parse_rig(t);
+    });
+  };
+  auto inf = parse("[rig]\ntilt_axis = [0.0, 1.0, -inf]\n");
+  ASSERT_FALSE(inf);
+  EXPECT_EQ(inf.error().key, "rig.tilt_axis");
+  EXPECT_EQ(inf.error().line, 2);
+  EXPECT_NE(inf.error().message.find("must be finite"), std::string::npos) << inf.error().to_string();
+  auto limit = parse("[rig]\ntilt_max_deg = inf\n");
+  ASSERT_FALSE(limit);
+  EXPECT_EQ(limit.error().key, "rig.tilt_max_deg");
+  auto huge = parse("[rig]\ntilt_axis = [0, 1e300, 1e300]\n");
+  ASSERT_TRUE(huge) << huge.error().to_string();
+  EXPECT_NEAR(huge->tilt_axis.norm(), 1.0, 1e-12);
+  EXPECT_NEAR(huge->tilt_axis.y(), std::sqrt(0.5), 1e-12);
+  auto zero = parse("[rig]\ntilt_axis = [0, 0, 0]\n");
+  ASSERT_FALSE(zero);
+  EXPECT_NE(zero.error().message.find("must not be zero"), std::string::npos) << zero.error().to_string();
 }
 
 }  // namespace

@@ -1,6 +1,6 @@
 // libFuzzer target: the workstation's cloud readers on arbitrary file bytes, PCD (ascii,
-// binary, binary_compressed: PCL's PCDReader behind our header check) or PLY (ascii, binary
-// little and big endian), chosen at build time (LASERCAM_FUZZ_PCD or LASERCAM_FUZZ_PLY).
+// binary, binary_compressed with its LZF decoder) or PLY (ascii, binary little and big
+// endian), chosen at build time (LASERCAM_FUZZ_PCD or LASERCAM_FUZZ_PLY).
 // The readers take a path, so each input is written to a memfd first.
 // Invariants (cloud_io.hpp): a cloud read has finite points and every attribute empty or one
 // entry per point; written back in the same format it reads back with the same points and
@@ -63,11 +63,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;
   }
   check_cloud(*cloud);
-  // Round trip through our writer (binary) and reader. Not for an empty cloud: writing one
-  // is undefined behaviour today (pack_points offsets the null data() of an empty buffer,
-  // cloud_io.cpp; reproducers crash-empty-cloud-write.* in the corpora), which would stop
-  // every run at its first empty input. Reading an empty cloud is still fuzzed.
-  if (cloud->empty()) return 0;
+  // Round trip through our writer (binary) and reader, an empty cloud included (it writes a
+  // valid empty file; regress-empty-cloud-write.* in the corpora).
   const std::string& path = out.write(nullptr, 0);
   check(write(path, *cloud).has_value());
   auto back = read(path);

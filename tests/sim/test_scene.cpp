@@ -3,6 +3,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <string>
+#include <utility>
 
 #include "lasercam/config.hpp"
 #include "lasercam/rig.hpp"
@@ -104,6 +107,29 @@ TEST(Scene, ErrorsNameFileLineAndKey) {
   r = parse_scene("rig = \"robot.toml\"\n[[pose]\n", "syntax.toml", kScenes);
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("syntax.toml:2"), std::string::npos) << r.error().message;
+}
+
+// Fuzzer reproducer (tests/fuzz_config/corpus/scene/regress-pose-rpy-nan.toml, docs/fuzzing.md):
+// rpy_deg = [nan, 0.0, 15.0] was accepted and made the pose NaN.
+TEST(Scene, NonFiniteVectorsAreErrors) {
+  const std::string regress =
+      std::string(LASERCAM_SOURCE_DIR) + "/tests/fuzz_config/corpus/scene/regress-pose-rpy-nan.toml";
+  std::ifstream in(regress);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_FALSE(text.empty()) << regress;
+  auto r = parse_scene(text, "regress.toml", kScenes);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("regress.toml:66"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("rpy_deg"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("must be finite"), std::string::npos) << r.error().message;
+  for (auto [body, line] :
+       {std::pair{"[[plane]]\ncenter = [1, inf, 3]\nnormal = [0, 0, 1]\nsize = [1, 1]\n", "bad.toml:3"},
+        std::pair{"[[plane]]\ncenter = [1, 2, 3]\nnormal = [0, nan, 1]\nsize = [1, 1]\n", "bad.toml:4"}}) {
+    auto e = parse_scene(with_pose(body), "bad.toml", kScenes);
+    ASSERT_FALSE(e) << body;
+    EXPECT_NE(e.error().message.find(line), std::string::npos) << e.error().message;
+    EXPECT_NE(e.error().message.find("must be finite"), std::string::npos) << e.error().message;
+  }
 }
 
 TEST(Scene, RigFileErrorsNameTheRigFile) {

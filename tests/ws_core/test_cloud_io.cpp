@@ -8,6 +8,7 @@
 #include <pcl/point_types.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -359,6 +360,181 @@ TEST(CloudIo, AsciiPlyWithFacesAndFloatColours) {
   EXPECT_EQ(c->rgb[0], (Rgb{255, 0, 128}));
   EXPECT_EQ(c->rgb[2], (Rgb{0, 0, 255}));
   EXPECT_EQ(c->xyz[2], Eigen::Vector3f(0, 1, 0));
+}
+
+// ---- Fuzzer reproducers (tests/fuzz_files/corpus/*/regress-*, docs/fuzzing.md): each once
+// crashed, hung or broke an invariant under the fuzz preset; here the release build holds the
+// fix.
+
+std::string corpus(const std::string& name) {
+  return std::string(LASERCAM_SOURCE_DIR) + "/tests/fuzz_files/corpus/" + name;
+}
+
+// Writes `c` to `name` in the temp folder and reads it back.
+Cloud round_trip(const Cloud& c, const std::string& name) {
+  const std::string path = (temp_dir() / name).string();
+  auto w = write_cloud(path, c);
+  EXPECT_TRUE(w.has_value()) << w.error().message;
+  auto back = read_cloud(path);
+  EXPECT_TRUE(back.has_value()) << back.error().message;
+  return back.value_or(Cloud{});
+}
+
+void expect_error(const Result<Cloud>& r, std::initializer_list<std::string> parts) {
+  ASSERT_FALSE(r.has_value()) << "read " << r->size() << " points";
+  for (const std::string& p : parts)
+    EXPECT_NE(r.error().message.find(p), std::string::npos) << "'" << p << "' not in: " << r.error().message;
+}
+
+TEST(CloudIoRegress, EmptyCloudWritesAValidEmptyFileInBothFormats) {
+  // Writing an empty cloud offset the null data() of an empty buffer (UBSan).
+  for (const char* name : {"empty.pcd", "empty.ply"}) {
+    const Cloud back = round_trip(Cloud{}, name);
+    EXPECT_TRUE(back.empty()) << name;
+  }
+  for (const char* name : {"pcd_binary/regress-empty-cloud-write.pcd", "ply/regress-empty-cloud-write.ply"}) {
+    auto c = read_cloud(corpus(name));
+    ASSERT_TRUE(c.has_value()) << name << ": " << c.error().message;
+    EXPECT_TRUE(c->empty()) << name;
+    const std::string out = std::string("empty_again.") + (std::string(name).ends_with(".pcd") ? "pcd" : "ply");
+    EXPECT_TRUE(round_trip(*c, out).empty()) << name;
+  }
+}
+
+TEST(CloudIoRegress, BinaryDataStartingWithHeaderWordsReadsBack) {
+  // PCL's header parser read on after DATA and took binary data starting with "COLUMNS" for a
+  // header line, so our own output was unreadable. Our reader stops at DATA.
+  auto c = read_pcd(corpus("pcd_binary/regress-data-starting-with-COLUMNS.pcd"));
+  ASSERT_TRUE(c.has_value()) << c.error().message;
+  EXPECT_EQ(c->size(), 8u);  // 9 points, one with a NaN coordinate
+  expect_same(*c, round_trip(*c, "columns.pcd"));
+  // The same made on purpose: the first point's bytes spell "COLUMNS x\n".
+  Cloud d;
+  float words[3];
+  std::memcpy(words, "COLUMNS x\n\0\0", 12);
+  d.xyz.emplace_back(words[0], words[1], words[2]);
+  d.xyz.emplace_back(1.0f, 2.0f, 3.0f);
+  expect_same(d, round_trip(d, "columns_made.pcd"));
+}
+
+TEST(CloudIoRegress, CraftedBinaryCompressedIsRefusedWithoutPcl) {
+  // PCL's PCDReader::read faulted on this file (SEGV); the LZF data is decoded here, every
+  // run and back reference checked.
+  auto c = read_pcd(corpus("pcd_binary_compressed/regress-pcl-read-segv.pcd"));
+  expect_error(c, {"regress-pcl-read-segv.pcd", "binary_compressed data is corrupt"});
+}
+
+TEST(CloudIoRegress, LzfSizesAreCheckedBeforeDecoding) {
+  const std::string head =
+      "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1000000\nHEIGHT 1\n"
+      "POINTS 1000000\nDATA binary_compressed\n";
+  const std::string path = (temp_dir() / "lzf_sizes.pcd").string();
+  auto with_sizes = [&](std::uint32_t packed, std::uint32_t unpacked, const std::string& payload) {
+    std::string text = head;
+    text.append(reinterpret_cast<const char*>(&packed), 4);
+    text.append(reinterpret_cast<const char*>(&unpacked), 4);
+    text += payload;
+    write_text(path, text);
+    return read_pcd(path);
+  };
+  // 12 MB announced from 4 bytes of LZF: refused before anything is allocated.
+  expect_error(with_sizes(4, 12000000, "abcd"), {"lzf_sizes.pcd", "cannot come from 4 bytes"});
+  expect_error(with_sizes(400, 12000000, "abcd"), {"compressed data cut short"});
+  expect_error(with_sizes(4, 12, "abcd"), {"uncompressed size 12 is not 1000000 points x 12 bytes"});
+}
+
+TEST(CloudIoRegress, AsciiPcdWithAShortLineNamesTheLine) {
+  // PCL's ascii reader threw std::out_of_range (st.at) on a line with too few values.
+  auto c = read_pcd(corpus("pcd_ascii/regress-pcl-readheader-out-of-range.pcd"));
+  expect_error(c, {"regress-pcl-readheader-out-of-range.pcd:12:", "8 values, expected 3"});
+  const std::string path = (temp_dir() / "short_line.pcd").string();
+  write_text(path,
+             "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\n"
+             "POINTS 2\nDATA ascii\n1 2 3\n4 5\n");
+  expect_error(read_pcd(path), {"short_line.pcd:11:", "2 values, expected 3"});
+}
+
+TEST(CloudIoRegress, DoubleBeyondFloatRangeIsAnError) {
+  // A double coordinate beyond float range became an infinite float point.
+  auto c = read_ply(corpus("ply/regress-double-beyond-float-range.ply"));
+  expect_error(c, {"regress-double-beyond-float-range.ply: vertex ", "beyond float range"});
+  const fs::path d = temp_dir();
+  write_text((d / "big.ply").string(),
+             "ply\nformat ascii 1.0\nelement vertex 2\nproperty double x\nproperty double y\n"
+             "property double z\nproperty double intensity\nend_header\n1 2 3 4\n1 2 3 1e39\n");
+  expect_error(read_ply((d / "big.ply").string()),
+               {"big.ply:10:", "property 'intensity' value 1e+39 is beyond float range"});
+  // The PCD twin (fuzz_pcd_binary): an F8 field.
+  const std::string pcd = (d / "big.pcd").string();
+  std::string text =
+      "VERSION 0.7\nFIELDS x y z\nSIZE 8 8 8\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\n"
+      "POINTS 2\nDATA binary\n";
+  for (double v : {1.0, 2.0, 3.0, 1.0, -1e300, 3.0}) text.append(reinterpret_cast<const char*>(&v), 8);
+  write_text(pcd, text);
+  expect_error(read_pcd(pcd), {"big.pcd: point 1: field 'y' value -1e+300 is beyond float range"});
+  write_text(pcd,
+             "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\n"
+             "POINTS 1\nDATA ascii\n1 2 4e38\n");
+  expect_error(read_pcd(pcd), {"big.pcd:10:", "field 'z' value 4e+38 is beyond float range"});
+  // Infinite and NaN coordinates still only drop the point.
+  write_text(pcd,
+             "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 3\nHEIGHT 1\n"
+             "POINTS 3\nDATA ascii\n1 2 3\nnan 0 0\n0 inf 0\n");
+  auto ok = read_pcd(pcd);
+  ASSERT_TRUE(ok.has_value()) << ok.error().message;
+  EXPECT_EQ(ok->size(), 1u);
+}
+
+TEST(CloudIoRegress, ElementCountTheDataCannotHoldIsRefused) {
+  // A property-less element of 10^11 entries: read_ply looped once per entry (a 20 s timeout).
+  auto c = read_ply(corpus("ply/regress-zero-property-element-hang.ply"));
+  expect_error(c, {"regress-zero-property-element-hang.ply", "100000000000 'face' elements"});
+  // Binary: the smallest size of each element against the bytes after end_header.
+  const std::string path = (temp_dir() / "many_faces.ply").string();
+  std::string text =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 4000000000\nproperty list uchar int vertex_indices\nend_header\n";
+  text.append(12, '\0');
+  text.append(100, '\0');
+  write_text(path, text);
+  expect_error(read_ply(path), {"many_faces.ply", "data ends in face 100 of 4000000000"});
+  // A binary element with no properties holds no bytes: any count is read at once.
+  text = "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+         "property float z\nelement nothing 100000000000\nend_header\n";
+  text.append(12, '\0');
+  write_text(path, text);
+  auto r = read_ply(path);
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  EXPECT_EQ(r->size(), 1u);
+}
+
+TEST(CloudIoRegress, GridAndColourValuesOutsideTheirRangeAreErrors) {
+  // A NaN row went through std::clamp (NaN stays NaN) into a uint16_t: undefined behaviour.
+  const fs::path d = temp_dir();
+  const std::string ply = (d / "nan_row.ply").string();
+  write_text(ply,
+             "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+             "property float z\nproperty float row\nproperty float col\nend_header\n"
+             "1 2 3 0 0\n1 2 3 nan 4\n");
+  expect_error(read_ply(ply), {"nan_row.ply:11:", "property 'row' value nan is not within 0 to 65535"});
+  write_text(ply,
+             "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+             "property float z\nproperty float red\nend_header\n1 2 3 nan\n");
+  expect_error(read_ply(ply), {"nan_row.ply:9:", "property 'red' value nan is not a finite colour"});
+  write_text(ply,
+             "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+             "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+             "1 2 3\n1e30 1 2 3\n");
+  expect_error(read_ply(ply), {"nan_row.ply:11:", "list 'vertex_indices' of face 0 announces 1e+30 entries"});
+  const std::string pcd = (d / "big_row.pcd").string();
+  write_text(pcd,
+             "VERSION 0.7\nFIELDS x y z row col\nSIZE 4 4 4 4 4\nTYPE F F F F I\nCOUNT 1 1 1 1 1\n"
+             "WIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3 70000 -1\n");
+  expect_error(read_pcd(pcd), {"big_row.pcd:10:", "field 'row' value 70000 is not within 0 to 65535"});
+  write_text(pcd,
+             "VERSION 0.7\nFIELDS x y z intensity\nSIZE 4 4 4 1\nTYPE F F F U\nCOUNT 1 1 1 1\n"
+             "WIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3 256\n");
+  expect_error(read_pcd(pcd), {"big_row.pcd:10:", "field 'intensity' value '256' is not an integer that fits U1"});
 }
 
 }  // namespace

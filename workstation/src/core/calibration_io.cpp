@@ -1,9 +1,23 @@
 // calib.yaml / rig.yaml: OpenCV FileStorage YAML. Every read error names the file and the
-// field, so a hand-edited calibration that is missing a key is fixed in one go.
+// field (and the field's line, where it has one), so a hand-edited calibration that is
+// missing a key is fixed in one go.
+//
+// Before OpenCV parses a file, its size is bounded and its layout checked (see
+// check_yaml_layout: OpenCV 4.6's YAML parser loops for ever on some layouts). Matrices are
+// read entry by entry from the parsed nodes, their declared rows and cols checked first:
+// OpenCV's own `FileNode >> Mat` allocates whatever a file declares (a crafted file made it
+// ask for 16 GiB). Both were found by fuzz_calibration (docs/fuzzing.md).
+#include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <exception>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
+#include <string_view>
 
 #include <Eigen/SVD>
 #include <opencv2/core.hpp>
@@ -13,32 +27,53 @@
 namespace lasercam::ws {
 namespace {
 
+// A calibration is a few KiB; anything much larger is not one (and is not handed to OpenCV).
+constexpr std::uintmax_t kMaxFileBytes = 1u << 20;
+// The largest matrix a calibration holds is 4x4; distortion has up to 14 entries.
+constexpr int kMaxMatrixSide = 16;
+
 // The reader of one file: each accessor returns false and records the first error.
 class Reader {
  public:
-  Reader(cv::FileStorage& fs, std::string path) : fs_(fs), path_(std::move(path)) {}
+  Reader(cv::FileStorage& fs, std::string path, std::string text)
+      : fs_(fs), path_(std::move(path)), text_(std::move(text)) {}
 
   [[nodiscard]] bool has(const char* key) const { return !fs_[key].empty() && !fs_[key].isNone(); }
 
+  // An OpenCV matrix (rows, cols, dt, data) into a CV_64F matrix; rows/cols 0: any size.
   bool matrix(const char* key, int rows, int cols, cv::Mat& out) {
     const cv::FileNode n = fs_[key];
     if (n.empty() || n.isNone()) return missing(key);
-    try {
-      n >> out;
-    } catch (const cv::Exception&) {
-      return malformed(key, "expected an OpenCV matrix (!!opencv-matrix)");
-    }
-    if (out.empty()) return malformed(key, "expected an OpenCV matrix (!!opencv-matrix)");
-    if ((rows > 0 && out.rows != rows) || (cols > 0 && out.cols != cols)) {
+    const char* kNotMatrix = "expected an OpenCV matrix (!!opencv-matrix with rows, cols, dt and data)";
+    if (!n.isMap()) return malformed(key, kNotMatrix);
+    const cv::FileNode nr = n["rows"], nc = n["cols"], dt = n["dt"], data = n["data"];
+    if (!nr.isInt() || !nc.isInt() || !dt.isString() || !data.isSeq()) return malformed(key, kNotMatrix);
+    const int r = static_cast<int>(nr), c = static_cast<int>(nc);
+    if ((rows > 0 && r != rows) || (cols > 0 && c != cols)) {
       return malformed(key, "expected " + std::to_string(rows) + "x" + std::to_string(cols) +
-                                ", found " + std::to_string(out.rows) + "x" +
-                                std::to_string(out.cols));
+                                ", found " + std::to_string(r) + "x" + std::to_string(c));
     }
-    out.convertTo(out, CV_64F);
-    for (int r = 0; r < out.rows; ++r) {
-      for (int c = 0; c < out.cols; ++c) {
-        if (!std::isfinite(out.at<double>(r, c))) return malformed(key, "contains a non-finite value");
-      }
+    if (r < 1 || c < 1 || r > kMaxMatrixSide || c > kMaxMatrixSide) {
+      return malformed(key, "declares " + std::to_string(r) + "x" + std::to_string(c) +
+                                " (rows and cols must be 1 to " + std::to_string(kMaxMatrixSide) + ")");
+    }
+    const std::string type = static_cast<std::string>(dt);
+    if (type.size() != 1 || std::string_view("ucwsifd").find(type[0]) == std::string_view::npos)
+      return malformed(key, "dt '" + type + "' is not one channel of u, c, w, s, i, f or d");
+    if (data.size() != static_cast<std::size_t>(r) * static_cast<std::size_t>(c)) {
+      return malformed(key, "data has " + std::to_string(data.size()) + " entries, " +
+                                std::to_string(r) + "x" + std::to_string(c) + " needs " +
+                                std::to_string(r * c));
+    }
+    out.create(r, c, CV_64F);
+    int i = 0;
+    for (auto it = data.begin(); it != data.end(); ++it, ++i) {
+      const cv::FileNode e = *it;
+      if (!e.isInt() && !e.isReal())
+        return malformed(key, "data entry " + std::to_string(i) + " is not a number");
+      const double v = e.isInt() ? static_cast<double>(static_cast<int>(e)) : static_cast<double>(e);
+      if (!std::isfinite(v)) return malformed(key, "contains a non-finite value");
+      out.at<double>(i / c, i % c) = v;
     }
     return true;
   }
@@ -87,21 +122,100 @@ class Reader {
     return true;
   }
 
-  bool missing(const char* key) { return record(std::string("missing field '") + key + "'"); }
+  bool missing(const char* key) { return record(0, std::string("missing field '") + key + "'"); }
   bool malformed(const char* key, const std::string& why) {
-    return record(std::string("field '") + key + "' " + why);
+    return record(line_of(key), std::string("field '") + key + "' " + why);
   }
-  bool record(const std::string& msg) {
-    if (error_.empty()) error_ = path_ + ": " + msg;
+  bool record(int line, const std::string& msg) {
+    if (error_.empty())
+      error_ = path_ + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " + msg;
     return false;
   }
   [[nodiscard]] const std::string& error() const { return error_; }
 
  private:
+  // The line of a top-level key ("key:" at the start of a line), 0 if not found.
+  [[nodiscard]] int line_of(const char* key) const {
+    const std::string_view k(key);
+    std::size_t pos = 0;
+    int line = 1;
+    while (pos < text_.size()) {
+      const std::size_t eol = std::min(text_.find('\n', pos), text_.size());
+      std::string_view l(text_.data() + pos, eol - pos);
+      if (l.substr(0, k.size()) == k) {
+        l.remove_prefix(k.size());
+        while (!l.empty() && l.front() == ' ') l.remove_prefix(1);
+        if (!l.empty() && l.front() == ':') return line;
+      }
+      pos = eol + 1;
+      ++line;
+    }
+    return 0;
+  }
+
   cv::FileStorage& fs_;
   std::string path_;
+  std::string text_;
   std::string error_;
 };
+
+// OpenCV 4.6's YAML parser (persistence_yml.cpp) loops for ever when its top-level
+// collection ends before the end of the file at anything but '---': when the first key is
+// indented and a later line is less so ("   rows: 3" then "70, -1.0, ..."), or after a '...'
+// line followed by one starting with '-'. So a calibration file must be one document whose
+// keys start at the beginning of their line: directives ('%') and one '---' line before the
+// first key, no '---' or '...' line after it. Blank and comment lines go anywhere. A line
+// that starts with ':' (an empty key) is refused too: OpenCV 4.6 then scans back from the key
+// past the start of its line and throws std::length_error. So are control characters other
+// than tab, and a carriage return not followed by a line feed: OpenCV reads lines with C
+// string functions, so a NUL byte (or a lone CR) makes it see other lines than these checks
+// do (a NUL in the first line led to the hang above).
+Result<void> check_yaml_layout(const std::string& path, std::string_view text) {
+  bool started = false, seen_dashes = false;
+  int line_no = 0;
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    const std::size_t eol = std::min(text.find('\n', pos), text.size());
+    const std::string_view line = text.substr(pos, eol - pos);
+    pos = eol + 1;
+    ++line_no;
+    const std::string where = path + ":" + std::to_string(line_no);
+    for (std::size_t i = 0; i < line.size(); ++i) {
+      const auto c = static_cast<unsigned char>(line[i]);
+      const bool crlf = c == '\r' && i + 1 == line.size() && eol < text.size();
+      if ((c < 0x20 && c != '\t' && !crlf) || c == 0x7f) {
+        char hex[8];
+        std::snprintf(hex, sizeof(hex), "0x%02x", c);
+        return fail(where, ": control character ", hex, " in column ", std::to_string(i + 1),
+                    " (a calibration file is text)");
+      }
+    }
+    const std::size_t indent = std::min(line.find_first_not_of(' '), line.size());
+    const std::string_view rest = line.substr(indent);
+    if (rest.empty() || rest[0] == '#' || rest[0] == '\r') continue;  // blank or comment
+    if (rest[0] == ':') return fail(where, ": a key is empty (the line starts with ':')");
+    const bool dashes = rest.substr(0, 3) == "---", dots = rest.substr(0, 3) == "...";
+    if (started) {
+      if (dashes || dots)
+        return fail(where, ": '", std::string(rest.substr(0, 3)),
+                    "' ends the YAML document (a calibration file is one document)");
+      continue;
+    }
+    if (rest[0] == '%' && !seen_dashes) continue;  // a directive, e.g. %YAML:1.0
+    if (dashes && !seen_dashes) {
+      const std::size_t more = rest.find_first_not_of(" \r", 3);
+      if (more != std::string_view::npos && rest[more] != '#')
+        return fail(where, ": text after '---' (the keys start on the lines below it)");
+      seen_dashes = true;
+      continue;
+    }
+    if (indent != 0)
+      return fail(where, ": the first key is indented by ", std::to_string(indent),
+                  " spaces (top-level keys start at the beginning of their line)");
+    started = true;
+  }
+  return ok();
+}
 
 cv::Mat to_mat(const Eigen::MatrixXd& m) {
   cv::Mat out(static_cast<int>(m.rows()), static_cast<int>(m.cols()), CV_64F);
@@ -111,18 +225,11 @@ cv::Mat to_mat(const Eigen::MatrixXd& m) {
   return out;
 }
 
-}  // namespace
-
-Result<Calibration> read_calibration(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) return fail(path, ": no such file");
-  cv::FileStorage fs;
-  try {
-    if (!fs.open(path, cv::FileStorage::READ)) return fail(path, ": cannot open (missing or unreadable)");
-  } catch (const cv::Exception& e) {
-    return fail(path, ": not a valid OpenCV FileStorage YAML file (", e.err, ")");
-  }
-  Reader rd(fs, path);
+// The fields of an opened file (OpenCV may throw on a node of the wrong kind).
+Result<Calibration> read_fields(cv::FileStorage& fs, const std::string& path, std::string text) {
+  if (!fs.root().isMap())
+    return fail(path, ": the top level is not a map of keys (camera_matrix: ..., image_width: ...)");
+  Reader rd(fs, path, std::move(text));
   Calibration c;
   cv::Mat K;
   cv::Mat D;
@@ -184,6 +291,41 @@ Result<Calibration> read_calibration(const std::string& path) {
   }
   if (!rd.error().empty()) return fail(rd.error());
   return c;
+}
+
+}  // namespace
+
+Result<Calibration> read_calibration(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return fail(path, ": no such file");
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) return fail(path, ": cannot read: ", ec.message());
+  if (size > kMaxFileBytes)
+    return fail(path, ": ", std::to_string(size), " bytes, too large for a calibration file (at most ",
+                std::to_string(kMaxFileBytes), ")");
+  std::string text;
+  {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return fail(path, ": cannot open: ", std::strerror(errno));
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    if (text.size() > kMaxFileBytes) return fail(path, ": too large for a calibration file");
+  }
+  if (auto r = check_yaml_layout(path, text); !r) return tl::unexpected(r.error());
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(path, cv::FileStorage::READ)) return fail(path, ": cannot open (missing or unreadable)");
+  } catch (const cv::Exception& e) {
+    return fail(path, ": not a valid OpenCV FileStorage YAML file (", e.err, ")");
+  } catch (const std::exception& e) {  // OpenCV's parser lets others through (std::length_error)
+    return fail(path, ": not a valid OpenCV FileStorage YAML file (", e.what(), ")");
+  }
+  try {
+    return read_fields(fs, path, std::move(text));
+  } catch (const cv::Exception& e) {
+    return fail(path, ": not a valid calibration file (OpenCV: ", e.err, ")");
+  } catch (const std::exception& e) {
+    return fail(path, ": not a valid calibration file (", e.what(), ")");
+  }
 }
 
 Result<void> write_calibration(const Calibration& calib, const std::string& path) {

@@ -1,13 +1,16 @@
 // Cloud files without PCL: the PCD and PLY writers, the PLY reader, and dispatch by
-// extension. The PCD reader (PCL's PCDReader, for binary_compressed) is in cloud_io_pcd.cpp.
+// extension. The PCD reader is in cloud_io_pcd.cpp.
 #include <algorithm>
 #include <bit>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <sstream>
+#include <string_view>
 #include <vector>
 
 #include "core/cloud_io_detail.hpp"
@@ -157,6 +160,7 @@ std::vector<unsigned char> pack_points(const Cloud& c, const std::vector<OutFiel
   std::size_t step = 0;
   for (const OutField& f : fields) step += static_cast<std::size_t>(f.size);
   std::vector<unsigned char> data(step * c.size());
+  if (data.empty()) return data;  // an empty cloud: no bytes (and no offsets into a null buffer)
   // Field by field: each pass is one simple strided loop.
   std::size_t offset = 0;
   for (const OutField& f : fields) {
@@ -172,7 +176,8 @@ Result<void> write_file(const std::string& path, const std::string& header,
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out) return fail(path, ": cannot open for writing: ", std::strerror(errno));
   out.write(header.data(), static_cast<std::streamsize>(header.size()));
-  out.write(reinterpret_cast<const char*>(data.data()), static_cast<std::streamsize>(data.size()));
+  if (!data.empty())
+    out.write(reinterpret_cast<const char*>(data.data()), static_cast<std::streamsize>(data.size()));
   out.flush();
   if (!out) return fail(path, ": write failed: ", std::strerror(errno));
   return ok();
@@ -253,13 +258,16 @@ double load_binary(const unsigned char* p, PlyType t, bool swap) {
 // Reads element values one at a time from binary or ascii data.
 class PlyValues {
  public:
-  PlyValues(PlyFormat format, const std::string& data, std::size_t pos)
-      : format_(format), data_(data), pos_(pos) {}
+  PlyValues(PlyFormat format, const std::string& data, std::size_t pos, int line)
+      : format_(format), data_(data), pos_(pos), line_(line) {}
 
   // False when the data ends (or an ascii token is not a number).
   bool next(PlyType t, double& v) {
     if (format_ == PlyFormat::kAscii) {
-      while (pos_ < data_.size() && std::isspace(static_cast<unsigned char>(data_[pos_]))) ++pos_;
+      while (pos_ < data_.size() && std::isspace(static_cast<unsigned char>(data_[pos_]))) {
+        if (data_[pos_] == '\n') ++line_;
+        ++pos_;
+      }
       if (pos_ >= data_.size()) return false;
       const char* begin = data_.c_str() + pos_;
       char* end = nullptr;
@@ -276,15 +284,22 @@ class PlyValues {
     return true;
   }
 
+  // Bytes not yet read.
+  [[nodiscard]] std::size_t remaining() const { return data_.size() - pos_; }
+  // Ascii: the line of the last value read.
+  [[nodiscard]] int line() const { return line_; }
+
  private:
   PlyFormat format_;
   const std::string& data_;
   std::size_t pos_;
+  int line_;
 };
 
+// A finite colour value to a byte (float colours are 0..1; out-of-range values are clamped).
 std::uint8_t colour_byte(double v, PlyType t) {
-  const double scaled = ply_is_float(t) ? v * 255.0 : v;  // float colours are 0..1
-  return static_cast<std::uint8_t>(std::clamp(std::lround(scaled), 0L, 255L));
+  const double scaled = ply_is_float(t) ? v * 255.0 : v;
+  return static_cast<std::uint8_t>(std::lround(std::clamp(scaled, 0.0, 255.0)));
 }
 
 }  // namespace
@@ -389,8 +404,9 @@ Result<Cloud> read_ply(const std::string& path) {
     } else if (key == "element") {
       PlyElement e;
       long long count = -1;
-      words >> e.name >> count;
-      if (e.name.empty() || count < 0) return fail(where, ": malformed element line '", line, "'");
+      std::string extra;
+      if (!(words >> e.name >> count) || count < 0 || (words >> extra))
+        return fail(where, ": malformed element line '", line, "'");
       e.count = static_cast<std::size_t>(count);
       elements.push_back(std::move(e));
     } else if (key == "property") {
@@ -438,16 +454,55 @@ Result<Cloud> read_ply(const std::string& path) {
     if (!has[static_cast<int>(role)]) return fail(path, ": vertex element has no property '", name, "'");
   }
 
+  // Every element count against what follows the header, before anything is read or
+  // allocated: binary, each element's smallest size (lists empty); ascii, one line an element.
+  if (format == PlyFormat::kAscii) {
+    const std::string_view body(text.data() + pos, text.size() - pos);
+    const std::size_t lines = static_cast<std::size_t>(std::count(body.begin(), body.end(), '\n')) +
+                              (!body.empty() && body.back() != '\n' ? 1 : 0);
+    std::size_t left = lines;
+    for (const PlyElement& e : elements) {
+      if (e.count > left)
+        return fail(path, ": header announces ", std::to_string(e.count), " '", e.name,
+                    "' elements, but only ", std::to_string(left), " of the ", std::to_string(lines),
+                    " lines after end_header are left for them (ascii has one line per element)");
+      left -= e.count;
+    }
+  } else {
+    std::size_t left = text.size() - pos;
+    for (const PlyElement& e : elements) {
+      std::size_t least = 0;  // bytes
+      bool fixed = true;
+      for (const PlyProperty& p : e.props) {
+        least += ply_size(p.is_list ? p.count_type : p.type);
+        fixed = fixed && !p.is_list;
+      }
+      if (least == 0) continue;  // no properties: nothing to read
+      if (e.count > left / least) {
+        const std::size_t at = left / least;  // the element the data ends in
+        std::string property;
+        if (fixed) {
+          std::size_t off = 0;
+          for (const PlyProperty& p : e.props) {
+            off += ply_size(p.type);
+            if (off > left - at * least) {
+              property = " (property '" + p.name + "')";
+              break;
+            }
+          }
+        }
+        return fail(path, ": data ends in ", e.name, " ", std::to_string(at), " of ",
+                    std::to_string(e.count), property, ": ", std::to_string(left),
+                    " bytes left for elements of ", fixed ? "" : "at least ", std::to_string(least),
+                    " bytes");
+      }
+      left -= e.count * least;
+    }
+  }
+
   Cloud cloud;
   const std::size_t n = vertex->count;
-  const std::size_t n_reserve = std::min(n, text.size() - pos);  // a lying header costs nothing
-  if (format != PlyFormat::kAscii) {
-    std::size_t step = 0;
-    for (const PlyProperty& p : vertex->props) step += ply_size(p.type);
-    if (n > (text.size() - pos) / std::max<std::size_t>(step, 1) + 1)
-      return fail(path, ": header announces ", std::to_string(n),
-                  " vertices but the file is too short");
-  }
+  const std::size_t n_reserve = std::min(n, text.size() - pos);
   const bool want_rgb = has[static_cast<int>(FieldRole::kRed)] ||
                         has[static_cast<int>(FieldRole::kGreen)] ||
                         has[static_cast<int>(FieldRole::kBlue)];
@@ -459,13 +514,44 @@ Result<Cloud> read_ply(const std::string& path) {
   if (has[static_cast<int>(FieldRole::kTime)]) cloud.time_s.reserve(n_reserve);
   if (has[static_cast<int>(FieldRole::kCapture)]) cloud.capture.reserve(n_reserve);
 
-  PlyValues values(format, text, pos);
+  PlyValues values(format, text, pos, line_no + 1);
   for (const PlyElement& e : elements) {
     const bool is_vertex = &e == &*vertex;
+    if (e.props.empty()) continue;  // nothing to read, however many the header announces
     for (std::size_t i = 0; i < e.count; ++i) {
       Eigen::Vector3d p(0, 0, 0);
       double intensity = 0, weight = Cloud::kNoColour, time = 0, row = 0, col = 0, capture = 0;
       Rgb rgb;
+      // Ascii: the line; binary: the element.
+      auto where = [&]() {
+        return format == PlyFormat::kAscii ? path + ":" + std::to_string(values.line())
+                                           : path + ": " + e.name + " " + std::to_string(i);
+      };
+      // A value that does not fit the cloud's attribute: an error, never a silent conversion.
+      std::optional<Error> bad;
+      auto shown = [](double v) {  // the shortest text that reads back as v
+        char buf[32];
+        const auto r = std::to_chars(buf, buf + sizeof(buf), v);
+        return std::string(buf, r.ptr);
+      };
+      auto reject = [&](const PlyProperty& prop, double v, const char* why) {
+        if (!bad) bad = Error{where() + ": property '" + prop.name + "' value " + shown(v) + " " + why};
+      };
+      // v if lo <= v <= hi (NaN is not), else lo and an error.
+      auto within = [&](const PlyProperty& prop, double v, long lo, long hi) {
+        if (!(v >= static_cast<double>(lo) && v <= static_cast<double>(hi))) {
+          const std::string why = "is not within " + std::to_string(lo) + " to " + std::to_string(hi);
+          reject(prop, v, why.c_str());
+        }
+        return bad ? static_cast<double>(lo) : v;
+      };
+      auto colour = [&](const PlyProperty& prop, double v) -> std::uint8_t {
+        if (!std::isfinite(v)) {
+          reject(prop, v, "is not a finite colour");
+          return 0;
+        }
+        return colour_byte(v, prop.type);
+      };
       for (const PlyProperty& prop : e.props) {
         double v = 0;
         auto truncated = [&]() {
@@ -475,45 +561,62 @@ Result<Cloud> read_ply(const std::string& path) {
         };
         if (prop.is_list) {
           double count = 0;
-          if (!values.next(prop.count_type, count) || count < 0) return truncated();
-          for (long k = 0; k < static_cast<long>(count); ++k) {
+          if (!values.next(prop.count_type, count)) return truncated();
+          // Each entry takes at least one byte: a count the data cannot hold is an error.
+          const double left = static_cast<double>(values.remaining());
+          if (!(count >= 0) || count != std::floor(count) || count > left)
+            return fail(where(), ": list '", prop.name, "' of ", e.name, " ", std::to_string(i),
+                        " announces ", shown(count), " entries: not a whole number, or more than the ",
+                        std::to_string(values.remaining()), " bytes left can hold");
+          const auto entries = static_cast<std::size_t>(count);
+          for (std::size_t k = 0; k < entries; ++k) {
             if (!values.next(prop.type, v)) return truncated();
           }
           continue;
         }
         if (!values.next(prop.type, v)) return truncated();
         if (!is_vertex) continue;
+        constexpr double kFloatMax = std::numeric_limits<float>::max();
         switch (prop.role) {
-          case FieldRole::kX: p.x() = v; break;
-          case FieldRole::kY: p.y() = v; break;
-          case FieldRole::kZ: p.z() = v; break;
-          case FieldRole::kIntensity: intensity = v; break;
-          case FieldRole::kRed: rgb.r = colour_byte(v, prop.type); break;
-          case FieldRole::kGreen: rgb.g = colour_byte(v, prop.type); break;
-          case FieldRole::kBlue: rgb.b = colour_byte(v, prop.type); break;
-          case FieldRole::kWeight: weight = v; break;
-          case FieldRole::kRow: row = v; break;
-          case FieldRole::kCol: col = v; break;
+          case FieldRole::kX:
+          case FieldRole::kY:
+          case FieldRole::kZ:
+          case FieldRole::kIntensity:
+          case FieldRole::kWeight:
+            // Stored as float: a finite value beyond float range would become infinite.
+            if (std::isfinite(v) && std::abs(v) > kFloatMax) reject(prop, v, "is beyond float range");
+            if (prop.role == FieldRole::kX) p.x() = v;
+            else if (prop.role == FieldRole::kY) p.y() = v;
+            else if (prop.role == FieldRole::kZ) p.z() = v;
+            else if (prop.role == FieldRole::kIntensity) intensity = v;
+            else weight = v;
+            break;
+          case FieldRole::kRed: rgb.r = colour(prop, v); break;
+          case FieldRole::kGreen: rgb.g = colour(prop, v); break;
+          case FieldRole::kBlue: rgb.b = colour(prop, v); break;
+          case FieldRole::kRow: row = within(prop, v, 0, 65535); break;
+          case FieldRole::kCol: col = within(prop, v, 0, 65535); break;
           case FieldRole::kTime: time = v; break;
-          case FieldRole::kCapture: capture = v; break;
+          case FieldRole::kCapture: capture = within(prop, v, 0, 65535); break;
           case FieldRole::kRgbPacked:
-            rgb = unpack_rgb(static_cast<std::uint32_t>(std::clamp(v, 0.0, 16777215.0)));
+            rgb = unpack_rgb(static_cast<std::uint32_t>(within(prop, v, 0, 16777215)));
             break;
           case FieldRole::kIgnored: break;
         }
       }
-      if (!is_vertex || !p.allFinite()) continue;
+      if (!is_vertex || !p.allFinite()) continue;  // a point with a non-finite coordinate is dropped
+      if (bad) return tl::unexpected(*bad);
       cloud.xyz.emplace_back(p.cast<float>());
       if (has[static_cast<int>(FieldRole::kIntensity)]) cloud.intensity.push_back(static_cast<float>(intensity));
       if (want_rgb) cloud.rgb.push_back(rgb);
       if (has[static_cast<int>(FieldRole::kWeight)]) cloud.weight.push_back(static_cast<float>(weight));
       if (want_grid) {
-        cloud.row.push_back(static_cast<std::uint16_t>(std::clamp(row, 0.0, 65535.0)));
-        cloud.col.push_back(static_cast<std::uint16_t>(std::clamp(col, 0.0, 65535.0)));
+        cloud.row.push_back(static_cast<std::uint16_t>(row));
+        cloud.col.push_back(static_cast<std::uint16_t>(col));
       }
       if (has[static_cast<int>(FieldRole::kTime)]) cloud.time_s.push_back(time);
       if (has[static_cast<int>(FieldRole::kCapture)])
-        cloud.capture.push_back(static_cast<std::uint16_t>(std::clamp(capture, 0.0, 65535.0)));
+        cloud.capture.push_back(static_cast<std::uint16_t>(capture));
     }
   }
   // Colour without a weight field: the colour is meaningful everywhere.

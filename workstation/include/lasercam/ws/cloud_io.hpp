@@ -22,7 +22,10 @@
 // The grid size (Cloud::grid_rows/grid_cols) travels in a header comment
 // ("lasercam grid ROWS COLS"), which other readers skip.
 //
-// Errors name the file, and the field or line at fault.
+// Errors name the file, and the field or line at fault. A value the cloud cannot hold is an
+// error, never converted silently: a finite x/y/z/intensity/weight beyond float range, a
+// row/col/capture outside 0..65535. Sizes in a header are checked against the file before
+// anything is allocated.
 #pragma once
 
 #include <string>
