@@ -48,7 +48,10 @@
 //     intensity is always read, time when the format has it, colour when the format has it
 //     (with weight 1 unless a weight extra byte says otherwise). LAZ (compressed) is refused.
 //
-// Errors name the file, and the field or line at fault.
+// Errors name the file, and the field or line at fault. A value the cloud cannot hold is an
+// error, never converted silently: a finite x/y/z/intensity/weight beyond float range, a
+// row/col/capture outside 0..65535. Sizes in a header are checked against the file before
+// anything is allocated.
 #pragma once
 
 #include <string>
