@@ -272,8 +272,8 @@ TEST(CloudLas, ErrorsNameTheFileAndTheField) {
   sig[0] = 'X';
   EXPECT_TRUE(has(read_error("signature.las", sig), "signature")) << read_error("signature.las", sig);
 
-  const std::vector<unsigned char> stub(good.begin(), good.begin() + 100);
-  EXPECT_TRUE(has(read_error("stub.las", stub), "header cut short")) << read_error("stub.las", stub);
+  const std::vector<unsigned char> cut_header(good.begin(), good.begin() + 100);
+  EXPECT_TRUE(has(read_error("cut_header.las", cut_header), "header cut short")) << read_error("cut_header.las", cut_header);
 
   auto cut = good;
   cut.resize(cut.size() - 10);
