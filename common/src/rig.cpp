@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <string>
 
 namespace lasercam {
@@ -77,6 +78,47 @@ Rig parse_rig(config::Table& t) {
   t.check(r.backlash_rad >= 0.0 && r.backlash_rad <= deg_to_rad(5.0), "backlash_deg",
           "must be 0 to 5 degrees");
   return r;
+}
+
+Result<Rig> load_rig(const std::string& path) {
+  auto doc = config::Document::parse_file(path);
+  if (!doc) return fail(doc.error().to_string());
+  config::Table root = doc->root();
+  Rig rig;
+  if (root.has("rig")) {
+    config::Table t = root.table("rig");
+    rig = parse_rig(t);
+    t.reject_unknown_keys();
+  } else {
+    rig = parse_rig(root);
+    root.reject_unknown_keys();
+  }
+  if (auto err = doc->error()) return fail(err->to_string());
+  return rig;
+}
+
+std::string rig_toml(const Rig& rig, const std::string& comment) {
+  std::ostringstream o;
+  o.precision(9);
+  std::istringstream lines(comment);
+  for (std::string line; std::getline(lines, line);) o << "# " << line << "\n";
+  o << "[rig]\n";
+  const Eigen::Matrix4d M = rig.T_arm_laser.matrix();
+  o << "T_arm_laser = [\n";
+  for (int r = 0; r < 4; ++r) {
+    o << "  [";
+    for (int c = 0; c < 4; ++c) o << (c ? ", " : "") << (std::abs(M(r, c)) < 1e-15 ? 0.0 : M(r, c));
+    o << "]" << (r < 3 ? "," : "") << "\n";
+  }
+  o << "]\n";
+  o << "tilt_axis = [" << rig.tilt_axis.x() << ", " << rig.tilt_axis.y() << ", " << rig.tilt_axis.z() << "]\n";
+  o << "fov_deg = " << rig.fov_deg << "\nresolution_cdeg = " << rig.resolution_cdeg
+    << "\nmeasuring_mode = " << rig.measuring_mode << "\nunits = \"" << (rig.units_mm ? "mm" : "cm") << "\"\n";
+  o << "tilt_min_deg = " << rad_to_deg(rig.tilt_min_rad) << "\ntilt_max_deg = " << rad_to_deg(rig.tilt_max_rad) << "\n";
+  o << "laser_model = \"" << rig.laser_model << "\"\n";
+  o << "encoder_offset_deg = " << rad_to_deg(rig.encoder_offset_rad) << "\n";
+  o << "backlash_deg = " << rad_to_deg(rig.backlash_rad) << "\n";
+  return o.str();
 }
 
 }  // namespace lasercam

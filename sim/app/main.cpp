@@ -1,11 +1,12 @@
 // lasercam-sim: the robot without hardware. See docs/simulator.md.
-//   lasercam-sim --scene FILE [--rig FILE] --sick PATH --powercube PATH --camera PATH
+//   lasercam-sim --scene FILE [--rig FILE] [--nominal-rig] --sick PATH --powercube PATH --camera PATH
 //                [--truth DIR] [--save-frames DIR] [--fault SPEC]... [--duration S]
-//   lasercam-sim render --scene FILE [--rig FILE] --out DIR [--tilt DEG]... [--pose K]...
+//   lasercam-sim render --scene FILE [--rig FILE] [--nominal-rig] --out DIR [--tilt DEG]... [--pose K]...
 //                [--supersample N]
-//   lasercam-sim record --scene FILE [--rig FILE] --out LOG.lcmlog [--truth DIR] [--sweeps N]
+//   lasercam-sim record --scene FILE [--rig FILE] [--nominal-rig] --out LOG.lcmlog [--truth DIR] [--sweeps N]
 //                [--tilt-speed DEG_S] [--tilt-accel DEG_S2] [--no-images] [--start-utime US]
-// --rig FILE replaces the rig file the scene names (e.g. sim/scenes/robot-errors.toml).
+// --rig FILE replaces the rig file the scene names; --nominal-rig makes the true robot exactly
+// what its rig file's [rig] says (its [rig_error] ignored), for tests that isolate a stage.
 #include <signal.h>
 #include <sys/signalfd.h>
 #include <unistd.h>
@@ -28,16 +29,18 @@
 namespace {
 
 constexpr const char* kUsage =
-    "usage: lasercam-sim --scene FILE [--rig FILE] --sick PATH --powercube PATH --camera PATH\n"
+    "usage: lasercam-sim --scene FILE [--rig FILE] [--nominal-rig] --sick PATH --powercube PATH --camera PATH\n"
     "                    [--truth DIR] [--save-frames DIR] [--fault SPEC]... [--duration SECONDS]\n"
     "                    [--powercube-baud 9600|38400] [--powercube-id N]... [--sick-boot S]\n"
     "                    [--lenient-baud] [--lcm-url URL] [--quiet]\n"
-    "       lasercam-sim render --scene FILE [--rig FILE] --out DIR [--pose K]... [--tilt DEG]...\n"
+    "       lasercam-sim render --scene FILE [--rig FILE] [--nominal-rig] --out DIR [--pose K]... [--tilt DEG]...\n"
     "                    [--supersample N] [--format png|jpg]\n"
-    "       lasercam-sim record --scene FILE [--rig FILE] --out LOG.lcmlog [--truth DIR]\n"
+    "       lasercam-sim record --scene FILE [--rig FILE] [--nominal-rig] --out LOG.lcmlog [--truth DIR]\n"
     "                    [--sweeps N] [--tilt-speed DEG_S] [--tilt-accel DEG_S2] [--no-images]\n"
     "                    [--start-utime US] [--quiet]\n"
-    "--rig FILE: this rig file instead of the scene's (e.g. sim/scenes/robot-errors.toml)\n"
+    "--rig FILE: this rig file instead of the scene's; --nominal-rig (every mode): the true robot\n"
+    "           is exactly its rig file's [rig] (its [rig_error] ignored: no mount, encoder,\n"
+    "           backlash, lag, range-bias or camera-latency errors)\n"
     "faults: corrupt:DEV:RATE drop:DEV:RATE garbage:DEV:EVERY_S:BYTES vanish:DEV:AT_S:FOR_S\n"
     "        powercube-error:AT_S camera-stall:AT_S:FOR_S   (DEV = sick | powercube)\n";
 
@@ -46,6 +49,34 @@ int usage(const std::string& why) {
   return 2;
 }
 
+// --scene, --rig and --nominal-rig, which every mode takes.
+struct SceneArgs {
+  std::string scene_path, rig_path;
+  bool nominal = false;
+  std::string error;  // set by take() on a bad value
+
+  // Consumes argv[i] (and its value) when it is one of ours.
+  bool take(const std::string& a, int& i, int argc, char** argv) {
+    if (a == "--scene") {
+      scene_path = i + 1 < argc ? argv[++i] : "";
+    } else if (a == "--rig") {
+      rig_path = i + 1 < argc ? argv[++i] : "";
+      if (rig_path.empty()) error = "--rig needs a rig file";
+    } else if (a == "--nominal-rig") {
+      nominal = true;
+    } else {
+      return false;
+    }
+    return true;
+  }
+  // The scene; with --nominal-rig the true robot is its rig file's [rig] exactly.
+  [[nodiscard]] lasercam::Result<lasercam::sim::Scene> load() const {
+    auto scene = lasercam::sim::load_scene(scene_path, rig_path);
+    if (scene && nominal) scene->rig_error = lasercam::sim::RigError{};
+    return scene;
+  }
+};
+
 bool number(const std::string& s, double* out) {
   char* end = nullptr;
   *out = std::strtod(s.c_str(), &end);
@@ -53,7 +84,8 @@ bool number(const std::string& s, double* out) {
 }
 
 int render_main(int argc, char** argv) {
-  std::string scene_path, rig_path, out_dir, format = "png";
+  SceneArgs sa;
+  std::string out_dir, format = "png";
   std::vector<int> poses;
   std::vector<double> tilts;
   int ss = 3;
@@ -61,10 +93,8 @@ int render_main(int argc, char** argv) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
     double v = 0;
-    if (a == "--scene") scene_path = value();
-    else if (a == "--rig") {
-      rig_path = value();
-      if (rig_path.empty()) return usage("--rig needs a rig file");
+    if (sa.take(a, i, argc, argv)) {
+      if (!sa.error.empty()) return usage(sa.error);
     }
     else if (a == "--out") out_dir = value();
     else if (a == "--format") format = value();
@@ -74,9 +104,9 @@ int render_main(int argc, char** argv) {
     else if (a == "-h" || a == "--help") { std::printf("%s", kUsage); return 0; }
     else return usage("render: bad argument '" + a + "'");
   }
-  if (scene_path.empty() || out_dir.empty()) return usage("render needs --scene and --out");
+  if (sa.scene_path.empty() || out_dir.empty()) return usage("render needs --scene and --out");
   if (format != "png" && format != "jpg") return usage("--format must be png or jpg");
-  auto scene = lasercam::sim::load_scene(scene_path, rig_path);
+  auto scene = sa.load();
   if (!scene) {
     std::fprintf(stderr, "lasercam-sim: %s\n", scene.error().message.c_str());
     return 3;
@@ -122,7 +152,7 @@ int render_main(int argc, char** argv) {
 }
 
 int record_main(int argc, char** argv) {
-  std::string scene_path, rig_path;
+  SceneArgs sa;
   lasercam::sim::RecordOptions opt;
   bool quiet = false;
   for (int i = 2; i < argc; ++i) {
@@ -130,10 +160,8 @@ int record_main(int argc, char** argv) {
     const bool has_value = i + 1 < argc;
     auto value = [&]() -> std::string { return has_value ? argv[++i] : ""; };
     double v = 0;
-    if (a == "--scene") scene_path = value();
-    else if (a == "--rig") {
-      rig_path = value();
-      if (rig_path.empty()) return usage("--rig needs a rig file");
+    if (sa.take(a, i, argc, argv)) {
+      if (!sa.error.empty()) return usage(sa.error);
     }
     else if (a == "--out") opt.log_path = value();
     else if (a == "--truth") opt.truth_dir = value();
@@ -162,8 +190,8 @@ int record_main(int argc, char** argv) {
       return usage("record: bad argument '" + a + "'");
     }
   }
-  if (scene_path.empty() || opt.log_path.empty()) return usage("record needs --scene and --out");
-  auto scene = lasercam::sim::load_scene(scene_path, rig_path);
+  if (sa.scene_path.empty() || opt.log_path.empty()) return usage("record needs --scene and --out");
+  auto scene = sa.load();
   if (!scene) {
     std::fprintf(stderr, "lasercam-sim: %s\n", scene.error().message.c_str());
     return 3;
@@ -186,16 +214,14 @@ int record_main(int argc, char** argv) {
 int main(int argc, char** argv) {
   if (argc >= 2 && std::string(argv[1]) == "render") return render_main(argc, argv);
   if (argc >= 2 && std::string(argv[1]) == "record") return record_main(argc, argv);
-  std::string scene_path, rig_path;
+  SceneArgs sa;
   lasercam::sim::SimOptions opt;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
     double v = 0;
-    if (a == "--scene") scene_path = value();
-    else if (a == "--rig") {
-      rig_path = value();
-      if (rig_path.empty()) return usage("--rig needs a rig file");
+    if (sa.take(a, i, argc, argv)) {
+      if (!sa.error.empty()) return usage(sa.error);
     }
     else if (a == "--sick") opt.sick_path = value();
     else if (a == "--powercube") opt.powercube_path = value();
@@ -231,11 +257,11 @@ int main(int argc, char** argv) {
       return usage("unknown argument '" + a + "'");
     }
   }
-  if (scene_path.empty() || opt.sick_path.empty() || opt.powercube_path.empty() ||
+  if (sa.scene_path.empty() || opt.sick_path.empty() || opt.powercube_path.empty() ||
       opt.camera_path.empty()) {
     return usage("--scene, --sick, --powercube and --camera are required");
   }
-  auto scene = lasercam::sim::load_scene(scene_path, rig_path);
+  auto scene = sa.load();
   if (!scene) {
     std::fprintf(stderr, "lasercam-sim: %s\n", scene.error().message.c_str());
     return 3;

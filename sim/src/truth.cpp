@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 
 #include <opencv2/core.hpp>
 
@@ -53,6 +54,25 @@ Result<void> write_rig_yaml(const std::string& path, const Scene& s) {
   return ok();
 }
 
+Rig true_rig(const Scene& s) {
+  Rig r = s.rig;
+  r.T_arm_laser = s.T_arm_laser_true();
+  r.encoder_offset_rad = s.rig_error.encoder_zero_rad;
+  r.backlash_rad = s.rig_error.backlash_rad;
+  return r;
+}
+
+Result<void> write_true_rig_toml(const std::string& path, const Scene& s) {
+  std::ofstream f(path);
+  f << rig_toml(true_rig(s),
+                "The simulated robot's TRUE rig: the scene's [rig] with the true laser mount, encoder\n"
+                "zero and backlash of its [rig_error] (lasercam-sim --truth). Give it to any --rig to\n"
+                "isolate a stage from the rig's errors; the following lag, range bias and camera\n"
+                "latency are not rig keys and stay in the data.");
+  if (!f) return fail(path, ": cannot write");
+  return ok();
+}
+
 TruthWriter::~TruthWriter() {
   for (std::FILE* f : {scans_, sweeps_, poses_, odometry_}) {
     if (f) std::fclose(f);
@@ -70,6 +90,7 @@ Result<void> TruthWriter::open(const std::string& dir, const Scene& scene, const
   scene_ = &scene;
   clock_ = clock;
   if (auto r = write_rig_yaml(dir + "/rig.yaml", scene); !r) return r;
+  if (auto r = write_true_rig_toml(dir + "/rig.toml", scene); !r) return r;
   scans_ = std::fopen((dir + "/scans.csv").c_str(), "w");
   sweeps_ = std::fopen((dir + "/sweeps.csv").c_str(), "w");
   poses_ = std::fopen((dir + "/poses.tum").c_str(), "w");

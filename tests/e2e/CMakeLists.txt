@@ -19,14 +19,17 @@ function(lasercam_e2e_fixture fixture scene seconds dir)
   add_test(NAME ${fixture}
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/run_chain.sh" "${PROJECT_SOURCE_DIR}" "${e2e_sim}"
             "${e2e_daemon}" ${scene} ${seconds} "${e2e_out}/${dir}" ${ARGN})
+  # The nominal robot (--nominal-rig): these logs isolate the chain and the workstation's
+  # stages from the shipped robot's rig errors, which tests/registration's
+  # test_rig_calibration_sim records and calibrates (docs/rig-calibration.md).
   set_tests_properties(${fixture} PROPERTIES FIXTURES_SETUP ${fixture} SKIP_RETURN_CODE 77
-                       TIMEOUT 180 RUN_SERIAL TRUE LABELS "e2e")
+                       TIMEOUT 180 RUN_SERIAL TRUE LABELS "e2e" ENVIRONMENT LASERCAM_SIM_ARGS=--nominal-rig)
 endfunction()
 
 # The calibration session nods at 6 deg/s (docs/calibration.md: the scan lines then lie
 # 0.16 deg apart on the targets), one sweep per scene pose.
 lasercam_e2e_fixture(log_calibration_room calibration-room 34 calibration-room)
-set_tests_properties(log_calibration_room PROPERTIES ENVIRONMENT LASERCAM_TILT_DEG_S=6)
+set_tests_properties(log_calibration_room PROPERTIES ENVIRONMENT "LASERCAM_TILT_DEG_S=6;LASERCAM_SIM_ARGS=--nominal-rig")
 lasercam_e2e_fixture(log_corridor_loop corridor-loop 40 corridor-loop)
 # Faults (sim times from its start): byte corruption throughout, a garbage burst every 4 s,
 # the SICK gone for 3 s at 12 s, the PowerCube in its error state at 20 s.

@@ -12,6 +12,9 @@
 #   run_chain.sh SOURCE_DIR SIM_BIN DAEMON_BIN SCENE DURATION_S OUT [--fault SPEC]...
 # LASERCAM_TILT_DEG_S, when set, is the daemon's tilt speed (ramp_velocity_deg_s) for this
 # run: a calibration session nods slowly, so that the scan lines lie close on the targets.
+# LASERCAM_SIM_ARGS, when set, are more arguments for lasercam-sim (the test fixtures give
+# --nominal-rig: the chain's tests isolate the daemon, the workstation's stages and the
+# pipeline from the shipped robot's rig errors; scripts/demo records the robot as shipped).
 set -u
 src=$1 sim=$2 daemon=$3 scene=$4 duration=$5 out=$6
 shift 6
@@ -51,7 +54,7 @@ grep -q "^ramp_velocity_deg_s = ${LASERCAM_TILT_DEG_S:-}" "$run/lasercamd.toml" 
   [ -z "${LASERCAM_TILT_DEG_S:-}" ] || { echo "could not set the tilt speed in $run/lasercamd.toml"; exit 1; }
 
 ip netns exec "$ns" "$sim" --scene "$scene_file" --sick "$run/sick" --powercube "$run/powercube" \
-  --camera "$run/camera.sock" --truth "$out/truth" --duration $((duration + 10)) "$@" \
+  --camera "$run/camera.sock" --truth "$out/truth" --duration $((duration + 10)) ${LASERCAM_SIM_ARGS:-} "$@" \
   > "$out/sim.out" 2> "$out/sim.log" &
 pids+=($!)
 for _ in $(seq 100); do grep -q ready "$out/sim.out" 2>/dev/null && break; sleep 0.1; done

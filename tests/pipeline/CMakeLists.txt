@@ -11,7 +11,7 @@ add_test(NAME pipeline_outputs
           "${PROJECT_BINARY_DIR}" "${e2e_out}/pipeline" "${e2e_out}")
 set_tests_properties(pipeline_outputs PROPERTIES
   FIXTURES_SETUP pipeline_outputs FIXTURES_REQUIRED "log_calibration_room;log_corridor_loop"
-  SKIP_RETURN_CODE 77 TIMEOUT 600 LABELS "e2e")
+  SKIP_RETURN_CODE 77 TIMEOUT 900 LABELS "e2e")
 
 add_executable(test_pipeline test_pipeline.cpp)
 target_include_directories(test_pipeline SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

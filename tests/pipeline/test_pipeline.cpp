@@ -49,21 +49,40 @@ std::string slurp(const fs::path& p) {
     }                                                                                       \
   } while (0)
 
+// The camera's pose against the laser, (T_camera_arm T_arm_laser)^-1, each side with its own
+// laser mount (calib.yaml records the rig it was made with): what colouring uses, and what
+// the shipped robot's errors leave well defined. The camera's pose on the arm alone is also
+// printed: it moves with the laser's mount error about the laser's z, which rig calibration
+// holds (docs/rig-calibration.md).
+struct CameraErrors {
+  double laser_cm, laser_deg, arm_cm, arm_deg;
+};
+CameraErrors camera_errors(const Calibration& est, const Calibration& truth) {
+  EXPECT_TRUE(est.T_arm_laser.has_value()) << "calib.yaml records no T_arm_laser";
+  EXPECT_TRUE(truth.T_arm_laser.has_value()) << "the truth rig.yaml has no T_arm_laser";
+  const Isometry La = est.T_arm_laser.value_or(Isometry::Identity());
+  const Isometry Lb = truth.T_arm_laser.value_or(Isometry::Identity());
+  const Isometry a = (est.T_camera_arm * La).inverse(), b = (truth.T_camera_arm * Lb).inverse();
+  const Isometry c = est.T_camera_arm.inverse(), d = truth.T_camera_arm.inverse();
+  return {100.0 * translation_between(a, b), rad_to_deg(rotation_angle_between(a, b)),
+          100.0 * translation_between(c, d), rad_to_deg(rotation_angle_between(c, d))};
+}
+
 TEST(Pipeline, CalibrationMeetsTheFiguresAgainstTruth) {
   REQUIRE_OUTPUTS();
   auto est = read_calibration((kDir / "calib.yaml").string());
   ASSERT_TRUE(est) << est.error().message;
   auto truth = read_calibration((kE2e / "calibration-room" / "truth" / "rig.yaml").string());
   ASSERT_TRUE(truth) << truth.error().message;
-  const Isometry a = est->T_camera_arm.inverse();
-  const Isometry b = truth->T_camera_arm.inverse();
-  const double t_cm = 100.0 * translation_between(a, b);
-  const double r_deg = rad_to_deg(rotation_angle_between(a, b));
+  const CameraErrors e = camera_errors(*est, *truth);
+  const double t_cm = e.laser_cm, r_deg = e.laser_deg;
   RecordProperty("calib_translation_cm", std::to_string(t_cm));
   RecordProperty("calib_rotation_deg", std::to_string(r_deg));
-  std::cout << "pipeline calibration: " << t_cm << " cm (aim " << kAimCalibCm << "), " << r_deg
-            << " deg (aim " << kAimCalibDeg << "), held-out " << est->heldout_rms_px
-            << " px (aim " << kAimHeldoutPx << ")\n";
+  RecordProperty("calib_arm_translation_cm", std::to_string(e.arm_cm));
+  RecordProperty("calib_arm_rotation_deg", std::to_string(e.arm_deg));
+  std::cout << "pipeline calibration (camera against the laser): " << t_cm << " cm (aim " << kAimCalibCm << "), "
+            << r_deg << " deg (aim " << kAimCalibDeg << "), held-out " << est->heldout_rms_px << " px (aim "
+            << kAimHeldoutPx << "); on the arm " << e.arm_cm << " cm, " << e.arm_deg << " deg\n";
   EXPECT_LE(t_cm, kAimCalibCm);
   EXPECT_LE(r_deg, kAimCalibDeg);
   EXPECT_LE(est->heldout_rms_px, kAimHeldoutPx);

@@ -112,6 +112,9 @@ const Recording& corridor() {
     auto s = sim::load_scene(kScenes + "/corridor-loop.toml");
     EXPECT_TRUE(s) << s.error().message;
     rec->scene = *s;
+    // The nominal robot: these tests hold the recorder against the truth files and the
+    // workstation's assembly, which models no range bias or lag (test_rig_errors has those).
+    rec->scene.rig_error = sim::RigError{};
     rec->dir = scratch("record-corridor");
     rec->log = rec->dir + "/corridor.lcmlog";
     rec->truth = rec->dir + "/truth";

@@ -49,10 +49,10 @@ using lasercam::Isometry;
 
 const std::string kScenes = std::string(LASERCAM_SOURCE_DIR) + "/sim/scenes";
 const std::string kRoom = kScenes + "/calibration-room.toml";
-const std::string kErrors = kScenes + "/robot-errors.toml";
+const std::string kErrors = kScenes + "/robot.toml";  // the shipped robot has errors
 constexpr std::int64_t kStart = 1700000000000000;
 
-// robot-errors.toml's values (written out here so that a change there is a change here).
+// robot.toml's [rig_error] (written out here so that a change there is a change here).
 const double kZero = deg_to_rad(0.25);
 const double kBacklash = deg_to_rad(0.1);
 constexpr double kLag = 0.015;
@@ -107,9 +107,28 @@ std::vector<Msg> read_channel(const std::string& log_path, const std::string& ch
   return out;
 }
 
-// robot.toml with this [rig_error] body, as a rig file in dir; a scene naming it.
+// robot.toml without its [rig_error] table: the nominal robot.
+std::string robot_without_errors() {
+  const std::string text = slurp(kScenes + "/robot.toml");
+  const auto at = text.find("\n[rig_error]");
+  EXPECT_NE(at, std::string::npos) << "robot.toml has no [rig_error]";
+  return text.substr(0, at) + "\n";
+}
+
+// The nominal robot as a rig file (written once per run).
+const std::string& nominal_rig() {
+  static const std::string path = [] {
+    const std::string p = std::filesystem::temp_directory_path().string() + "/lasercam-robot-nominal-" +
+                          std::to_string(::getpid()) + ".toml";
+    std::ofstream(p) << robot_without_errors();
+    return p;
+  }();
+  return path;
+}
+
+// The nominal robot with this [rig_error] body, as a rig file in dir; a scene naming it.
 std::string scene_with_rig_error(const std::string& dir, const std::string& name, const std::string& body) {
-  std::ofstream(dir + "/" + name) << slurp(kScenes + "/robot.toml") << "\n[rig_error]\n" << body << "\n";
+  std::ofstream(dir + "/" + name) << robot_without_errors() << "\n[rig_error]\n" << body << "\n";
   return "rig = \"" + name + "\"\n[[pose]]\ntranslation = [0, 0, 0.8]\n"
          "[[plane]]\ncenter = [3, 0, 1]\nnormal = [-1, 0, 0]\nsize = [4, 2]\n";
 }
@@ -136,13 +155,13 @@ sim::Scene wall_scene(const sim::RigError& e) {
 // ---------------------------------------------------------------------------------------
 // The rig file.
 
-TEST(SimRigErrors, RobotErrorsIsTheRobotWithErrors) {
-  auto nominal = sim::load_scene(kRoom);
-  auto errors = sim::load_scene(kRoom, kErrors);
+TEST(SimRigErrors, TheShippedRobotIsTheNominalOneWithErrors) {
+  auto nominal = sim::load_scene(kRoom, nominal_rig());
+  auto errors = sim::load_scene(kRoom);
   ASSERT_TRUE(nominal) << nominal.error().message;
   ASSERT_TRUE(errors) << errors.error().message;
   EXPECT_EQ(errors->rig_file, kErrors);
-  // Everything but [rig_error] is robot.toml's.
+  // Everything but [rig_error] is the nominal robot's.
   const sim::Scene& a = *nominal;
   const sim::Scene& b = *errors;
   EXPECT_TRUE(a.rig.T_arm_laser.matrix() == b.rig.T_arm_laser.matrix());
@@ -161,7 +180,7 @@ TEST(SimRigErrors, RobotErrorsIsTheRobotWithErrors) {
   EXPECT_EQ(a.powercube.ramp_velocity, b.powercube.ramp_velocity);
   EXPECT_EQ(a.powercube.ramp_acceleration, b.powercube.ramp_acceleration);
   EXPECT_EQ(a.powercube.min_position, b.powercube.min_position);
-  // robot.toml has no errors.
+  // Without [rig_error], no errors.
   EXPECT_TRUE(a.rig_error.mount.matrix() == Isometry::Identity().matrix());
   EXPECT_EQ(a.rig_error.encoder_zero_rad, 0.0);
   EXPECT_EQ(a.rig_error.backlash_rad, 0.0);
@@ -169,7 +188,7 @@ TEST(SimRigErrors, RobotErrorsIsTheRobotWithErrors) {
   EXPECT_EQ(a.rig_error.range_bias_m, 0.0);
   EXPECT_EQ(a.rig_error.camera_latency_s, 0.0);
   EXPECT_TRUE(a.T_arm_laser_true().matrix() == a.rig.T_arm_laser.matrix());
-  // robot-errors.toml's, in SI units.
+  // robot.toml's, in SI units.
   const sim::RigError& e = b.rig_error;
   EXPECT_NEAR(e.encoder_zero_rad, kZero, 1e-15);
   EXPECT_NEAR(e.backlash_rad, kBacklash, 1e-15);
@@ -340,7 +359,7 @@ TEST(SimRigErrors, BacklashSideSurvivesForgettingTheHistory) {
 TEST(SimRigErrors, RigYamlHoldsTheTrueAndTheNominalRig) {
   const std::string dir = scratch("rig-error-yaml");
   for (const bool with_errors : {true, false}) {
-    auto s = with_errors ? sim::load_scene(kRoom, kErrors) : sim::load_scene(kRoom);
+    auto s = with_errors ? sim::load_scene(kRoom) : sim::load_scene(kRoom, nominal_rig());
     ASSERT_TRUE(s) << s.error().message;
     const std::string path = dir + (with_errors ? "/errors.yaml" : "/nominal.yaml");
     ASSERT_TRUE(sim::write_rig_yaml(path, *s));
@@ -424,7 +443,7 @@ TEST(SimRigErrors, RangeBiasByIncidenceAndMaterial) {
 
 // ---------------------------------------------------------------------------------------
 // Recordings of calibration-room (walls, floor, eight reflectors), noise-free: with
-// robot-errors.toml, with robot.toml, and with robot.toml plus an all-zero [rig_error].
+// robot.toml (with its errors), without its [rig_error], and with an all-zero [rig_error].
 
 namespace {
 struct Recording {
@@ -435,7 +454,7 @@ struct Recording {
 
 Recording record(const std::string& tag, const std::string& rig, bool noise_free) {
   Recording r;
-  auto s = rig.empty() ? sim::load_scene(kRoom) : sim::load_scene(kRoom, rig);
+  auto s = sim::load_scene(kRoom, rig);
   EXPECT_TRUE(s) << s.error().message;
   if (!s) return r;
   r.scene = *s;
@@ -459,7 +478,7 @@ const Recording& with_errors() {
   return r;
 }
 const Recording& nominal() {
-  static const Recording r = record("nominal", "", false);
+  static const Recording r = record("nominal", nominal_rig(), false);
   return r;
 }
 
@@ -704,7 +723,7 @@ TEST(SimRigErrors, WithoutErrorsEverythingIsTheNominalRobot) {
   // The same recording with an explicit, all-zero [rig_error]: the same bytes.
   const std::string dir = scratch("rig-error-zero");
   std::ofstream(dir + "/robot-zero.toml")
-      << slurp(kScenes + "/robot.toml")
+      << robot_without_errors()
       << "\n[rig_error]\nmount = { translation = [0, 0, 0], rpy_deg = [0, 0, 0] }\nencoder_zero_deg = 0\n"
          "backlash_deg = 0\nfollowing_lag_ms = 0\nrange_bias_mm = 0\nrange_bias_incidence_mm = 0\n"
          "range_bias_retro_mm = 0\ncamera_latency_ms = 0\n";

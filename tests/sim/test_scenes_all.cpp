@@ -33,10 +33,9 @@ bool inside_box(const sim::Scene& s, int object, const Eigen::Vector3d& p) {
 std::vector<std::string> scene_files() {
   std::vector<std::string> out;
   for (const auto& e : std::filesystem::directory_iterator(kScenes)) {
-    // The rig files are not scenes: robot.toml, and robot-errors.toml (the same robot with
-    // [rig_error], for --rig).
+    // The rig file robot.toml is not a scene.
     const auto name = e.path().filename();
-    if (e.path().extension() != ".toml" || name == "robot.toml" || name == "robot-errors.toml") continue;
+    if (e.path().extension() != ".toml" || name == "robot.toml") continue;
     out.push_back(e.path().string());
   }
   std::sort(out.begin(), out.end());

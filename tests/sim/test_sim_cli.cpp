@@ -169,32 +169,47 @@ TEST(SimCli, RecordWritesALogAndRejectsBadArguments) {
   std::filesystem::remove_all(dir);
 }
 
-// --rig FILE replaces the scene's rig file in every mode: the truth's rig.yaml then holds
-// robot-errors.toml's [rig_error]; a missing rig file is a scene error naming it.
+// The scenes' robot.toml has errors (its [rig_error]): the truth's rig.yaml holds them and
+// rig.toml is the true rig. --nominal-rig drops them in every mode, and --rig FILE replaces
+// the scene's rig file in every mode; a missing rig file is a scene error naming it.
 TEST(SimCli, RigOptionReplacesTheScenesRigFile) {
   const auto dir = std::filesystem::temp_directory_path() / ("lasercam-simcli-rig-" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   const std::string d = dir.string();
-  const std::string rig = " --rig " + kScenes + "/robot-errors.toml";
   auto slurp = [](const std::filesystem::path& p) {
     std::ifstream in(p);
     return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   };
-  Outcome r = run("record --scene " + kScenes + "/long-corridor.toml" + rig + " --out " + d +
+  Outcome r = run("record --scene " + kScenes + "/long-corridor.toml --out " + d +
                   "/c.lcmlog --truth " + d + "/truth --sweeps 1 --no-images --quiet");
   EXPECT_EQ(r.code, 0) << r.out;
   std::string yaml = slurp(dir / "truth" / "rig.yaml");
   EXPECT_NE(yaml.find("T_arm_laser_nominal"), std::string::npos) << yaml;
   EXPECT_NE(yaml.find("encoder_zero_rad: 4.36"), std::string::npos) << yaml;
-  r = run("render --scene " + kScenes + "/occlusion.toml" + rig + " --out " + d +
-          "/frames --supersample 1 --pose 0");
+  // The true rig as a rig file: the encoder zero (0.25 deg) and backlash (0.1 deg).
+  const std::string toml = slurp(dir / "truth" / "rig.toml");
+  EXPECT_NE(toml.find("encoder_offset_deg = 0.25"), std::string::npos) << toml;
+  EXPECT_NE(toml.find("backlash_deg = 0.1"), std::string::npos) << toml;
+  r = run("render --scene " + kScenes + "/occlusion.toml --out " + d + "/frames --supersample 1 --pose 0");
   EXPECT_EQ(r.code, 0) << r.out;
   EXPECT_NE(slurp(dir / "frames" / "rig.yaml").find("camera_latency_s: 1.2"), std::string::npos);
-  // Without --rig: the scene's own robot.toml, no errors.
-  r = run("render --scene " + kScenes + "/occlusion.toml --out " + d + "/nominal --supersample 1 --pose 0");
+  // --nominal-rig: no errors, in either mode.
+  r = run("render --scene " + kScenes + "/occlusion.toml --nominal-rig --out " + d + "/nominal --supersample 1 --pose 0");
   EXPECT_EQ(r.code, 0) << r.out;
   EXPECT_NE(slurp(dir / "nominal" / "rig.yaml").find("following_lag_s: 0."), std::string::npos);
+  r = run("record --scene " + kScenes + "/long-corridor.toml --nominal-rig --out " + d +
+          "/n.lcmlog --truth " + d + "/ntruth --sweeps 1 --no-images --quiet");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(slurp(dir / "ntruth" / "rig.yaml").find("encoder_zero_rad: 0."), std::string::npos);
+  EXPECT_NE(slurp(dir / "ntruth" / "rig.toml").find("encoder_offset_deg = 0\n"), std::string::npos);
+  // --rig: another rig file (robot.toml without its [rig_error]).
+  const std::string robot = slurp(kScenes + "/robot.toml");
+  std::ofstream(dir / "plain.toml") << robot.substr(0, robot.find("\n[rig_error]")) << "\n";
+  r = run("render --scene " + kScenes + "/occlusion.toml --rig " + d + "/plain.toml --out " + d +
+          "/plain --supersample 1 --pose 0");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(slurp(dir / "plain" / "rig.yaml").find("camera_latency_s: 0."), std::string::npos);
   r = run("record --scene " + kScenes + "/loop.toml --rig " + d + "/no-such-rig.toml --out " + d + "/x.lcmlog");
   EXPECT_EQ(r.code, 3) << r.out;
   EXPECT_NE(r.out.find("no-such-rig.toml"), std::string::npos) << r.out;

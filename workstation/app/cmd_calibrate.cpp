@@ -38,12 +38,13 @@ struct RigFile {
 // A rig TOML: its [rig] table, and the camera intrinsics when a [camera] table has them
 // (fx, fy, cx, cy, width, height, distortion), as sim/scenes/robot.toml does.
 RigFile read_rig_file(const std::string& path) {
+  RigFile rf;
+  auto rig = load_rig(path);
+  if (!rig) throw CommandError(exit_code::kBadInput, rig.error().message);
+  rf.rig = *rig;
   auto doc = config::Document::parse_file(path);
   if (!doc) throw CommandError(exit_code::kBadInput, doc.error().to_string());
-  RigFile rf;
   config::Table root = doc->root();
-  config::Table rig = root.table("rig");
-  rf.rig = parse_rig(rig);
   if (auto cam = root.optional_table("camera"); cam && cam->has("fx")) {
     ws::CameraModel m;
     m.K << cam->number("fx"), 0, cam->number("cx"), 0, cam->number("fy"), cam->number("cy"), 0, 0, 1;
@@ -205,6 +206,9 @@ int run(const GlobalOptions& g) {
     throw CommandError(exit_code::kCalibration, s.error + (opts.report.empty() ? "" : " (report in " + opts.report + ")"));
   }
   ws::Calibration cal = s.calibration;
+  // The laser mount the camera was calibrated against: the camera's pose relative to the
+  // laser (what colouring uses) is T_camera_arm * T_arm_laser.
+  cal.T_arm_laser = set->rig.T_arm_laser;
   if (!camera) {
     cal.camera.width = captures.front().image.width;
     cal.camera.height = captures.front().image.height;

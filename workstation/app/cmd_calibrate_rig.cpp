@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 
 #include "commands.hpp"
 #include "lasercam/ws/json.hpp"
@@ -34,6 +35,7 @@ struct Opts {
   std::string report;
   std::string rig;
   bool free_motion = false;
+  double max_sigma_mm = 1.0, max_sigma_deg = 0.02;
 } opts;
 
 // A vertical section (|y| < half_width in the first sweep's base frame) of every sweep under
@@ -56,6 +58,37 @@ void draw_section(ws::RgbImage& img, int y0, int h, const std::vector<ws::RigSwe
       for (int i = 0; i < 3; ++i) d[i] = palette[k % 6][i];
     }
   }
+}
+
+std::string toml_string(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c == '\n' ? ' ' : c;
+  }
+  return out + "\"";
+}
+
+// The [calibrate_rig] table after the [rig] one: what the calibration found and from what,
+// and the nominal rig it started from (`lasercam report --rig-calibration` reads it; --rig
+// options and the daemon read only [rig]).
+std::string figures_table(const ws::RigCalibration& cal, const Rig& nominal) {
+  std::ostringstream o;
+  o.precision(9);
+  o << "# The calibration's figures (lasercam report reads them); only [rig] is the rig.\n";
+  o << "[calibrate_rig]\nlogs = [";
+  for (std::size_t i = 0; i < opts.logs.size(); ++i) o << (i ? ", " : "") << toml_string(opts.logs[i]);
+  o << "]\nplanes = " << cal.planes << "\npoints = " << cal.points << "\nsweeps = " << cal.sweeps
+    << "\nup_sweeps = " << cal.up_sweeps << "\ndown_sweeps = " << cal.down_sweeps
+    << "\nrms_mm = " << cal.rms_after_m * 1e3 << "\nrms_nominal_mm = " << cal.rms_before_m * 1e3 << "\nheld = [";
+  for (std::size_t i = 0; i < cal.held.size(); ++i) o << (i ? ", " : "") << toml_string(cal.held[i]);
+  o << "]\nwarnings = [";
+  for (std::size_t i = 0; i < cal.warnings.size(); ++i) o << (i ? ", " : "") << toml_string(cal.warnings[i]);
+  o << "]\nnominal_T_arm_laser = [";
+  for (int i = 0; i < 16; ++i) o << (i ? ", " : "") << nominal.T_arm_laser.matrix()(i / 4, i % 4);
+  o << "]\nnominal_encoder_offset_deg = " << rad_to_deg(nominal.encoder_offset_rad)
+    << "\nnominal_backlash_deg = " << rad_to_deg(nominal.backlash_rad) << "\n";
+  return o.str();
 }
 
 int run(const GlobalOptions& g) {
@@ -102,6 +135,8 @@ int run(const GlobalOptions& g) {
   }
   ws::RigCalibrationOptions ro;
   ro.planar_motion = !opts.free_motion;
+  ro.max_sigma_m = opts.max_sigma_mm * 1e-3;
+  ro.max_sigma_deg = opts.max_sigma_deg;
   auto cal = ws::calibrate_rig(beams, poses, *nominal, ro);
   if (!cal) throw CommandError(exit_code::kCalibration, "calibrate-rig: " + cal.error().message);
 
@@ -114,7 +149,7 @@ int run(const GlobalOptions& g) {
   for (const auto& h : cal->held) comment += "\nheld: " + h;
   {
     std::ofstream f(opts.out);
-    f << ws::rig_toml(cal->rig, comment);
+    f << ws::rig_toml(cal->rig, comment) << "\n" << figures_table(*cal, *nominal);
     if (!f) throw CommandError(exit_code::kFailure, opts.out + ": cannot write");
   }
 
@@ -193,6 +228,14 @@ const Registration reg{{"calibrate-rig",
                           c.add_option("--report", opts.report, "directory for the JSON and the section image");
                           c.add_option("--rig", opts.rig, "the nominal rig (default: the log's LASERCAM_RIG)")
                               ->check(CLI::ExistingFile);
+                          c.add_option("--max-sigma-mm", opts.max_sigma_mm,
+                                       "a translation whose standard deviation exceeds this is held at nominal")
+                              ->capture_default_str()
+                              ->check(CLI::PositiveNumber);
+                          c.add_option("--max-sigma-deg", opts.max_sigma_deg,
+                                       "a rotation (or encoder offset, backlash) whose standard deviation exceeds this is held")
+                              ->capture_default_str()
+                              ->check(CLI::PositiveNumber);
                           c.add_flag("--free-motion", opts.free_motion,
                                      "do not assume a level floor (the encoder offset is then held)");
                         },

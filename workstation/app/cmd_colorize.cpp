@@ -89,16 +89,6 @@ void print_stats(const std::string& what, const ws::ColourStats& s) {
               rad_to_deg(s.angular_spacing_rad));
 }
 
-Rig read_rig(const std::string& path) {
-  auto doc = config::Document::parse_file(path);
-  if (!doc) throw CommandError(exit_code::kBadInput, doc.error().to_string());
-  config::Table root = doc->root();
-  config::Table t = root.table("rig");
-  Rig rig = parse_rig(t);
-  if (auto err = doc->error()) throw CommandError(exit_code::kBadInput, err->to_string());
-  return rig;
-}
-
 int run_cloud(const GlobalOptions& g, const ws::Calibration& cal) {
   if (opts.image.empty()) throw CommandError(exit_code::kUsage, "--cloud needs --image");
   check_format_of_out(opts.format, opts.out);
@@ -123,7 +113,11 @@ int run_cloud(const GlobalOptions& g, const ws::Calibration& cal) {
 int run_log(const GlobalOptions& g, const ws::Calibration& cal) {
   const ws::CloudFormat format = cloud_format_option(opts.format.empty() ? "pcd" : opts.format);
   ws::SweepOptions so;
-  if (!opts.rig.empty()) so.rig = read_rig(opts.rig);
+  if (!opts.rig.empty()) {
+    auto rig = load_rig(opts.rig);
+    if (!rig) throw CommandError(exit_code::kBadInput, rig.error().message);
+    so.rig = *rig;
+  }
   auto log = ws::read_log(opts.log);
   if (!log) throw CommandError(exit_code::kBadInput, log.error().message);
   auto set = ws::assemble_sweeps(*log, so);

@@ -11,6 +11,7 @@ namespace {
 struct Options {
   ws::ReportInputs in;
   std::string calib, calib_report, calib_truth, map, poses_truth;
+  std::string rig_calibration, rig_report, rig_truth, nominal_rig_calib, nominal_rig_map;
 } opts;
 
 int run(const GlobalOptions& g) {
@@ -24,6 +25,11 @@ int run(const GlobalOptions& g) {
   in.calib_truth = opt(opts.calib_truth);
   in.map_dir = opt(opts.map);
   in.poses_truth = opt(opts.poses_truth);
+  in.rig_calibration = opt(opts.rig_calibration);
+  in.rig_report_dir = opt(opts.rig_report);
+  in.rig_truth = opt(opts.rig_truth);
+  in.nominal_rig_calib = opt(opts.nominal_rig_calib);
+  in.nominal_rig_map_dir = opt(opts.nominal_rig_map);
   if (!in.calib && !in.map_dir && in.logs.empty()) {
     throw CommandError(exit_code::kUsage, "nothing to report: give --calib, --map or --log");
   }
@@ -50,6 +56,18 @@ const Registration reg{{
           ->check(CLI::ExistingDirectory);
       c.add_option("--poses-truth", opts.poses_truth, "Truth poses.tum (simulator --truth)")
           ->check(CLI::ExistingFile);
+      c.add_option("--rig-calibration", opts.rig_calibration, "rig.toml from `lasercam calibrate-rig`")
+          ->check(CLI::ExistingFile);
+      c.add_option("--rig-report", opts.rig_report, "The folder of `calibrate-rig --report`")
+          ->check(CLI::ExistingDirectory);
+      c.add_option("--rig-truth", opts.rig_truth, "Truth rig.toml (simulator --truth): the true rig")
+          ->check(CLI::ExistingFile);
+      c.add_option("--nominal-rig-calib", opts.nominal_rig_calib,
+                   "calib.yaml made with the logs' nominal rig (shown beside --calib)")
+          ->check(CLI::ExistingFile);
+      c.add_option("--nominal-rig-map", opts.nominal_rig_map,
+                   "`lasercam map --out` folder made with the logs' nominal rig (its trajectory beside --map's)")
+          ->check(CLI::ExistingDirectory);
       c.add_option("--log", opts.in.logs, "lcm-logger files to count (repeatable)")
           ->check(CLI::ExistingFile);
       c.add_option("--width", opts.in.render_width, "Render width, pixels")->capture_default_str();

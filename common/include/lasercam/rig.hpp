@@ -86,4 +86,13 @@ struct Rig {
 // Every key is optional (defaults above); values are range-checked.
 Rig parse_rig(config::Table& t);
 
+// A rig TOML file (every --rig option, the daemon's config, a scene's robot.toml): its [rig]
+// table when it has one (other tables are left alone), else the whole file as the rig table.
+// Errors name the file, line and key.
+Result<Rig> load_rig(const std::string& path);
+
+// The rig as a TOML [rig] table that load_rig, every --rig option and the daemon's config
+// accept; `comment` (may be several lines) heads it as # lines.
+[[nodiscard]] std::string rig_toml(const Rig& rig, const std::string& comment);
+
 }  // namespace lasercam

@@ -120,23 +120,6 @@ Result<Rig> rig_from_message(const lasercam::rig_t& m) {
   return r;
 }
 
-Result<Rig> load_rig(const std::string& path) {
-  auto doc = config::Document::parse_file(path);
-  if (!doc) return fail(doc.error().to_string());
-  config::Table root = doc->root();
-  Rig rig;
-  if (root.has("rig")) {
-    config::Table t = root.table("rig");
-    rig = parse_rig(t);
-    t.reject_unknown_keys();
-  } else {
-    rig = parse_rig(root);
-    root.reject_unknown_keys();
-  }
-  if (auto err = doc->error()) return fail(err->to_string());
-  return rig;
-}
-
 // ---- tilt --------------------------------------------------------------------------------
 
 TiltTrack::TiltTrack(const std::vector<lasercam::tilt_state_t>& readings) {

@@ -736,28 +736,5 @@ RigDifference observable_difference(const Rig& a, const Rig& b) {
   return out;
 }
 
-std::string rig_toml(const Rig& rig, const std::string& comment) {
-  std::ostringstream o;
-  o.precision(9);
-  std::istringstream lines(comment);
-  for (std::string line; std::getline(lines, line);) o << "# " << line << "\n";
-  o << "[rig]\n";
-  const Eigen::Matrix4d M = rig.T_arm_laser.matrix();
-  o << "T_arm_laser = [\n";
-  for (int r = 0; r < 4; ++r) {
-    o << "  [";
-    for (int c = 0; c < 4; ++c) o << (c ? ", " : "") << (std::abs(M(r, c)) < 1e-15 ? 0.0 : M(r, c));
-    o << "]" << (r < 3 ? "," : "") << "\n";
-  }
-  o << "]\n";
-  o << "tilt_axis = [" << rig.tilt_axis.x() << ", " << rig.tilt_axis.y() << ", " << rig.tilt_axis.z() << "]\n";
-  o << "fov_deg = " << rig.fov_deg << "\nresolution_cdeg = " << rig.resolution_cdeg
-    << "\nmeasuring_mode = " << rig.measuring_mode << "\nunits = \"" << (rig.units_mm ? "mm" : "cm") << "\"\n";
-  o << "tilt_min_deg = " << rad_to_deg(rig.tilt_min_rad) << "\ntilt_max_deg = " << rad_to_deg(rig.tilt_max_rad) << "\n";
-  o << "laser_model = \"" << rig.laser_model << "\"\n";
-  o << "encoder_offset_deg = " << rad_to_deg(rig.encoder_offset_rad) << "\n";
-  o << "backlash_deg = " << rad_to_deg(rig.backlash_rad) << "\n";
-  return o.str();
-}
 
 }  // namespace lasercam::ws

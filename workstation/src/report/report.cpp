@@ -16,18 +16,15 @@
 #include "lasercam/ws/trajectory.hpp"
 #include "lasercam/ws/viewer.hpp"
 #include "report/html.hpp"
+#include "report/sections.hpp"
 
 namespace lasercam::ws {
 namespace fs = std::filesystem;
 namespace {
 
+using detail::figure;
+using detail::fmt;
 using detail::html_escape;
-
-std::string fmt(double v, int decimals) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
-}
 
 std::string read_text(const fs::path& p) {
   std::ifstream in(p);
@@ -56,11 +53,6 @@ std::string table(const std::vector<Row>& rows) {
          "</td><td>" + html_escape(r.note) + "</td></tr>\n";
   }
   return h + "</table>\n";
-}
-
-std::string figure(const std::string& src, const std::string& caption) {
-  return "<figure><img src=\"" + html_escape(src) + "\" alt=\"" + html_escape(caption) +
-         "\"><figcaption>" + html_escape(caption) + "</figcaption></figure>\n";
 }
 
 // Renders a cloud in the three views; returns the image paths (relative to out_dir).
@@ -134,10 +126,10 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
     if (!t) {
       f.notes.push_back(t.error().message);
     } else {
-      const Isometry est = calib->T_camera_arm.inverse();  // camera pose in the arm frame
-      const Isometry tru = t->T_camera_arm.inverse();
-      f.calib_translation_error_m = translation_between(est, tru);
-      f.calib_rotation_error_deg = rad_to_deg(rotation_angle_between(est, tru));
+      const CalibErrors e = detail::calib_errors(*calib, *t);
+      f.calib_errors = e;
+      f.calib_translation_error_m = e.arm_translation_m;
+      f.calib_rotation_error_deg = e.arm_rotation_deg;
     }
   }
   if (in.calib_report_dir) {
@@ -383,6 +375,10 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
     }
   }
 
+  // The rig's calibration, after the calibration and trajectory figures it sets beside the
+  // nominal rig's.
+  const std::string rig_html = detail::rig_section(in, f);
+
   // Logs.
   for (const auto& path : in.logs) {
     LogReadOptions o;
@@ -417,11 +413,27 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
     rows.push_back({"held-out reprojection RMS", fmt(*f.heldout_rms_px, 3) + " px",
                     "each target predicted by a fit without it (pnp: without its capture)"});
   }
-  if (f.calib_translation_error_m) {
+  if (f.calib_errors && f.calib_errors->laser_translation_m) {
+    rows.push_back({"calibration translation error", fmt(100.0 * *f.calib_errors->laser_translation_m, 2) + " cm",
+                    "the camera against the laser vs the simulator's truth (on the arm: " +
+                        fmt(100.0 * f.calib_errors->arm_translation_m, 2) + " cm)"});
+    rows.push_back({"calibration rotation error", fmt(*f.calib_errors->laser_rotation_deg, 3) + " deg",
+                    "the camera against the laser (on the arm: " + fmt(f.calib_errors->arm_rotation_deg, 3) +
+                        " deg)"});
+  } else if (f.calib_translation_error_m) {
     rows.push_back({"calibration translation error", fmt(100.0 * *f.calib_translation_error_m, 2) +
                     " cm", "camera position vs the simulator's truth"});
     rows.push_back({"calibration rotation error", fmt(*f.calib_rotation_error_deg, 3) + " deg",
                     "vs the simulator's truth"});
+  }
+  if (f.rig) {
+    rows.push_back({"rig calibration", "encoder " + fmt(f.rig->encoder_offset_deg, 3) + " deg, backlash " +
+                                           fmt(f.rig->backlash_deg, 3) + " deg",
+                    "mount moved " + fmt(f.rig->mount_translation_mm, 2) + " mm / " +
+                        fmt(f.rig->mount_rotation_deg, 3) + " deg; " + std::to_string(f.rig->held.size()) +
+                        " quantities held (see the rig section)"});
+    rows.push_back({"planes' flatness (point-to-plane RMS)", fmt(*f.rig->rms_mm, 2) + " mm",
+                    "nominal rig " + fmt(*f.rig->rms_nominal_mm, 2) + " mm"});
   }
   if (f.map_points) {
     rows.push_back({"points in the map", std::to_string(*f.map_points), ""});
@@ -468,6 +480,11 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
   for (const auto& n : f.notes) page += "<p class=\"note\">" + html_escape(n) + "</p>\n";
   if (!map_html.empty()) page += "<h2>Map</h2>\n" + map_html;
   if (!traj_html.empty()) page += "<h2>Trajectory</h2>\n" + traj_html;
+  if (!rig_html.empty()) {
+    page += "<h2>Rig</h2>\n<p>The laser's mount on the arm, the tilt encoder's offset and the gears' backlash, "
+            "from the sweeps' planes (lasercam calibrate-rig, docs/rig-calibration.md), and what they change.</p>\n" +
+            rig_html;
+  }
   if (!calib_html.empty()) {
     page += "<h2>Calibration</h2>\n<p>Detected targets, matches, reprojected 3D centroids and "
             "their residuals; the laser intensity image.</p>\n" + calib_html;
@@ -491,7 +508,28 @@ std::string summary_text(const ReportFigures& f, const ReportInputs& in) {
   for (const auto& [path, n] : f.log_messages) {
     s << "  messages recorded:      " << n << " in " << path << "\n";
   }
-  if (f.calib_translation_error_m) {
+  if (f.rig) {
+    s << "  rig calibration:        encoder offset " << fmt(f.rig->encoder_offset_deg, 3) << " deg, backlash "
+      << fmt(f.rig->backlash_deg, 3) << " deg, mount moved " << fmt(f.rig->mount_translation_mm, 2) << " mm / "
+      << fmt(f.rig->mount_rotation_deg, 3) << " deg; planes' RMS " << fmt(*f.rig->rms_nominal_mm, 2) << " -> "
+      << fmt(*f.rig->rms_mm, 2) << " mm; " << f.rig->held.size() << " held\n";
+    if (f.rig->calibrated_vs_truth) {
+      const RigDifference& a = *f.rig->nominal_vs_truth;
+      const RigDifference& b = *f.rig->calibrated_vs_truth;
+      s << "  rig vs simulator truth: about the axis " << fmt(a.about_axis_deg, 3) << " -> " << fmt(b.about_axis_deg, 3)
+        << " deg, across " << fmt(a.across_axis_deg, 3) << " -> " << fmt(b.across_axis_deg, 3) << " deg, backlash "
+        << fmt(a.backlash_deg, 3) << " -> " << fmt(b.backlash_deg, 3) << " deg, translation "
+        << fmt(1e3 * a.translation_m, 2) << " -> " << fmt(1e3 * b.translation_m, 2) << " mm (nominal -> calibrated)\n";
+    }
+  }
+  if (f.calib_errors && f.calib_errors->laser_translation_m) {
+    s << "  calibration error:      " << fmt(100.0 * *f.calib_errors->laser_translation_m, 2) << " cm, "
+      << fmt(*f.calib_errors->laser_rotation_deg, 3) << " deg, the camera against the laser (on the arm "
+      << fmt(100.0 * f.calib_errors->arm_translation_m, 2) << " cm, " << fmt(f.calib_errors->arm_rotation_deg, 3)
+      << " deg; vs simulator truth)";
+    if (f.heldout_rms_px) s << ", held-out " << fmt(*f.heldout_rms_px, 2) << " px";
+    s << "\n";
+  } else if (f.calib_translation_error_m) {
     s << "  calibration error:      " << fmt(100.0 * *f.calib_translation_error_m, 2) << " cm, "
       << fmt(*f.calib_rotation_error_deg, 3) << " deg (vs simulator truth)";
     if (f.heldout_rms_px) s << ", held-out " << fmt(*f.heldout_rms_px, 2) << " px";
@@ -501,6 +539,22 @@ std::string summary_text(const ReportFigures& f, const ReportInputs& in) {
     s << "  trajectory error:       ATE " << fmt(100.0 * *f.ate_rmse_m, 2)
       << " cm, worst pair " << fmt(100.0 * *f.rpe_trans_max_m, 2) << " cm / "
       << fmt(*f.rpe_rot_max_deg, 3) << " deg\n";
+  }
+  if (f.nominal_rig_calib_errors || f.nominal_rig_ate_rmse_m) {
+    s << "  with the nominal rig:  ";
+    if (const auto& e = f.nominal_rig_calib_errors; e && e->laser_translation_m) {
+      s << " calibration " << fmt(100.0 * *e->laser_translation_m, 2) << " cm, " << fmt(*e->laser_rotation_deg, 3)
+        << " deg (on the arm " << fmt(100.0 * e->arm_translation_m, 2) << " cm, " << fmt(e->arm_rotation_deg, 3)
+        << " deg)";
+      if (f.nominal_rig_heldout_rms_px) s << ", held-out " << fmt(*f.nominal_rig_heldout_rms_px, 2) << " px";
+      s << ";";
+    }
+    if (f.nominal_rig_ate_rmse_m) {
+      s << " ATE " << fmt(100.0 * *f.nominal_rig_ate_rmse_m, 2) << " cm, worst pair "
+        << fmt(100.0 * *f.nominal_rig_rpe_trans_max_m, 2) << " cm / " << fmt(*f.nominal_rig_rpe_rot_max_deg, 3)
+        << " deg";
+    }
+    s << "\n";
   }
   if (f.map_points) {
     s << "  points in the map:      " << *f.map_points << " (" << *f.map_coloured_points

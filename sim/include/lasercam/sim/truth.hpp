@@ -1,5 +1,6 @@
 // Ground truth files (--truth DIR; docs/simulator.md): rig.yaml (OpenCV FileStorage: the
-// true and the nominal laser mount and [rig_error]), poses.tum, scans.csv (the encoder's and
+// true and the nominal laser mount and [rig_error]), rig.toml (the true rig as a --rig file),
+// poses.tum, scans.csv (the encoder's and
 // the arm's true tilt at mid-scan), sweeps.csv (the arm's moves), and odometry.tum when the
 // scene has [odometry]. Times are utime on a DaemonClock (monotonic + offset).
 #pragma once
@@ -17,6 +18,12 @@ namespace lasercam::sim {
 
 // rig.yaml alone (also written by the render mode).
 Result<void> write_rig_yaml(const std::string& path, const Scene& scene);
+
+// The true rig as the workstation models it: the scene's [rig] with the true laser mount,
+// encoder offset = [rig_error] encoder_zero and its backlash.
+[[nodiscard]] Rig true_rig(const Scene& scene);
+// rig.toml: true_rig as a rig file that every --rig option takes.
+Result<void> write_true_rig_toml(const std::string& path, const Scene& scene);
 
 class TruthWriter {
  public:

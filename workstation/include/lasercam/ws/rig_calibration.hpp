@@ -128,7 +128,6 @@ struct RigDifference {
 };
 [[nodiscard]] RigDifference observable_difference(const Rig& a, const Rig& b);
 
-// The rig as a TOML [rig] table that every --rig option and the daemon's config accept.
-[[nodiscard]] std::string rig_toml(const Rig& rig, const std::string& comment);
+using lasercam::rig_toml;  // lasercam/rig.hpp
 
 }  // namespace lasercam::ws

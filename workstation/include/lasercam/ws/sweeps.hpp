@@ -105,10 +105,8 @@ struct SweepSet {
 // The rig a rig_t message describes; errors name the field.
 Result<Rig> rig_from_message(const lasercam::rig_t& m);
 
-// A rig TOML (--rig): its [rig] table when it has one (a scene's robot.toml, the daemon's
-// config; other tables are left alone), else the whole file as the rig table (parse_rig's
-// keys). Errors name the file, line and key.
-Result<Rig> load_rig(const std::string& path);
+// A rig TOML (--rig): lasercam::load_rig (lasercam/rig.hpp).
+using lasercam::load_rig;
 
 // Piecewise-linear tilt from TILT_STATE readings (sorted by time, duplicates dropped).
 class TiltTrack {

@@ -1,0 +1,30 @@
+// Pieces of the report shared by its translation units (report.cpp, rig_section.cpp).
+#pragma once
+
+#include <cstdio>
+#include <string>
+
+#include "lasercam/ws/calibration.hpp"
+#include "lasercam/ws/report.hpp"
+#include "report/html.hpp"
+
+namespace lasercam::ws::detail {
+
+[[nodiscard]] inline std::string fmt(double v, int decimals) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+[[nodiscard]] inline std::string figure(const std::string& src, const std::string& caption) {
+  return "<figure><img src=\"" + html_escape(src) + "\" alt=\"" + html_escape(caption) +
+         "\"><figcaption>" + html_escape(caption) + "</figcaption></figure>\n";
+}
+
+// A camera calibration against the simulator's truth (rig.yaml).
+[[nodiscard]] CalibErrors calib_errors(const Calibration& est, const Calibration& truth);
+
+// The rig section's HTML (empty when the inputs have no rig calibration); its figures into f.
+[[nodiscard]] std::string rig_section(const ReportInputs& in, ReportFigures& f);
+
+}  // namespace lasercam::ws::detail
