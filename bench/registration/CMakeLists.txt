@@ -1,5 +1,5 @@
-# Registration: lasercam's planes, planes+icp and icp beside PCL's ICP and GICP, same pairs,
-# one run. PCL stays in pcl_baselines.cpp.
+# Registration: lasercam's planes, planes+icp and icp beside PCL's ICP and GICP and small_gicp's
+# GICP (peers/gicp_pairs.py), same pairs, one run. PCL stays in pcl_baselines.cpp.
 add_executable(bench_registration bench_registration.cpp pcl_baselines.cpp)
 target_include_directories(bench_registration SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 # GCC 12 reports a false -Warray-bounds inside Eigen templates that PCL instantiates.
@@ -7,7 +7,8 @@ set_source_files_properties(pcl_baselines.cpp PROPERTIES COMPILE_OPTIONS "-Wno-a
 target_link_libraries(bench_registration PRIVATE lasercam::ws_registration ${PCL_LIBRARIES}
                                                  lasercam::warnings)
 target_compile_definitions(bench_registration PRIVATE
-  LASERCAM_SHARED_DATA_DIR="${LASERCAM_SHARED_DATA_DIR}")
+  LASERCAM_SHARED_DATA_DIR="${LASERCAM_SHARED_DATA_DIR}"
+  LASERCAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 if(LASERCAM_BUILD_TESTS)
   # Accuracy only (planes+icp against the truth); no timing is asserted.
   add_test(NAME bench_registration_accuracy COMMAND bench_registration --check)

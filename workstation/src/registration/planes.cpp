@@ -82,7 +82,7 @@ void grid_normals(const Cloud& cloud, const PlaneOptions& opt, std::vector<Eigen
   normals.assign(cloud.size(), Eigen::Vector3f::Zero());
   curvature.assign(cloud.size(), 1.0f);
   const int w = std::max(1, opt.grid_window);
-  detail::parallel_chunks(cloud.size(), 4096, 0, [&](std::size_t b, std::size_t e, int) {
+  detail::parallel_chunks(cloud.size(), 4096, opt.threads, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i) {
       const int r0 = cloud.row[i];
       const int c0 = cloud.col[i];
@@ -139,9 +139,9 @@ VoxelCells build_cells(const Cloud& cloud, double size) {
 }
 
 // Per-voxel normal from the moments of the voxel and its 26 neighbours.
-void cell_normals(const VoxelCells& v, std::vector<PlaneFit>& fits) {
+void cell_normals(const VoxelCells& v, int threads, std::vector<PlaneFit>& fits) {
   fits.assign(v.keys.size(), PlaneFit{});
-  detail::parallel_chunks(v.keys.size(), 2048, 0, [&](std::size_t b, std::size_t e, int) {
+  detail::parallel_chunks(v.keys.size(), 2048, threads, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t c = b; c < e; ++c) {
       Moments m;
       const detail::VoxelKey& k = v.keys[c];
@@ -374,7 +374,7 @@ PlaneExtraction extract_unorganised(const Cloud& cloud, const PlaneOptions& opt)
   const double vsize = choose_voxel(cloud, opt.voxel_m);
   const VoxelCells cells = build_cells(cloud, vsize);
   std::vector<PlaneFit> fits;
-  cell_normals(cells, fits);
+  cell_normals(cells, opt.threads, fits);
   const std::size_t nc = cells.keys.size();
   std::vector<Eigen::Vector3d> pos(nc), nrm(nc, Eigen::Vector3d::Zero());
   std::vector<float> curv(nc, 1.0f);
@@ -480,7 +480,7 @@ std::vector<Eigen::Vector3f> estimate_normals(const Cloud& cloud, const PlaneOpt
   // (Grid normals at every point: the ICP wants them where extract_planes' stride skips.)
   const VoxelCells cells = build_cells(cloud, choose_voxel(cloud, opt.voxel_m));
   std::vector<PlaneFit> fits;
-  cell_normals(cells, fits);
+  cell_normals(cells, opt.threads, fits);
   std::vector<Eigen::Vector3f> normals(cloud.size(), Eigen::Vector3f::Zero());
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const PlaneFit& f = fits[cells.point_cell[i]];

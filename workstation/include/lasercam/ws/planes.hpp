@@ -51,6 +51,7 @@ struct PlaneOptions {
   double min_extent_m = 0.25;          // both in-plane half-lengths summed
   double max_rms_m = 0.04;
   std::size_t max_patches = 200;       // largest first
+  int threads = 0;                     // normals: 0 = all cores
 };
 
 struct PlaneExtraction {
