@@ -4,7 +4,8 @@
 // synthetic 80,000-point organised sweep pairs with known motion. Prints, per pair and
 // method, the time per pair (min / median / max of --repeat runs), the error against the
 // truth and the same yardstick for all (overlap and inlier RMSE, exact neighbours, 0.1 m),
-// and the time ratios to ours in the same block.
+// and the time ratios to ours in the same block. cpu_ms: the median CPU time of a run, every
+// thread summed (on a shared machine, less sensitive to the load than the wall-clock time).
 //
 // Blocks: every method of a block gets the same input and the same number of threads.
 //  - input "full": the pair's clouds as they are; each method does its own downsampling
@@ -19,15 +20,17 @@
 // --python), started once per pair and block on the block's clouds, written to a temporary
 // folder; its import is not timed.
 //
-//   bench_registration [--repeat N] [--threads 2,1] [--inputs full,same] [--pairs a,b]
-//                      [--no-pcl] [--no-small-gicp] [--python PATH] [--check]
-// --pairs: substrings of the pair names to run (small_gicp, pcl_room, synth80k_...).
+//   bench_registration [--repeat N] [--pcl-repeat N] [--threads 2,1] [--inputs full,same]
+//                      [--pairs a,b] [--methods a,b] [--no-pcl] [--no-small-gicp] [--python PATH] [--check]
+// --pairs: substrings of the pair names to run (small_gicp, pcl_room, synth80k_...);
+// --methods: the methods to run, by name (planes, planes+icp, icp, small_gicp, pcl_icp, pcl_gicp).
 // --check: one run each, exits 1 unless planes+icp (full input, all cores) meets the accuracy
 // bounds (small_gicp within 5 cm / 1 deg, the synthetic pairs within 2 cm / 0.3 deg, the room
 // scans overlap > 0.5). No time is checked and no peer is run. Without the shared real data
 // (small_gicp pair, PCL room scans) the synthetic pairs are still checked, and the run then
 // exits 77 (ctest: skipped) saying what was missing.
 #include <sched.h>
+#include <time.h>
 #include <stdlib.h>
 #include <unistd.h>
 
@@ -159,7 +162,14 @@ struct Runs {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   bool converged = false;
   std::vector<double> seconds;
+  std::vector<double> cpu_seconds;  // the process's CPU time in each run, every thread summed
 };
+
+double cpu_now() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 // Returns nothing (and says why in `why`) when the method cannot run here.
 using Runner = std::function<std::optional<Runs>(const Pair&, int repeat, std::string& why)>;
@@ -185,9 +195,11 @@ Runs run_ours(ws::RegistrationMethod m, const Block& b, const Pair& p, int repea
   }
   Runs r;
   for (int k = 0; k < repeat; ++k) {
+    const double c0 = cpu_now();
     const auto t0 = std::chrono::steady_clock::now();
     const ws::RegistrationResult res = ws::register_pair(p.source, p.target, std::nullopt, o);
     r.seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    r.cpu_seconds.push_back(cpu_now() - c0);
     r.T = res.T_target_source;
     r.converged = res.converged;
   }
@@ -234,11 +246,11 @@ struct SmallGicp {
     for (std::string line; std::getline(lines, line);) {
       if (line.empty() || line[0] == '#') continue;
       std::istringstream w(line);
-      std::string name, secs;
+      std::string name, secs, cpus;
       int conv = 0, iters = 0;
       long used = 0;
       double m[16];
-      w >> name >> conv >> iters >> used >> secs;
+      w >> name >> conv >> iters >> used >> secs >> cpus;
       for (double& v : m) w >> v;
       if (!w || name != p.name) break;
       Runs r;
@@ -246,6 +258,8 @@ struct SmallGicp {
       r.T = transform_from_row_major(m);
       std::istringstream s(secs);
       for (std::string t; std::getline(s, t, ',');) r.seconds.push_back(std::stod(t));
+      std::istringstream c(cpus);
+      for (std::string t; std::getline(c, t, ',');) r.cpu_seconds.push_back(std::stod(t));
       return r;
     }
     why = "gicp_pairs.py exit " + std::to_string(rc) + ", no result line for " + p.name + ": " + cmd;
@@ -256,13 +270,13 @@ struct SmallGicp {
 struct Row {
   std::string method;
   bool ran = false;
-  double ms_min = 0, ms_med = 0, ms_max = 0, et = -1, er = -1, overlap = 0, rmse = 0;
+  double ms_min = 0, ms_med = 0, ms_max = 0, cpu_ms_med = 0, et = -1, er = -1, overlap = 0, rmse = 0;
   bool converged = false;
 };
 
 void print_row(const Pair& p, const Block& b, std::size_t points, const Row& r) {
-  std::printf("%-20s %-7s %-12s %7zu %8.1f %8.1f %8.1f %8.4f %8.4f %7.3f %7.4f%s\n", p.name.c_str(),
-              b.name().c_str(), r.method.c_str(), points, r.ms_min, r.ms_med, r.ms_max, r.et, r.er,
+  std::printf("%-20s %-7s %-12s %7zu %8.1f %8.1f %8.1f %8.1f %8.4f %8.4f %7.3f %7.4f%s\n", p.name.c_str(),
+              b.name().c_str(), r.method.c_str(), points, r.ms_min, r.ms_med, r.ms_max, r.cpu_ms_med, r.et, r.er,
               r.overlap, r.rmse, r.converged ? "" : "  (not converged)");
 }
 
@@ -280,14 +294,14 @@ int main(int argc, char** argv) {
   int repeat = 3, pcl_repeat = -1;
   bool check = false, with_pcl = true, with_sg = true;
   std::vector<int> thread_counts{2, 1};
-  std::vector<std::string> inputs{"full", "same"}, pair_filter;
+  std::vector<std::string> inputs{"full", "same"}, pair_filter, method_filter;
   std::string python;
   if (const char* e = std::getenv("LASERCAM_PYTHON")) python = e;
   if (python.empty()) python = std::string(LASERCAM_SOURCE_DIR) + "/.venv/bin/python";
   auto usage = [&] {
     std::fprintf(stderr,
                  "usage: %s [--repeat N] [--pcl-repeat N] [--threads 2,1] [--inputs full,same] "
-                 "[--pairs a,b] [--no-pcl] [--no-small-gicp] [--python PATH] [--check]\n",
+                 "[--pairs a,b] [--methods a,b] [--no-pcl] [--no-small-gicp] [--python PATH] [--check]\n",
                  argv[0]);
     return 2;
   };
@@ -301,6 +315,7 @@ int main(int argc, char** argv) {
     else if (a == "--pcl-repeat" && has) pcl_repeat = std::max(1, std::atoi(argv[++i]));
     else if (a == "--python" && has) python = argv[++i];
     else if (a == "--pairs" && has) pair_filter = split(argv[++i]);
+    else if (a == "--methods" && has) method_filter = split(argv[++i]);
     else if (a == "--inputs" && has) {
       inputs = split(argv[++i]);
       for (const auto& s : inputs)
@@ -389,15 +404,21 @@ int main(int argc, char** argv) {
         m.emplace_back(gicp ? "pcl_gicp" : "pcl_icp", [v, gicp, corr, pcl_repeat](const Pair& p, int, std::string&) {
           Runs r;
           for (int k = 0; k < pcl_repeat; ++k) {
+            const double c0 = cpu_now();
             const auto o = gicp ? bench::pcl_gicp(p.source, p.target, v, corr)
                                 : bench::pcl_icp(p.source, p.target, v, corr);
             r.seconds.push_back(o.seconds);
+            r.cpu_seconds.push_back(cpu_now() - c0);
             r.T = o.T_target_source;
             r.converged = o.converged;
           }
           return std::optional<Runs>(r);
         });
     }
+    if (!method_filter.empty())
+      std::erase_if(m, [&](const auto& e) {
+        return std::find(method_filter.begin(), method_filter.end(), e.first) == method_filter.end();
+      });
     return m;
   };
 
@@ -413,8 +434,8 @@ int main(int argc, char** argv) {
       std::printf("machine: %ld CPUs online, load average %.2f %.2f %.2f at the start\n",
                   sysconf(_SC_NPROCESSORS_ONLN), load[0], load[1], load[2]);
   }
-  std::printf("%-20s %-7s %-12s %7s %8s %8s %8s %8s %8s %7s %7s\n", "pair", "block", "method", "points",
-              "ms_min", "ms_med", "ms_max", "err_m", "err_deg", "overlap", "rmse_m");
+  std::printf("%-20s %-7s %-12s %7s %8s %8s %8s %8s %8s %8s %7s %7s\n", "pair", "block", "method", "points",
+              "ms_min", "ms_med", "ms_max", "cpu_ms", "err_m", "err_deg", "overlap", "rmse_m");
   struct Summary {
     std::string pair, block;
     std::map<std::string, Row> rows;
@@ -450,6 +471,7 @@ int main(int argc, char** argv) {
         row.ms_min = 1e3 * *std::min_element(runs->seconds.begin(), runs->seconds.end());
         row.ms_med = 1e3 * median(runs->seconds);
         row.ms_max = 1e3 * *std::max_element(runs->seconds.begin(), runs->seconds.end());
+        row.cpu_ms_med = 1e3 * median(runs->cpu_seconds);
         ws::RegistrationResult meas;
         ws::measure_alignment(full.source, exact, runs->T, 0.1, meas);
         row.overlap = meas.overlap;

@@ -7,7 +7,7 @@
 MANIFEST has one pair a line, `NAME SOURCE TARGET`, the two clouds as raw little-endian
 float32 x y z triplets (12 bytes a point; the paths relative to the manifest's folder).
 Every pair is registered K times from the identity, each run timed alone
-(time.perf_counter around the whole preprocessing and the registration; the clouds are
+(time.perf_counter and time.process_time around the whole preprocessing and the registration; the clouds are
 already in memory as float64):
 
 - --downsampling M > 0: small_gicp.align on the given points, which voxel-downsamples both
@@ -17,8 +17,9 @@ already in memory as float64):
   then align with the target's tree.
 
 Prints one line per pair on stdout:
-    NAME CONVERGED ITERATIONS SOURCE_POINTS SECONDS,SECONDS,... M00 M01 ... M33
-(T_target_source row-major), after `#` lines naming the versions and the settings.
+    NAME CONVERGED ITERATIONS SOURCE_POINTS SECONDS,... CPU_SECONDS,... M00 M01 ... M33
+(wall-clock and process CPU time of each run, T_target_source row-major; SOURCE_POINTS -1
+when align downsampled them), after `#` lines naming the versions and the settings.
 Exit 0 when every pair was run, 2 usage, 3 unreadable input.
 """
 from __future__ import annotations
@@ -71,7 +72,7 @@ def read_manifest(path: Path) -> list[tuple[str, np.ndarray, np.ndarray]]:
 
 def register(small_gicp, source, target, args):
     """One timed registration of source onto target: (result, seconds, source points used)."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     if args.downsampling > 0:
         r = small_gicp.align(target, source, registration_type="GICP",
                              downsampling_resolution=args.downsampling,
@@ -89,7 +90,7 @@ def register(small_gicp, source, target, args):
                              max_correspondence_distance=args.max_correspondence,
                              num_threads=args.threads, max_iterations=args.max_iterations)
         used = len(source)
-    return r, time.perf_counter() - t0, used
+    return r, time.perf_counter() - t0, time.process_time() - c0, used
 
 
 def main(argv=None) -> int:
@@ -126,13 +127,14 @@ def main(argv=None) -> int:
           f"downsampling {args.downsampling:g}, max correspondence {args.max_correspondence:g}, "
           f"max iterations {args.max_iterations}")
     for name, source, target in pairs:
-        secs = []
+        secs, cpus = [], []
         for _ in range(args.repeat):
-            r, s, used = register(small_gicp, source, target, args)
+            r, s, c, used = register(small_gicp, source, target, args)
             secs.append(s)
+            cpus.append(c)
         T = np.asarray(r.T_target_source)
         print(name, int(bool(r.converged)), int(r.iterations), used,
-              ",".join(f"{s:.6f}" for s in secs), " ".join(f"{x:.12g}" for x in T.reshape(-1)),
+              ",".join(f"{s:.6f}" for s in secs), ",".join(f"{c:.6f}" for c in cpus), " ".join(f"{x:.12g}" for x in T.reshape(-1)),
               flush=True)
     return 0
 

@@ -14,13 +14,17 @@
 namespace lasercam::ws {
 
 // Cells in an open-addressing table (linear probing) from the packed cell key to the cell's
-// run of points; points are stored cell by cell.
+// run of points; points are stored cell by cell. A slot holds key, first and count together:
+// one cache line per probe.
 struct IcpTarget::Impl {
+  struct Slot {
+    std::uint64_t key;  // kEmpty or a packed cell
+    std::uint32_t first, count;
+  };
   float cell = 0.3f;
   std::vector<Eigen::Vector3f> pts;
   std::vector<Eigen::Vector3f> nrm;
-  std::vector<std::uint64_t> keys;  // kEmpty or a packed cell
-  std::vector<std::uint32_t> first, count;
+  std::vector<Slot> slots;
   std::size_t mask = 0;
 
   static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
@@ -30,16 +34,14 @@ struct IcpTarget::Impl {
   }
   void insert(std::uint64_t key, std::uint32_t begin, std::uint32_t n) {
     std::size_t s = slot(key);
-    while (keys[s] != kEmpty) s = (s + 1) & mask;
-    keys[s] = key;
-    first[s] = begin;
-    count[s] = n;
+    while (slots[s].key != kEmpty) s = (s + 1) & mask;
+    slots[s] = {key, begin, n};
   }
   // The run of cell key, or count 0.
   std::pair<std::uint32_t, std::uint32_t> find(std::uint64_t key) const {
     std::size_t s = slot(key);
-    while (keys[s] != kEmpty) {
-      if (keys[s] == key) return {first[s], count[s]};
+    while (slots[s].key != kEmpty) {
+      if (slots[s].key == key) return {slots[s].first, slots[s].count};
       s = (s + 1) & mask;
     }
     return {0, 0};
@@ -61,26 +63,23 @@ IcpTarget::IcpTarget(const Cloud& cloud, const std::vector<Eigen::Vector3f>& nor
       continue;
     keep.push_back(static_cast<std::uint32_t>(i));
   }
-  std::vector<std::pair<detail::VoxelKey, std::uint32_t>> keyed(keep.size());
+  // Sorted by packed cell key (the packing keeps the order of the cells' coordinates).
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(keep.size());
   for (std::size_t k = 0; k < keep.size(); ++k)
-    keyed[k] = {detail::voxel_key(cloud.xyz[keep[k]], impl_->cell), keep[k]};
-  std::sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) {
-    return std::tie(a.first.x, a.first.y, a.first.z) < std::tie(b.first.x, b.first.y, b.first.z);
-  });
-  impl_->pts.reserve(keyed.size());
-  impl_->nrm.reserve(keyed.size());
+    keyed[k] = {Impl::pack(detail::voxel_key(cloud.xyz[keep[k]], impl_->cell)), keep[k]};
+  std::sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  impl_->pts.resize(keyed.size());
+  impl_->nrm.resize(keyed.size());
   std::vector<std::pair<std::uint64_t, std::uint32_t>> runs;  // (key, first)
   for (std::size_t k = 0; k < keyed.size(); ++k) {
-    if (k == 0 || !(keyed[k].first == keyed[k - 1].first))
-      runs.emplace_back(Impl::pack(keyed[k].first), static_cast<std::uint32_t>(k));
-    impl_->pts.push_back(cloud.xyz[keyed[k].second]);
-    impl_->nrm.push_back(normals.empty() ? Eigen::Vector3f::Zero() : normals[keyed[k].second]);
+    if (k == 0 || keyed[k].first != keyed[k - 1].first)
+      runs.emplace_back(keyed[k].first, static_cast<std::uint32_t>(k));
+    impl_->pts[k] = cloud.xyz[keyed[k].second];
+    impl_->nrm[k] = normals.empty() ? Eigen::Vector3f::Zero() : normals[keyed[k].second];
   }
   std::size_t cap = 64;
   while (cap < 2 * runs.size()) cap <<= 1;
-  impl_->keys.assign(cap, Impl::kEmpty);
-  impl_->first.assign(cap, 0);
-  impl_->count.assign(cap, 0);
+  impl_->slots.assign(cap, Impl::Slot{Impl::kEmpty, 0, 0});
   impl_->mask = cap - 1;
   for (std::size_t r = 0; r < runs.size(); ++r) {
     const std::uint32_t end = r + 1 < runs.size() ? runs[r + 1].second : static_cast<std::uint32_t>(keyed.size());
@@ -112,28 +111,41 @@ int IcpTarget::nearest(const Eigen::Vector3f& q, float max_m, float* dist2) cons
   const detail::VoxelKey k{static_cast<std::int32_t>(std::floor(s.x())),
                            static_cast<std::int32_t>(std::floor(s.y())),
                            static_cast<std::int32_t>(std::floor(s.z()))};
-  // Only the neighbour cells that a ball of radius max_m around q reaches.
-  int lo[3], hi[3];
+  // q's own cell first, then only those neighbour cells that the ball of radius max_m reaches
+  // and that are nearer to q than the best point so far (the box distance bounds every point
+  // in the cell from below): the same nearest point, most queries one cell.
   const float r = max_m / c;
   const float fr[3] = {s.x() - k.x, s.y() - k.y, s.z() - k.z};
+  // Squared distance from q to the slab of neighbour offset -1, 0, +1 along each axis.
+  float gap[3][3];
+  int lo[3], hi[3];
   for (int a = 0; a < 3; ++a) {
     lo[a] = fr[a] < r ? -1 : 0;
     hi[a] = fr[a] > 1.0f - r ? 1 : 0;
+    gap[a][0] = (fr[a] * c) * (fr[a] * c);
+    gap[a][1] = 0.0f;
+    gap[a][2] = ((1.0f - fr[a]) * c) * ((1.0f - fr[a]) * c);
   }
   float best = max_m * max_m;
   int bi = -1;
+  auto scan = [&](std::uint64_t key) {
+    const auto [b, n] = m.find(key);
+    const std::uint32_t e = b + n;
+    for (std::uint32_t i = b; i < e; ++i) {
+      const float d2 = (m.pts[i] - q).squaredNorm();
+      if (d2 < best) {
+        best = d2;
+        bi = static_cast<int>(i);
+      }
+    }
+  };
+  scan(Impl::pack(k));
   for (int dx = lo[0]; dx <= hi[0]; ++dx)
     for (int dy = lo[1]; dy <= hi[1]; ++dy)
       for (int dz = lo[2]; dz <= hi[2]; ++dz) {
-        const auto [b, n] = m.find(Impl::pack({k.x + dx, k.y + dy, k.z + dz}));
-        const std::uint32_t e = b + n;
-        for (std::uint32_t i = b; i < e; ++i) {
-          const float d2 = (m.pts[i] - q).squaredNorm();
-          if (d2 < best) {
-            best = d2;
-            bi = static_cast<int>(i);
-          }
-        }
+        if (dx == 0 && dy == 0 && dz == 0) continue;
+        if (gap[0][dx + 1] + gap[1][dy + 1] + gap[2][dz + 1] >= best) continue;
+        scan(Impl::pack({k.x + dx, k.y + dy, k.z + dz}));
       }
   if (dist2 != nullptr) *dist2 = best;
   return bi;

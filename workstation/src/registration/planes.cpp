@@ -2,6 +2,7 @@
 #include "lasercam/ws/planes.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
@@ -186,10 +187,16 @@ std::vector<std::int32_t> grow_regions(std::size_t n, const std::vector<Eigen::V
                                        const PlaneOptions& opt, std::size_t min_weight,
                                        Neighbours&& neighbours) {
   std::vector<std::int32_t> label(n, -1);
-  std::vector<std::uint32_t> seeds;
+  // Seeds flattest first: (curvature bits, index) packed in one word, so that the sort
+  // compares integers (the bits of a non-negative float order as the float does) and ties go
+  // by index.
+  std::vector<std::uint64_t> order;
   for (std::size_t i = 0; i < n; ++i)
-    if (curv[i] < opt.max_curvature && nrm[i].squaredNorm() > 0.5) seeds.push_back(i);
-  std::sort(seeds.begin(), seeds.end(), [&](auto a, auto b) { return curv[a] < curv[b]; });
+    if (curv[i] < opt.max_curvature && curv[i] >= 0.0f && nrm[i].squaredNorm() > 0.5)
+      order.push_back((std::uint64_t{std::bit_cast<std::uint32_t>(curv[i])} << 32) | i);
+  std::sort(order.begin(), order.end());
+  std::vector<std::uint32_t> seeds(order.size());
+  for (std::size_t k = 0; k < order.size(); ++k) seeds[k] = static_cast<std::uint32_t>(order[k]);
   const double cos_max = angle_cos_limit(opt.max_normal_angle_deg);
   std::vector<std::uint32_t> queue, members, nb;
   std::vector<std::uint8_t> tried(n, 0);

@@ -4,8 +4,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <future>
 #include <memory>
 #include <sstream>
+
+#include "colour/parallel.hpp"  // thread_count
 
 namespace lasercam::ws {
 
@@ -44,8 +47,12 @@ PreparedCloud::PreparedCloud(const Cloud& cloud, const RegistrationOptions& opt)
 PreparedCloud::~PreparedCloud() = default;
 PreparedCloud::PreparedCloud(PreparedCloud&&) noexcept = default;
 
-const PlaneExtraction& PreparedCloud::planes() {
-  if (!d_->planes) d_->planes = std::make_unique<PlaneExtraction>(extract_planes(cloud_, opt_.planes));
+const PlaneExtraction& PreparedCloud::planes(int threads) {
+  if (!d_->planes) {
+    PlaneOptions po = opt_.planes;
+    if (threads > 0) po.threads = threads;
+    d_->planes = std::make_unique<PlaneExtraction>(extract_planes(cloud_, po));
+  }
   return *d_->planes;
 }
 const std::vector<Eigen::Vector3f>& PreparedCloud::normals() {
@@ -118,6 +125,17 @@ RegistrationResult register_prepared(PreparedCloud& src, PreparedCloud& tgt,
   const bool use_icp = opt.method != RegistrationMethod::kPlanes;
   if (use_planes) {
     const auto t0 = std::chrono::steady_clock::now();
+    // The target's patches and fine ICP target on half the threads while the source's patches
+    // take the other half: most of the extraction (growing, fitting) and the hash are serial.
+    const int threads = detail::thread_count(opt.planes.threads);
+    if (threads >= 2) {
+      auto target_side = std::async(std::launch::async, [&tgt, threads] {
+        tgt.planes(threads / 2);
+        (void)tgt.fine();  // the point verification below needs it too
+      });
+      src.planes(threads - threads / 2);
+      target_side.get();
+    }
     const auto& ps = src.planes().patches;
     const auto& pt = tgt.planes().patches;
     r = register_planes(ps, pt, prior, opt.match);

@@ -188,7 +188,8 @@ class PreparedCloud {
 
   [[nodiscard]] const Cloud& cloud() const { return cloud_; }
   [[nodiscard]] const RegistrationOptions& options() const { return opt_; }
-  const PlaneExtraction& planes();
+  // threads > 0: the normals on that many threads instead of the options' (when computed now).
+  const PlaneExtraction& planes(int threads = 0);
   const std::vector<Eigen::Vector3f>& normals();
   const IcpTarget& fine();    // cell opt.icp.cell_m, thinned
   const IcpTarget& coarse();  // cell opt.coarse_cell_m
