@@ -189,13 +189,24 @@ struct Accum {
 
 }  // namespace
 
+std::vector<Eigen::Vector3f> icp_source_points(const Cloud& source, const IcpOptions& opt) {
+  return downsample(source, opt.source_voxel_m, opt.max_source_points);
+}
+
 RegistrationResult refine_icp(const Cloud& source, const IcpTarget& target,
+                              const Eigen::Isometry3d& T_init, const IcpOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  RegistrationResult res = refine_icp(icp_source_points(source, opt), target, T_init, opt);
+  res.seconds_icp = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
+RegistrationResult refine_icp(const std::vector<Eigen::Vector3f>& src, const IcpTarget& target,
                               const Eigen::Isometry3d& T_init, const IcpOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   RegistrationResult res;
   res.method = "icp";
   res.T_target_source = T_init;
-  const std::vector<Eigen::Vector3f> src = downsample(source, opt.source_voxel_m, opt.max_source_points);
   res.icp_source_points = src.size();
   if (src.empty() || target.size() == 0) {
     res.message = "empty source or target";

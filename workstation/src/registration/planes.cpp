@@ -25,7 +25,18 @@ struct Moments {
 
   void add(const Eigen::Vector3d& p) {
     sum += p;
-    outer.noalias() += p * p.transpose();
+    // The six distinct products, mirrored (x*y == y*x exactly): p p^T without a general product.
+    const double xx = p.x() * p.x(), xy = p.x() * p.y(), xz = p.x() * p.z();
+    const double yy = p.y() * p.y(), yz = p.y() * p.z(), zz = p.z() * p.z();
+    outer(0, 0) += xx;
+    outer(0, 1) += xy;
+    outer(0, 2) += xz;
+    outer(1, 0) += xy;
+    outer(1, 1) += yy;
+    outer(1, 2) += yz;
+    outer(2, 0) += xz;
+    outer(2, 1) += yz;
+    outer(2, 2) += zz;
     ++n;
   }
   void add(const Moments& m) {
@@ -82,13 +93,15 @@ void grid_normals(const Cloud& cloud, const PlaneOptions& opt, std::vector<Eigen
   }
   normals.assign(cloud.size(), Eigen::Vector3f::Zero());
   curvature.assign(cloud.size(), 1.0f);
+  std::vector<float> range(cloud.size());  // once per point, not once per window it is in
+  for (std::size_t i = 0; i < cloud.size(); ++i) range[i] = cloud.xyz[i].norm();
   const int w = std::max(1, opt.grid_window);
   detail::parallel_chunks(cloud.size(), 4096, opt.threads, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i) {
       const int r0 = cloud.row[i];
       const int c0 = cloud.col[i];
       const Eigen::Vector3f& p0 = cloud.xyz[i];
-      const float range0 = p0.norm();
+      const float range0 = range[i];
       if (!(range0 > 0.0f) || r0 >= rows || c0 >= cols) continue;
       const float jump = static_cast<float>(opt.max_neighbour_jump) * range0;
       Moments m;
@@ -97,7 +110,7 @@ void grid_normals(const Cloud& cloud, const PlaneOptions& opt, std::vector<Eigen
           const int j = grid[static_cast<std::size_t>(r) * cols + c];
           if (j < 0) continue;
           const Eigen::Vector3f& p = cloud.xyz[j];
-          if (std::abs(p.norm() - range0) > jump) continue;
+          if (std::abs(range[j] - range0) > jump) continue;
           m.add((p - p0).cast<double>());
         }
       }

@@ -40,6 +40,7 @@ struct PreparedCloud::Derived {
   std::unique_ptr<PlaneExtraction> planes;
   std::vector<Eigen::Vector3f> normals;
   std::unique_ptr<IcpTarget> fine, coarse, exact;
+  std::unique_ptr<std::vector<Eigen::Vector3f>> icp_points;
 };
 
 PreparedCloud::PreparedCloud(const Cloud& cloud, const RegistrationOptions& opt)
@@ -73,6 +74,12 @@ const IcpTarget& PreparedCloud::exact() {
   if (!d_->exact)
     d_->exact = std::make_unique<IcpTarget>(cloud_, std::vector<Eigen::Vector3f>{}, opt_.inlier_distance_m, 0.0);
   return *d_->exact;
+}
+
+const std::vector<Eigen::Vector3f>& PreparedCloud::icp_points() {
+  if (!d_->icp_points)
+    d_->icp_points = std::make_unique<std::vector<Eigen::Vector3f>>(icp_source_points(cloud_, opt_.icp));
+  return *d_->icp_points;
 }
 
 double point_score(const Cloud& source, const IcpTarget& target, const Eigen::Isometry3d& T,
@@ -134,6 +141,7 @@ RegistrationResult register_prepared(PreparedCloud& src, PreparedCloud& tgt,
         (void)tgt.fine();  // the point verification below needs it too
       });
       src.planes(threads - threads / 2);
+      if (use_icp) (void)src.icp_points();
       target_side.get();
     }
     const auto& ps = src.planes().patches;
@@ -145,10 +153,15 @@ RegistrationResult register_prepared(PreparedCloud& src, PreparedCloud& tgt,
     std::vector<Eigen::Isometry3d> starts{r.T_target_source};
     for (const auto& a : r.alternatives) starts.push_back(a);
     if (prior) starts.push_back(*prior);
+    std::vector<double> overlap(starts.size());
+    const IcpTarget& fine = tgt.fine();
+    detail::parallel_chunks(starts.size(), 1, threads, [&](std::size_t b, std::size_t e, int) {
+      for (std::size_t k = b; k < e; ++k) overlap[k] = point_score(src.cloud(), fine, starts[k], 0.1, 1500);
+    });
     std::size_t best = 0;
     double best_overlap = -1.0;
     for (std::size_t k = 0; k < starts.size(); ++k) {
-      const double ov = point_score(src.cloud(), tgt.fine(), starts[k], 0.1, 1500);
+      const double ov = overlap[k];
       if (ov > best_overlap + 1e-9) {
         best_overlap = ov;
         best = k;
@@ -180,7 +193,7 @@ RegistrationResult register_prepared(PreparedCloud& src, PreparedCloud& tgt,
       iterations += rc.iterations;
       if (rc.icp_inliers >= 12) T = rc.T_target_source;
     }
-    const RegistrationResult rf = refine_icp(src.cloud(), tgt.fine(), T, opt.icp);
+    const RegistrationResult rf = refine_icp(src.icp_points(), tgt.fine(), T, opt.icp);
     iterations += rf.iterations;
     r.T_target_source = rf.T_target_source;
     r.iterations = iterations;

@@ -2,6 +2,7 @@
 // Teschner et al. 2003), shared by the plane extractor and the ICP's nearest-neighbour map.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -40,17 +41,36 @@ struct VoxelKeyHash {
 }
 
 // A set of occupied voxels (open addressing, linear probing): one point per voxel thinning.
+// The table starts small and doubles at half load, so that it stays in cache when the
+// points share voxels; the last key inserted or found is remembered, because consecutive
+// points of a scan often fall in the same voxel.
 class VoxelSet {
  public:
+  // expected: how many distinct voxels at most are likely (a hint; the table grows).
   explicit VoxelSet(std::size_t expected) {
     std::size_t cap = 64;
-    while (cap < 2 * expected) cap <<= 1;
+    while (cap < 2 * std::min<std::size_t>(expected, std::size_t{1} << 14)) cap <<= 1;
     keys_.assign(cap, kEmpty);
     mask_ = cap - 1;
   }
   // True when the voxel was not in the set (and is now).
   bool insert(std::uint64_t key) {
-    std::size_t s = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 24) & mask_;
+    if (key == last_) return false;
+    last_ = key;
+    if (2 * (size_ + 1) > keys_.size()) grow();
+    if (!place(key)) return false;
+    ++size_;
+    return true;
+  }
+
+ private:
+  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
+  std::size_t slot(std::uint64_t key) const {
+    return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 24) & mask_;
+  }
+  // False when key was there already.
+  bool place(std::uint64_t key) {
+    std::size_t s = slot(key);
     while (keys_[s] != kEmpty) {
       if (keys_[s] == key) return false;
       s = (s + 1) & mask_;
@@ -58,11 +78,17 @@ class VoxelSet {
     keys_[s] = key;
     return true;
   }
-
- private:
-  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
+  void grow() {
+    std::vector<std::uint64_t> old(2 * keys_.size(), kEmpty);
+    old.swap(keys_);
+    mask_ = keys_.size() - 1;
+    for (std::uint64_t k : old)
+      if (k != kEmpty) place(k);
+  }
   std::vector<std::uint64_t> keys_;
   std::size_t mask_ = 0;
+  std::size_t size_ = 0;
+  std::uint64_t last_ = kEmpty;
 };
 
 }  // namespace lasercam::ws::detail

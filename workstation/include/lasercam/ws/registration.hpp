@@ -168,6 +168,13 @@ class IcpTarget {
 [[nodiscard]] RegistrationResult refine_icp(const Cloud& source, const IcpTarget& target,
                                             const Eigen::Isometry3d& T_init,
                                             const IcpOptions& opt = {});
+// The source points the ICP uses: the first point of each opt.source_voxel_m voxel (every
+// finite point when 0), then an even stride down to opt.max_source_points (0: no cap).
+[[nodiscard]] std::vector<Eigen::Vector3f> icp_source_points(const Cloud& source, const IcpOptions& opt);
+// The same ICP on source points already chosen (icp_source_points; opt's downsampling unused).
+[[nodiscard]] RegistrationResult refine_icp(const std::vector<Eigen::Vector3f>& source_points,
+                                            const IcpTarget& target, const Eigen::Isometry3d& T_init,
+                                            const IcpOptions& opt = {});
 
 // Inlier RMSE and overlap of source under T against target (nearest neighbours, point to
 // point; build the target with spacing 0 and cell >= inlier_distance_m).
@@ -194,6 +201,7 @@ class PreparedCloud {
   const IcpTarget& fine();    // cell opt.icp.cell_m, thinned
   const IcpTarget& coarse();  // cell opt.coarse_cell_m
   const IcpTarget& exact();   // every point, cell opt.inlier_distance_m (distances only)
+  const std::vector<Eigen::Vector3f>& icp_points();  // icp_source_points(cloud, opt.icp)
 
  private:
   struct Derived;
