@@ -1,5 +1,9 @@
 lasercam_add_gtest(test_registration SOURCES test_registration.cpp
                    LIBS lasercam::ws_registration LABELS registration)
+lasercam_add_gtest(test_icp_target SOURCES test_icp_target.cpp
+                   LIBS lasercam::ws_registration LABELS registration)
+# It checks the private voxel_key.hpp too.
+target_include_directories(test_icp_target PRIVATE ${PROJECT_SOURCE_DIR}/workstation/src)
 lasercam_add_gtest(test_mapping SOURCES test_mapping.cpp
                    LIBS lasercam::ws_registration LABELS registration)
 lasercam_add_gtest(test_rig_calibration SOURCES test_rig_calibration.cpp
