@@ -32,11 +32,6 @@ struct IcpTarget::Impl {
   std::size_t slot(std::uint64_t key) const {
     return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 24) & mask;
   }
-  void insert(std::uint64_t key, std::uint32_t begin, std::uint32_t n) {
-    std::size_t s = slot(key);
-    while (slots[s].key != kEmpty) s = (s + 1) & mask;
-    slots[s] = {key, begin, n};
-  }
   // The run of cell key, or count 0.
   std::pair<std::uint32_t, std::uint32_t> find(std::uint64_t key) const {
     std::size_t s = slot(key);
@@ -63,27 +58,60 @@ IcpTarget::IcpTarget(const Cloud& cloud, const std::vector<Eigen::Vector3f>& nor
       continue;
     keep.push_back(static_cast<std::uint32_t>(i));
   }
-  // Sorted by packed cell key (the packing keeps the order of the cells' coordinates).
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(keep.size());
-  for (std::size_t k = 0; k < keep.size(); ++k)
-    keyed[k] = {Impl::pack(detail::voxel_key(cloud.xyz[keep[k]], impl_->cell)), keep[k]};
-  std::sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  impl_->pts.resize(keyed.size());
-  impl_->nrm.resize(keyed.size());
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> runs;  // (key, first)
-  for (std::size_t k = 0; k < keyed.size(); ++k) {
-    if (k == 0 || keyed[k].first != keyed[k - 1].first)
-      runs.emplace_back(keyed[k].first, static_cast<std::uint32_t>(k));
-    impl_->pts[k] = cloud.xyz[keyed[k].second];
-    impl_->nrm[k] = normals.empty() ? Eigen::Vector3f::Zero() : normals[keyed[k].second];
+  // Bucket the kept points by cell without sorting: count them per cell in the slot table
+  // (which doubles at half load), turn the counts into runs, then place every point in its
+  // cell's run. Consecutive points mostly share a cell: the last one is remembered.
+  Impl& m = *impl_;
+  m.slots.assign(64, Impl::Slot{Impl::kEmpty, 0, 0});
+  m.mask = 63;
+  std::size_t cells = 0;
+  std::vector<std::uint64_t> cell_of(keep.size());
+  auto probe = [&m](std::uint64_t key) {
+    std::size_t s = m.slot(key);
+    while (m.slots[s].key != Impl::kEmpty && m.slots[s].key != key) s = (s + 1) & m.mask;
+    return s;
+  };
+  std::uint64_t last = Impl::kEmpty;
+  std::size_t last_slot = 0;
+  for (std::size_t k = 0; k < keep.size(); ++k) {
+    const std::uint64_t key = Impl::pack(detail::voxel_key(cloud.xyz[keep[k]], m.cell));
+    cell_of[k] = key;
+    if (key != last) {
+      std::size_t s = probe(key);
+      if (m.slots[s].key == Impl::kEmpty) {
+        if (2 * (cells + 1) > m.slots.size()) {
+          std::vector<Impl::Slot> old(2 * m.slots.size(), Impl::Slot{Impl::kEmpty, 0, 0});
+          old.swap(m.slots);
+          m.mask = m.slots.size() - 1;
+          for (const Impl::Slot& o : old)
+            if (o.key != Impl::kEmpty) m.slots[probe(o.key)] = o;
+          s = probe(key);
+        }
+        m.slots[s].key = key;
+        ++cells;
+      }
+      last = key;
+      last_slot = s;
+    }
+    ++m.slots[last_slot].count;
   }
-  std::size_t cap = 64;
-  while (cap < 2 * runs.size()) cap <<= 1;
-  impl_->slots.assign(cap, Impl::Slot{Impl::kEmpty, 0, 0});
-  impl_->mask = cap - 1;
-  for (std::size_t r = 0; r < runs.size(); ++r) {
-    const std::uint32_t end = r + 1 < runs.size() ? runs[r + 1].second : static_cast<std::uint32_t>(keyed.size());
-    impl_->insert(runs[r].first, runs[r].second, end - runs[r].second);
+  // first = the end of the run for now; placing a point moves it back by one.
+  std::uint32_t end = 0;
+  for (Impl::Slot& sl : m.slots) {
+    end += sl.count;
+    sl.first = end;
+  }
+  m.pts.resize(keep.size());
+  m.nrm.resize(keep.size());
+  last = Impl::kEmpty;
+  for (std::size_t k = 0; k < keep.size(); ++k) {
+    if (cell_of[k] != last) {
+      last = cell_of[k];
+      last_slot = probe(last);
+    }
+    const std::uint32_t at = --m.slots[last_slot].first;
+    m.pts[at] = cloud.xyz[keep[k]];
+    m.nrm[at] = normals.empty() ? Eigen::Vector3f::Zero() : normals[keep[k]];
   }
 }
 
