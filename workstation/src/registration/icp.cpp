@@ -30,7 +30,7 @@ struct IcpTarget::Impl {
   static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
   static std::uint64_t pack(const detail::VoxelKey& k) { return detail::pack_key(k); }
   std::size_t slot(std::uint64_t key) const {
-    return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 24) & mask;
+    return detail::table_slot(key, mask);
   }
   // The run of cell key, or count 0.
   std::pair<std::uint32_t, std::uint32_t> find(std::uint64_t key) const {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -40,6 +41,14 @@ struct VoxelKeyHash {
   return (f(k.x) << 42) | (f(k.y) << 21) | f(k.z);
 }
 
+// Slot of a packed key in a table of mask + 1 slots (a power of two, at least 2): the top
+// bits of the Fibonacci product, which depend on every bit of the key. (Bits from the middle
+// of the product ignore the high field, x: cells that differ only in x then share a slot,
+// and their probe chains grow long.)
+[[nodiscard]] inline std::size_t table_slot(std::uint64_t key, std::size_t mask) {
+  return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> (64 - std::popcount(mask)));
+}
+
 // A set of occupied voxels (open addressing, linear probing): one point per voxel thinning.
 // The table starts small and doubles at half load, so that it stays in cache when the
 // points share voxels; the last key inserted or found is remembered, because consecutive
@@ -66,7 +75,7 @@ class VoxelSet {
  private:
   static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
   std::size_t slot(std::uint64_t key) const {
-    return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 24) & mask_;
+    return table_slot(key, mask_);
   }
   // False when key was there already.
   bool place(std::uint64_t key) {
