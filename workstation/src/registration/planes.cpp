@@ -2,6 +2,7 @@
 #include "lasercam/ws/planes.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
@@ -24,7 +25,18 @@ struct Moments {
 
   void add(const Eigen::Vector3d& p) {
     sum += p;
-    outer.noalias() += p * p.transpose();
+    // The six distinct products, mirrored (x*y == y*x exactly): p p^T without a general product.
+    const double xx = p.x() * p.x(), xy = p.x() * p.y(), xz = p.x() * p.z();
+    const double yy = p.y() * p.y(), yz = p.y() * p.z(), zz = p.z() * p.z();
+    outer(0, 0) += xx;
+    outer(0, 1) += xy;
+    outer(0, 2) += xz;
+    outer(1, 0) += xy;
+    outer(1, 1) += yy;
+    outer(1, 2) += yz;
+    outer(2, 0) += xz;
+    outer(2, 1) += yz;
+    outer(2, 2) += zz;
     ++n;
   }
   void add(const Moments& m) {
@@ -81,13 +93,15 @@ void grid_normals(const Cloud& cloud, const PlaneOptions& opt, std::vector<Eigen
   }
   normals.assign(cloud.size(), Eigen::Vector3f::Zero());
   curvature.assign(cloud.size(), 1.0f);
+  std::vector<float> range(cloud.size());  // once per point, not once per window it is in
+  for (std::size_t i = 0; i < cloud.size(); ++i) range[i] = cloud.xyz[i].norm();
   const int w = std::max(1, opt.grid_window);
-  detail::parallel_chunks(cloud.size(), 4096, 0, [&](std::size_t b, std::size_t e, int) {
+  detail::parallel_chunks(cloud.size(), 4096, opt.threads, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i) {
       const int r0 = cloud.row[i];
       const int c0 = cloud.col[i];
       const Eigen::Vector3f& p0 = cloud.xyz[i];
-      const float range0 = p0.norm();
+      const float range0 = range[i];
       if (!(range0 > 0.0f) || r0 >= rows || c0 >= cols) continue;
       const float jump = static_cast<float>(opt.max_neighbour_jump) * range0;
       Moments m;
@@ -96,7 +110,7 @@ void grid_normals(const Cloud& cloud, const PlaneOptions& opt, std::vector<Eigen
           const int j = grid[static_cast<std::size_t>(r) * cols + c];
           if (j < 0) continue;
           const Eigen::Vector3f& p = cloud.xyz[j];
-          if (std::abs(p.norm() - range0) > jump) continue;
+          if (std::abs(range[j] - range0) > jump) continue;
           m.add((p - p0).cast<double>());
         }
       }
@@ -139,9 +153,9 @@ VoxelCells build_cells(const Cloud& cloud, double size) {
 }
 
 // Per-voxel normal from the moments of the voxel and its 26 neighbours.
-void cell_normals(const VoxelCells& v, std::vector<PlaneFit>& fits) {
+void cell_normals(const VoxelCells& v, int threads, std::vector<PlaneFit>& fits) {
   fits.assign(v.keys.size(), PlaneFit{});
-  detail::parallel_chunks(v.keys.size(), 2048, 0, [&](std::size_t b, std::size_t e, int) {
+  detail::parallel_chunks(v.keys.size(), 2048, threads, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t c = b; c < e; ++c) {
       Moments m;
       const detail::VoxelKey& k = v.keys[c];
@@ -186,10 +200,16 @@ std::vector<std::int32_t> grow_regions(std::size_t n, const std::vector<Eigen::V
                                        const PlaneOptions& opt, std::size_t min_weight,
                                        Neighbours&& neighbours) {
   std::vector<std::int32_t> label(n, -1);
-  std::vector<std::uint32_t> seeds;
+  // Seeds flattest first: (curvature bits, index) packed in one word, so that the sort
+  // compares integers (the bits of a non-negative float order as the float does) and ties go
+  // by index.
+  std::vector<std::uint64_t> order;
   for (std::size_t i = 0; i < n; ++i)
-    if (curv[i] < opt.max_curvature && nrm[i].squaredNorm() > 0.5) seeds.push_back(i);
-  std::sort(seeds.begin(), seeds.end(), [&](auto a, auto b) { return curv[a] < curv[b]; });
+    if (curv[i] < opt.max_curvature && curv[i] >= 0.0f && nrm[i].squaredNorm() > 0.5)
+      order.push_back((std::uint64_t{std::bit_cast<std::uint32_t>(curv[i])} << 32) | i);
+  std::sort(order.begin(), order.end());
+  std::vector<std::uint32_t> seeds(order.size());
+  for (std::size_t k = 0; k < order.size(); ++k) seeds[k] = static_cast<std::uint32_t>(order[k]);
   const double cos_max = angle_cos_limit(opt.max_normal_angle_deg);
   std::vector<std::uint32_t> queue, members, nb;
   std::vector<std::uint8_t> tried(n, 0);
@@ -374,7 +394,7 @@ PlaneExtraction extract_unorganised(const Cloud& cloud, const PlaneOptions& opt)
   const double vsize = choose_voxel(cloud, opt.voxel_m);
   const VoxelCells cells = build_cells(cloud, vsize);
   std::vector<PlaneFit> fits;
-  cell_normals(cells, fits);
+  cell_normals(cells, opt.threads, fits);
   const std::size_t nc = cells.keys.size();
   std::vector<Eigen::Vector3d> pos(nc), nrm(nc, Eigen::Vector3d::Zero());
   std::vector<float> curv(nc, 1.0f);
@@ -480,7 +500,7 @@ std::vector<Eigen::Vector3f> estimate_normals(const Cloud& cloud, const PlaneOpt
   // (Grid normals at every point: the ICP wants them where extract_planes' stride skips.)
   const VoxelCells cells = build_cells(cloud, choose_voxel(cloud, opt.voxel_m));
   std::vector<PlaneFit> fits;
-  cell_normals(cells, fits);
+  cell_normals(cells, opt.threads, fits);
   std::vector<Eigen::Vector3f> normals(cloud.size(), Eigen::Vector3f::Zero());
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const PlaneFit& f = fits[cells.point_cell[i]];

@@ -4,8 +4,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <future>
 #include <memory>
 #include <sstream>
+
+#include "colour/parallel.hpp"  // thread_count
 
 namespace lasercam::ws {
 
@@ -37,6 +40,7 @@ struct PreparedCloud::Derived {
   std::unique_ptr<PlaneExtraction> planes;
   std::vector<Eigen::Vector3f> normals;
   std::unique_ptr<IcpTarget> fine, coarse, exact;
+  std::unique_ptr<std::vector<Eigen::Vector3f>> icp_points;
 };
 
 PreparedCloud::PreparedCloud(const Cloud& cloud, const RegistrationOptions& opt)
@@ -44,8 +48,12 @@ PreparedCloud::PreparedCloud(const Cloud& cloud, const RegistrationOptions& opt)
 PreparedCloud::~PreparedCloud() = default;
 PreparedCloud::PreparedCloud(PreparedCloud&&) noexcept = default;
 
-const PlaneExtraction& PreparedCloud::planes() {
-  if (!d_->planes) d_->planes = std::make_unique<PlaneExtraction>(extract_planes(cloud_, opt_.planes));
+const PlaneExtraction& PreparedCloud::planes(int threads) {
+  if (!d_->planes) {
+    PlaneOptions po = opt_.planes;
+    if (threads > 0) po.threads = threads;
+    d_->planes = std::make_unique<PlaneExtraction>(extract_planes(cloud_, po));
+  }
   return *d_->planes;
 }
 const std::vector<Eigen::Vector3f>& PreparedCloud::normals() {
@@ -66,6 +74,12 @@ const IcpTarget& PreparedCloud::exact() {
   if (!d_->exact)
     d_->exact = std::make_unique<IcpTarget>(cloud_, std::vector<Eigen::Vector3f>{}, opt_.inlier_distance_m, 0.0);
   return *d_->exact;
+}
+
+const std::vector<Eigen::Vector3f>& PreparedCloud::icp_points() {
+  if (!d_->icp_points)
+    d_->icp_points = std::make_unique<std::vector<Eigen::Vector3f>>(icp_source_points(cloud_, opt_.icp));
+  return *d_->icp_points;
 }
 
 double point_score(const Cloud& source, const IcpTarget& target, const Eigen::Isometry3d& T,
@@ -118,6 +132,18 @@ RegistrationResult register_prepared(PreparedCloud& src, PreparedCloud& tgt,
   const bool use_icp = opt.method != RegistrationMethod::kPlanes;
   if (use_planes) {
     const auto t0 = std::chrono::steady_clock::now();
+    // The target's patches and fine ICP target on half the threads while the source's patches
+    // take the other half: most of the extraction (growing, fitting) and the hash are serial.
+    const int threads = detail::thread_count(opt.planes.threads);
+    if (threads >= 2) {
+      auto target_side = std::async(std::launch::async, [&tgt, threads] {
+        tgt.planes(threads / 2);
+        (void)tgt.fine();  // the point verification below needs it too
+      });
+      src.planes(threads - threads / 2);
+      if (use_icp) (void)src.icp_points();
+      target_side.get();
+    }
     const auto& ps = src.planes().patches;
     const auto& pt = tgt.planes().patches;
     r = register_planes(ps, pt, prior, opt.match);
@@ -127,10 +153,15 @@ RegistrationResult register_prepared(PreparedCloud& src, PreparedCloud& tgt,
     std::vector<Eigen::Isometry3d> starts{r.T_target_source};
     for (const auto& a : r.alternatives) starts.push_back(a);
     if (prior) starts.push_back(*prior);
+    std::vector<double> overlap(starts.size());
+    const IcpTarget& fine = tgt.fine();
+    detail::parallel_chunks(starts.size(), 1, threads, [&](std::size_t b, std::size_t e, int) {
+      for (std::size_t k = b; k < e; ++k) overlap[k] = point_score(src.cloud(), fine, starts[k], 0.1, 1500);
+    });
     std::size_t best = 0;
     double best_overlap = -1.0;
     for (std::size_t k = 0; k < starts.size(); ++k) {
-      const double ov = point_score(src.cloud(), tgt.fine(), starts[k], 0.1, 1500);
+      const double ov = overlap[k];
       if (ov > best_overlap + 1e-9) {
         best_overlap = ov;
         best = k;
@@ -162,7 +193,7 @@ RegistrationResult register_prepared(PreparedCloud& src, PreparedCloud& tgt,
       iterations += rc.iterations;
       if (rc.icp_inliers >= 12) T = rc.T_target_source;
     }
-    const RegistrationResult rf = refine_icp(src.cloud(), tgt.fine(), T, opt.icp);
+    const RegistrationResult rf = refine_icp(src.icp_points(), tgt.fine(), T, opt.icp);
     iterations += rf.iterations;
     r.T_target_source = rf.T_target_source;
     r.iterations = iterations;
