@@ -1,5 +1,6 @@
 // Fusion against brute-force references; dynamic radius; voxels; gain compensation.
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <map>
 #include <random>
@@ -67,18 +68,18 @@ Ref brute(const Cloud& c, std::size_t i, float r, int K, float R2) {
   return out;
 }
 
-TEST(Fusion, FixedRadiusEqualsBruteForce) {
-  const Cloud c = random_cloud(3000, 11);
-  FusionOptions opt;
-  opt.radius_m = 0.05f;
+// fuse_colours with a fixed radius against brute() at every point; returns the points with a
+// fused colour.
+std::size_t expect_fixed_radius_equals_brute_force(const Cloud& c, const FusionOptions& opt) {
   FusionStats st;
   const FusedColours f = fuse_colours(c, opt, &st);
+  EXPECT_EQ(f.rgb.size(), c.size());
   std::size_t with = 0;
   for (std::size_t i = 0; i < c.size(); ++i) {
     const Ref r = brute(c, i, opt.radius_m, 0, 0.0f);
-    ASSERT_EQ(static_cast<int>(f.count[i]), r.n) << i;
+    EXPECT_EQ(static_cast<int>(f.count[i]), r.n) << i;
     if (r.n == 0) {
-      EXPECT_EQ(f.weight[i], Cloud::kNoColour);
+      EXPECT_EQ(f.weight[i], Cloud::kNoColour) << i;
       continue;
     }
     ++with;
@@ -86,11 +87,134 @@ TEST(Fusion, FixedRadiusEqualsBruteForce) {
     for (int k = 0; k < 3; ++k) EXPECT_NEAR(f.rgb[i][k], r.rgb[k], 2e-3f) << i;
   }
   EXPECT_EQ(st.n_coloured_out, with);
+  return with;
+}
+
+TEST(Fusion, FixedRadiusEqualsBruteForce) {
+  const Cloud c = random_cloud(3000, 11);
+  FusionOptions opt;
+  opt.radius_m = 0.05f;
+  FusionStats st;
+  const FusedColours f = fuse_colours(c, opt, &st);
+  EXPECT_GT(expect_fixed_radius_equals_brute_force(c, opt), c.size() / 2);
   EXPECT_GT(st.mean_neighbours, 3.0);
   // Results do not depend on the number of threads.
   opt.threads = 1;
   const FusedColours f1 = fuse_colours(c, opt);
   for (std::size_t i = 0; i < c.size(); ++i) EXPECT_EQ(f1.rgb[i], f.rgb[i]);
+  // The plain loop (processors without AVX2) finds the same neighbours.
+  opt.simd = false;
+  expect_fixed_radius_equals_brute_force(c, opt);
+}
+
+// A lattice of spacing r / 2 with r a power of two: every coordinate, distance and squared
+// distance is exact, so points lie on cell boundaries (p / r an integer, on both sides of 0)
+// and every point has neighbours at exactly r, which the paper's <= r includes.
+TEST(Fusion, PointsOnCellBoundariesAndAtExactlyTheRadius) {
+  const float r = 0.0625f;
+  Cloud c;
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> byte(0, 255);
+  for (int i = -6; i < 6; ++i) {
+    for (int j = -5; j < 5; ++j) {
+      for (int k = -1; k < 2; ++k) {
+        c.xyz.emplace_back(0.5f * r * static_cast<float>(i), 0.5f * r * static_cast<float>(j),
+                           0.5f * r * static_cast<float>(k));
+        c.rgb.push_back(Rgb{static_cast<std::uint8_t>(byte(rng)), static_cast<std::uint8_t>(byte(rng)),
+                            static_cast<std::uint8_t>(byte(rng))});
+        c.weight.push_back((i + j + k) % 5 == 0 ? Cloud::kNoColour : 0.1f + 0.002f * static_cast<float>(byte(rng)));
+      }
+    }
+  }
+  FusionOptions opt;
+  opt.radius_m = r;
+  EXPECT_EQ(expect_fixed_radius_equals_brute_force(c, opt), c.size());
+  // The lattice does test the tie: coloured pairs at exactly r, in float, exist.
+  std::size_t ties = 0;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    for (std::size_t j = 0; j < c.size(); ++j) {
+      const Eigen::Vector3f d = c.xyz[i] - c.xyz[j];
+      ties += (c.weight[j] >= 0.0f && d.x() * d.x() + d.y() * d.y() + d.z() * d.z() == r * r) ? 1 : 0;
+    }
+  }
+  EXPECT_GT(ties, c.size());
+  opt.simd = false;
+  expect_fixed_radius_equals_brute_force(c, opt);
+}
+
+TEST(Fusion, EmptyCloudAndOnePoint) {
+  FusionOptions opt;
+  const FusedColours none = fuse_colours(Cloud{}, opt);
+  EXPECT_TRUE(none.rgb.empty() && none.weight.empty() && none.count.empty());
+  EXPECT_TRUE(fuse_voxels(Cloud{}, 0.05f).cloud.empty());
+
+  Cloud one;
+  one.xyz.emplace_back(1.0f, -2.0f, 3.0f);
+  one.rgb.push_back(Rgb{10, 20, 30});
+  one.weight.push_back(0.0f);  // at an image border: counts as 1e-6, keeps its colour
+  const FusedColours f = fuse_colours(one, opt);
+  ASSERT_EQ(f.count.size(), 1u);
+  EXPECT_EQ(f.count[0], 1u);
+  EXPECT_NEAR(f.rgb[0][0], 10.0f, 1e-4f);
+  EXPECT_NEAR(f.rgb[0][2], 30.0f, 1e-4f);
+  EXPECT_NEAR(f.weight[0], 1e-6f, 1e-9f);
+  const VoxelFusion v = fuse_voxels(one, 0.05f);
+  ASSERT_EQ(v.cloud.size(), 1u);
+  EXPECT_EQ(v.cloud.xyz[0], one.xyz[0]);
+  EXPECT_EQ(v.cloud.rgb[0], one.rgb[0]);
+  EXPECT_EQ(v.count[0], 1u);
+
+  one.weight[0] = Cloud::kNoColour;  // a lone uncoloured point has nothing to take
+  const FusedColours u = fuse_colours(one, opt);
+  EXPECT_EQ(u.count[0], 0u);
+  EXPECT_EQ(u.weight[0], Cloud::kNoColour);
+  EXPECT_EQ(fuse_voxels(one, 0.05f).cloud.weight[0], Cloud::kNoColour);
+}
+
+// NaN and infinite coordinates: such points get no colour, give none, and make no voxel; the
+// others fuse as if they were not there.
+TEST(Fusion, NonFinitePointsTakeNoPart) {
+  const Cloud finite = random_cloud(2000, 31);
+  Cloud c;
+  std::vector<int> at;  // index in `finite`, or -1
+  const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
+  const Eigen::Vector3f bad[] = {{nan, 0, 0}, {0, inf, 0}, {0, 0, -inf}, {nan, nan, nan}, {inf, inf, inf}};
+  for (std::size_t i = 0; i < finite.size(); ++i) {
+    if (i % 97 == 0) {
+      c.xyz.push_back(bad[(i / 97) % 5]);
+      c.rgb.push_back(Rgb{255, 0, 0});
+      c.weight.push_back(1.0f);
+      at.push_back(-1);
+    }
+    c.xyz.push_back(finite.xyz[i]);
+    c.rgb.push_back(finite.rgb[i]);
+    c.weight.push_back(finite.weight[i]);
+    at.push_back(static_cast<int>(i));
+  }
+  FusionOptions opt;
+  opt.radius_m = 0.05f;
+  const FusedColours ref = fuse_colours(finite, opt);
+  for (const bool simd : {true, false}) {
+    opt.simd = simd;
+    const FusedColours f = fuse_colours(c, opt);
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      if (at[i] < 0) {
+        EXPECT_EQ(f.count[i], 0u) << i;
+        EXPECT_EQ(f.weight[i], Cloud::kNoColour) << i;
+        continue;
+      }
+      const auto j = static_cast<std::size_t>(at[i]);
+      ASSERT_EQ(f.count[i], ref.count[j]) << i;
+      for (int k = 0; k < 3; ++k) EXPECT_NEAR(f.rgb[i][k], ref.rgb[j][k], 1e-3f) << i;
+    }
+  }
+  const VoxelFusion vr = fuse_voxels(finite, 0.07f), v = fuse_voxels(c, 0.07f);
+  ASSERT_EQ(v.cloud.size(), vr.cloud.size());
+  for (std::size_t k = 0; k < v.cloud.size(); ++k) {
+    EXPECT_EQ(v.count[k], vr.count[k]);
+    EXPECT_EQ(v.cloud.xyz[k], vr.cloud.xyz[k]);
+    EXPECT_EQ(v.rgb[k], vr.rgb[k]);
+  }
 }
 
 TEST(Fusion, UncolouredPointsStayUncolouredWhenAsked) {

@@ -4,14 +4,16 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <mutex>
 
 #include <Eigen/Dense>
-#if defined(__SSE2__)
-#include <emmintrin.h>
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
 #endif
 
-#include "colour/hash_grid.hpp"
+#include "colour/cell_grid.hpp"
 #include "colour/parallel.hpp"
 
 namespace lasercam::ws {
@@ -20,126 +22,146 @@ namespace {
 // Weights below this count as this, so that a neighbourhood seen only at an image border
 // (weight 0) keeps its plain mean instead of losing its colour.
 constexpr float kMinWeight = 1e-6f;
-// Padding coordinate: its squared distance to any real point is huge but finite.
-constexpr float kFar = 1e18f;
 
-using Run = detail::HashGrid::Run;
+using Run = detail::CellGrid::Run;
+// SIMD width of the widest distance kernel: the point arrays hold this many floats of
+// slack after their last point, so a kernel may load a whole block at a run's end.
+constexpr std::size_t kLanes = 8;
 
 // Points as the fusion loops read them: structure of arrays, premultiplied colour, in the
-// grid's cell order (or gathered from a block of cells, padded to a multiple of 4).
+// grid's cell order, so that a column of cells is one contiguous run in every array. `cx`
+// is x for coloured points and NaN for the others, so that an uncoloured point is never
+// within any radius of anything (NaN <= r2 is false) and the kernels need no colour flag;
+// `qx` is every point's own x.
 struct Soa {
-  std::vector<float> x, y, z, w, wr, wg, wb, c;  // c: 1 if coloured, else 0 (and w = 0)
-  std::size_t n = 0;
+  std::vector<float> qx, cx, y, z, w, wr, wg, wb;
 
-  void resize(std::size_t m) {
-    for (auto* v : {&x, &y, &z, &w, &wr, &wg, &wb, &c}) v->resize(m);
-    n = m;
-  }
-  // Copies the runs of `src`, then pads with far, colourless points.
-  void gather(const Soa& src, const std::vector<Run>& runs) {
-    std::size_t m = 0;
-    for (const Run& r : runs) m += r.end - r.begin;
-    const std::size_t padded = (m + 3) & ~std::size_t{3};
-    if (x.size() < padded) {
-      for (auto* v : {&x, &y, &z, &w, &wr, &wg, &wb, &c}) v->resize(padded);
-    }
-    std::size_t o = 0;
-    for (const Run& r : runs) {
-      const std::size_t len = r.end - r.begin;
-      auto cp = [&](std::vector<float>& dst, const std::vector<float>& s) {
-        std::copy_n(s.data() + r.begin, len, dst.data() + o);
-      };
-      cp(x, src.x);
-      cp(y, src.y);
-      cp(z, src.z);
-      cp(w, src.w);
-      cp(wr, src.wr);
-      cp(wg, src.wg);
-      cp(wb, src.wb);
-      cp(c, src.c);
-      o += len;
-    }
-    for (; o < padded; ++o) {
-      x[o] = y[o] = z[o] = kFar;
-      w[o] = wr[o] = wg[o] = wb[o] = c[o] = 0.0f;
-    }
-    n = padded;
-  }
+  [[nodiscard]] bool coloured(std::size_t j) const { return w[j] > 0.0f; }
 };
 
-Soa sorted_points(const Cloud& cl, const detail::HashGrid& grid, int threads) {
+Soa sorted_points(const Cloud& cl, const detail::CellGrid& grid, int threads) {
   const auto& order = grid.order();
+  const std::size_t m = order.size();
   Soa s;
-  s.resize(order.size());
+  for (auto* v : {&s.qx, &s.cx, &s.y, &s.z, &s.w, &s.wr, &s.wg, &s.wb}) v->resize(m + kLanes);
   const bool has = cl.has_colour();
-  detail::parallel_chunks(order.size(), 16384, threads, [&](std::size_t b, std::size_t e, int) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  detail::parallel_chunks(m, 16384, threads, [&](std::size_t b, std::size_t e, int) {
+    constexpr std::size_t kAhead = 16;  // the cloud is read in random order: prefetch
     for (std::size_t k = b; k < e; ++k) {
+      if (k + kAhead < e) {
+        const std::uint32_t a = order[k + kAhead];
+        __builtin_prefetch(&cl.xyz[a]);
+        if (has) {
+          __builtin_prefetch(&cl.weight[a]);
+          __builtin_prefetch(&cl.rgb[a]);
+        }
+      }
       const std::uint32_t i = order[k];
-      s.x[k] = cl.xyz[i].x();
+      s.qx[k] = cl.xyz[i].x();
       s.y[k] = cl.xyz[i].y();
       s.z[k] = cl.xyz[i].z();
       if (has && cl.weight[i] >= 0.0f) {
         const float w = std::max(cl.weight[i], kMinWeight);
+        s.cx[k] = s.qx[k];
         s.w[k] = w;
         s.wr[k] = w * cl.rgb[i].r;
         s.wg[k] = w * cl.rgb[i].g;
         s.wb[k] = w * cl.rgb[i].b;
-        s.c[k] = 1.0f;
       } else {
-        s.w[k] = s.wr[k] = s.wg[k] = s.wb[k] = s.c[k] = 0.0f;
+        s.cx[k] = nan;
+        s.w[k] = s.wr[k] = s.wg[k] = s.wb[k] = 0.0f;
       }
     }
   });
+  for (std::size_t k = m; k < m + kLanes; ++k) {
+    s.qx[k] = s.cx[k] = nan;
+    s.y[k] = s.z[k] = s.w[k] = s.wr[k] = s.wg[k] = s.wb[k] = 0.0f;
+  }
   return s;
 }
 
 struct Sum {
-  float w = 0, r = 0, g = 0, b = 0, n = 0;
+  float w = 0, r = 0, g = 0, b = 0;
+  std::uint32_t n = 0;
 };
 
-// Sums over the points of L within sqrt(r2) of q (d2 = (dx^2 + dy^2) + dz^2 <= r2).
-inline Sum accumulate(const Soa& L, float qx, float qy, float qz, float r2) {
+// The kernels: sums over the coloured points of the runs of P within sqrt(r2) of q, read
+// in place (no copy of the neighbourhood), with d2 = (dx^2 + dy^2) + dz^2 <= r2 in this
+// order and without fused multiply-adds: the same float as a plain loop and as FLANN's L2
+// distance. Whole blocks of lanes; the lanes past a run's end are masked off.
+// The plain loop: for processors without AVX2 (and the reference of the vector kernel).
+Sum accumulate_scalar(const Soa& P, const std::vector<Run>& runs, float qx, float qy, float qz,
+                      float r2) {
   Sum s;
-#if defined(__SSE2__)
-  const __m128 X = _mm_set1_ps(qx), Y = _mm_set1_ps(qy), Z = _mm_set1_ps(qz);
-  const __m128 R2 = _mm_set1_ps(r2);
-  __m128 sw = _mm_setzero_ps(), sr = sw, sg = sw, sb = sw, sn = sw;
-  for (std::size_t j = 0; j < L.n; j += 4) {
-    const __m128 dx = _mm_sub_ps(X, _mm_loadu_ps(L.x.data() + j));
-    const __m128 dy = _mm_sub_ps(Y, _mm_loadu_ps(L.y.data() + j));
-    const __m128 dz = _mm_sub_ps(Z, _mm_loadu_ps(L.z.data() + j));
-    const __m128 d2 =
-        _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
-    const __m128 m = _mm_cmple_ps(d2, R2);
-    sw = _mm_add_ps(sw, _mm_and_ps(m, _mm_loadu_ps(L.w.data() + j)));
-    sr = _mm_add_ps(sr, _mm_and_ps(m, _mm_loadu_ps(L.wr.data() + j)));
-    sg = _mm_add_ps(sg, _mm_and_ps(m, _mm_loadu_ps(L.wg.data() + j)));
-    sb = _mm_add_ps(sb, _mm_and_ps(m, _mm_loadu_ps(L.wb.data() + j)));
-    sn = _mm_add_ps(sn, _mm_and_ps(m, _mm_loadu_ps(L.c.data() + j)));
-  }
-  auto hsum = [](__m128 v) {
-    alignas(16) float a[4];
-    _mm_store_ps(a, v);
-    return (a[0] + a[1]) + (a[2] + a[3]);
-  };
-  s.w = hsum(sw);
-  s.r = hsum(sr);
-  s.g = hsum(sg);
-  s.b = hsum(sb);
-  s.n = hsum(sn);
-#else
-  for (std::size_t j = 0; j < L.n; ++j) {
-    const float dx = qx - L.x[j], dy = qy - L.y[j], dz = qz - L.z[j];
-    if ((dx * dx + dy * dy) + dz * dz <= r2) {
-      s.w += L.w[j];
-      s.r += L.wr[j];
-      s.g += L.wg[j];
-      s.b += L.wb[j];
-      s.n += L.c[j];
+  for (const Run& rg : runs) {
+    for (std::uint32_t j = rg.begin; j < rg.end; ++j) {
+      const float dx = qx - P.cx[j], dy = qy - P.y[j], dz = qz - P.z[j];
+      if ((dx * dx + dy * dy) + dz * dz <= r2) {
+        s.w += P.w[j];
+        s.r += P.wr[j];
+        s.g += P.wg[j];
+        s.b += P.wb[j];
+        ++s.n;
+      }
     }
   }
-#endif
   return s;
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define LASERCAM_FUSION_AVX2 1
+__attribute__((target("avx2"))) inline float hsum8(__m256 v) {
+  alignas(32) float a[8];
+  _mm256_store_ps(a, v);
+  return ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]));
+}
+
+// 8 candidates per step; chosen at run time (the build targets plain x86-64).
+__attribute__((target("avx2"))) Sum accumulate_avx2(const Soa& P, const std::vector<Run>& runs,
+                                                    float qx, float qy, float qz, float r2) {
+  const __m256 X = _mm256_set1_ps(qx), Y = _mm256_set1_ps(qy), Z = _mm256_set1_ps(qz);
+  const __m256 R2 = _mm256_set1_ps(r2);
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  __m256 sw = _mm256_setzero_ps(), sr = sw, sg = sw, sb = sw;
+  __m256i sn = _mm256_setzero_si256();
+  const float *px = P.cx.data(), *py = P.y.data(), *pz = P.z.data(), *pw = P.w.data(),
+              *pr = P.wr.data(), *pg = P.wg.data(), *pb = P.wb.data();
+  for (const Run& rg : runs) {
+    for (std::uint32_t j = rg.begin; j < rg.end; j += 8) {
+      const __m256 dx = _mm256_sub_ps(X, _mm256_loadu_ps(px + j));
+      const __m256 dy = _mm256_sub_ps(Y, _mm256_loadu_ps(py + j));
+      const __m256 dz = _mm256_sub_ps(Z, _mm256_loadu_ps(pz + j));
+      const __m256 d2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+                                      _mm256_mul_ps(dz, dz));
+      const __m256i inside = _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int>(rg.end - j)), lane);
+      const __m256 m = _mm256_and_ps(_mm256_cmp_ps(d2, R2, _CMP_LE_OQ),  // false for NaN
+                                     _mm256_castsi256_ps(inside));
+      sw = _mm256_add_ps(sw, _mm256_and_ps(m, _mm256_loadu_ps(pw + j)));
+      sr = _mm256_add_ps(sr, _mm256_and_ps(m, _mm256_loadu_ps(pr + j)));
+      sg = _mm256_add_ps(sg, _mm256_and_ps(m, _mm256_loadu_ps(pg + j)));
+      sb = _mm256_add_ps(sb, _mm256_and_ps(m, _mm256_loadu_ps(pb + j)));
+      sn = _mm256_sub_epi32(sn, _mm256_castps_si256(m));  // a true lane is -1
+    }
+  }
+  alignas(32) std::int32_t c[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(c), sn);
+  Sum s;
+  s.w = hsum8(sw);
+  s.r = hsum8(sr);
+  s.g = hsum8(sg);
+  s.b = hsum8(sb);
+  s.n = static_cast<std::uint32_t>(c[0] + c[1] + c[2] + c[3] + c[4] + c[5] + c[6] + c[7]);
+  return s;
+}
+#endif
+
+using Kernel = Sum (*)(const Soa&, const std::vector<Run>&, float, float, float, float);
+Kernel pick_kernel() {
+#if defined(LASERCAM_FUSION_AVX2)
+  if (__builtin_cpu_supports("avx2")) return accumulate_avx2;
+#endif
+  return accumulate_scalar;
 }
 
 }  // namespace
@@ -161,40 +183,48 @@ FusedColours fuse_colours(const Cloud& cloud, const FusionOptions& opt, FusionSt
   const float r2 = static_cast<float>(static_cast<double>(opt.radius_m) * opt.radius_m);
   const float R2sq = static_cast<float>(static_cast<double>(opt.max_radius_m) * opt.max_radius_m);
   const int big_ring = dynamic ? static_cast<int>(std::ceil(opt.max_radius_m / opt.radius_m)) : 1;
+  static const Kernel vector_kernel = pick_kernel();
+  const Kernel accumulate = opt.simd ? vector_kernel : accumulate_scalar;
 
-  const detail::HashGrid grid(cloud.xyz, opt.radius_m, opt.threads);
+  const detail::CellGrid grid(cloud.xyz, opt.radius_m, opt.threads);
   const Soa P = sorted_points(cloud, grid, opt.threads);
   const auto& order = grid.order();
 
   std::atomic<std::size_t> n_grown{0}, n_below{0}, n_out{0};
   std::atomic<std::uint64_t> n_sum{0};
+  constexpr std::uint32_t kAhead = 8;
   detail::parallel_chunks(grid.cells(), 256, opt.threads, [&](std::size_t cb, std::size_t ce, int) {
     std::vector<Run> runs, big_runs;
-    detail::HashGrid::BlockCursor near(grid, 1);
-    Soa L, B;
+    detail::CellGrid::NeighbourCursor near(grid);
     std::vector<float> d2s;
     std::size_t grown = 0, below = 0, produced = 0;
     std::uint64_t sum_n = 0;
     for (std::size_t c = cb; c < ce; ++c) {
       near.block(c, runs);
-      L.gather(P, runs);
       bool big_ready = false;
       for (std::uint32_t s = grid.cell_begin(c); s < grid.cell_end(c); ++s) {
-        const float qx = P.x[s], qy = P.y[s], qz = P.z[s], qc = P.c[s];
-        if (!opt.colour_uncoloured && qc == 0.0f) continue;
-        Sum sum = accumulate(L, qx, qy, qz, r2);
-        if (dynamic && sum.n - qc < static_cast<float>(opt.min_neighbors)) {
+        if (s + kAhead < order.size()) {
+          // The outputs are written in the cloud's order, i.e. at random: prefetch them.
+          const std::uint32_t a = order[s + kAhead];
+          __builtin_prefetch(&out.rgb[a], 1);
+          __builtin_prefetch(&out.weight[a], 1);
+          __builtin_prefetch(&out.count[a], 1);
+        }
+        const float qx = P.qx[s], qy = P.y[s], qz = P.z[s];
+        const bool qc = P.coloured(s);
+        if (!opt.colour_uncoloured && !qc) continue;
+        Sum sum = accumulate(P, runs, qx, qy, qz, r2);
+        if (dynamic && sum.n - (qc ? 1u : 0u) < static_cast<std::uint32_t>(opt.min_neighbors)) {
           // Grow the radius to the K-th coloured neighbour's distance, up to R2.
           if (!big_ready) {
             grid.block(c, big_ring, big_runs);
-            B.gather(P, big_runs);
             big_ready = true;
           }
           d2s.clear();
           for (const Run& rg : big_runs) {
             for (std::uint32_t j = rg.begin; j < rg.end; ++j) {
-              if (j == s || P.c[j] == 0.0f) continue;
-              const float dx = qx - P.x[j], dy = qy - P.y[j], dz = qz - P.z[j];
+              if (j == s || !P.coloured(j)) continue;
+              const float dx = qx - P.cx[j], dy = qy - P.y[j], dz = qz - P.z[j];
               const float d2 = (dx * dx + dy * dy) + dz * dz;
               if (d2 <= R2sq) d2s.push_back(d2);
             }
@@ -210,16 +240,16 @@ FusedColours fuse_colours(const Cloud& cloud, const FusionOptions& opt, FusionSt
           }
           if (rho2 > r2) {
             ++grown;
-            sum = accumulate(B, qx, qy, qz, rho2);
+            sum = accumulate(P, big_runs, qx, qy, qz, rho2);
           }
         }
-        if (sum.n <= 0.0f) continue;
+        if (sum.n == 0) continue;
         const std::uint32_t i = order[s];
         out.rgb[i] = Eigen::Vector3f(sum.r, sum.g, sum.b) / sum.w;
-        out.weight[i] = sum.w / sum.n;
-        out.count[i] = static_cast<std::uint32_t>(std::lround(sum.n));
+        out.weight[i] = sum.w / static_cast<float>(sum.n);
+        out.count[i] = sum.n;
         ++produced;
-        sum_n += out.count[i];
+        sum_n += sum.n;
       }
     }
     n_grown += grown;
@@ -260,63 +290,63 @@ Cloud fuse(const Cloud& cloud, const FusionOptions& options, FusionStats* stats)
 VoxelFusion fuse_voxels(const Cloud& cloud, float voxel_m, int threads) {
   VoxelFusion out;
   if (cloud.empty() || !(voxel_m > 0.0f)) return out;
-  const detail::HashGrid grid(cloud.xyz, voxel_m, threads, /*with_table=*/false);
+  const detail::CellGrid grid(cloud.xyz, voxel_m, threads);
   const std::size_t nv = grid.cells();
   const auto& order = grid.order();
   Cloud& vc = out.cloud;
-  vc.xyz.assign(nv, Eigen::Vector3f::Zero());
+  vc.xyz.resize(nv);
   vc.rgb.assign(nv, Rgb{});
   vc.weight.assign(nv, Cloud::kNoColour);
-  if (cloud.has_intensity()) vc.intensity.assign(nv, 0.0f);
-  out.rgb.assign(nv, Eigen::Vector3f::Zero());
-  out.count.assign(nv, 0);
   const bool has = cloud.has_colour();
   const bool has_int = cloud.has_intensity();
-  // Accumulated in the cloud's own order, so that every attribute is read front to back (a
-  // sweep's neighbouring points fall in the same or nearby voxels, so the sums stay in cache);
-  // gathering each voxel's points instead costs a cache miss per point and attribute.
-  std::vector<std::uint32_t> cell_of(cloud.size(), detail::HashGrid::kNone);
-  for (std::size_t c = 0; c < nv; ++c) {
-    for (std::uint32_t s = grid.cell_begin(c); s < grid.cell_end(c); ++s) cell_of[order[s]] = static_cast<std::uint32_t>(c);
-  }
-  struct Sums {
-    double x = 0, y = 0, z = 0, r = 0, g = 0, b = 0, w = 0, w_raw = 0, in = 0;
-    std::uint32_t coloured = 0;
-  };
-  std::vector<Sums> sums(nv);
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const std::uint32_t c = cell_of[i];
-    if (c == detail::HashGrid::kNone) continue;  // not finite
-    Sums& a = sums[c];
-    const Eigen::Vector3f& p = cloud.xyz[i];
-    a.x += p.x();
-    a.y += p.y();
-    a.z += p.z();
-    if (has_int) a.in += cloud.intensity[i];
-    if (has && cloud.weight[i] >= 0.0f) {
-      const double w = std::max(cloud.weight[i], kMinWeight);
-      a.r += w * cloud.rgb[i].r;
-      a.g += w * cloud.rgb[i].g;
-      a.b += w * cloud.rgb[i].b;
-      a.w += w;
-      a.w_raw += cloud.weight[i];
-      ++a.coloured;
-    }
-  }
-  detail::parallel_chunks(nv, 4096, threads, [&](std::size_t cb, std::size_t ce, int) {
+  if (has_int) vc.intensity.resize(nv);
+  out.rgb.assign(nv, Eigen::Vector3f::Zero());
+  out.count.resize(nv);
+  // Each voxel's points are summed in sorted order (in double), so voxels are independent
+  // and shared out among the threads; the cloud is read in that order, with prefetching.
+  detail::parallel_chunks(nv, 2048, threads, [&](std::size_t cb, std::size_t ce, int) {
+    constexpr std::uint32_t kAhead = 16;
+    const std::uint32_t s_end = grid.cell_end(ce - 1);
     for (std::size_t c = cb; c < ce; ++c) {
-      const Sums& a = sums[c];
-      const std::uint32_t n = grid.cell_end(c) - grid.cell_begin(c);
-      const double cnt = n;
-      vc.xyz[c] = Eigen::Vector3f(static_cast<float>(a.x / cnt), static_cast<float>(a.y / cnt),
-                                  static_cast<float>(a.z / cnt));
-      if (has_int) vc.intensity[c] = static_cast<float>(a.in / cnt);
-      out.count[c] = n;
-      if (a.coloured > 0) {
-        out.rgb[c] = Eigen::Vector3f(static_cast<float>(a.r / a.w), static_cast<float>(a.g / a.w),
-                                     static_cast<float>(a.b / a.w));
+      double x = 0, y = 0, z = 0, r = 0, g = 0, b = 0, w = 0, w_raw = 0, in = 0;
+      std::uint32_t coloured = 0;
+      const std::uint32_t s0 = grid.cell_begin(c), s1 = grid.cell_end(c);
+      for (std::uint32_t s = s0; s < s1; ++s) {
+        if (s + kAhead < s_end) {
+          const std::uint32_t a = order[s + kAhead];
+          __builtin_prefetch(&cloud.xyz[a]);
+          if (has) {
+            __builtin_prefetch(&cloud.weight[a]);
+            __builtin_prefetch(&cloud.rgb[a]);
+          }
+          if (has_int) __builtin_prefetch(&cloud.intensity[a]);
+        }
+        const std::uint32_t i = order[s];
+        const Eigen::Vector3f& p = cloud.xyz[i];
+        x += p.x();
+        y += p.y();
+        z += p.z();
+        if (has_int) in += cloud.intensity[i];
+        if (has && cloud.weight[i] >= 0.0f) {
+          const double wi = std::max(cloud.weight[i], kMinWeight);
+          r += wi * cloud.rgb[i].r;
+          g += wi * cloud.rgb[i].g;
+          b += wi * cloud.rgb[i].b;
+          w += wi;
+          w_raw += cloud.weight[i];
+          ++coloured;
+        }
+      }
+      const double cnt = s1 - s0;
+      vc.xyz[c] = Eigen::Vector3f(static_cast<float>(x / cnt), static_cast<float>(y / cnt),
+                                  static_cast<float>(z / cnt));
+      if (has_int) vc.intensity[c] = static_cast<float>(in / cnt);
+      out.count[c] = s1 - s0;
+      if (coloured > 0) {
+        out.rgb[c] = Eigen::Vector3f(static_cast<float>(r / w), static_cast<float>(g / w),
+                                     static_cast<float>(b / w));
         vc.rgb[c] = Rgb{to_byte(out.rgb[c][0]), to_byte(out.rgb[c][1]), to_byte(out.rgb[c][2])};
-        vc.weight[c] = static_cast<float>(a.w_raw / a.coloured);
+        vc.weight[c] = static_cast<float>(w_raw / coloured);
       }
     }
   });
@@ -330,7 +360,7 @@ CaptureGains estimate_gains(const Cloud& cloud, const GainOptions& opt) {
   res.gain.assign(static_cast<std::size_t>(n_cap), Eigen::Vector3f::Ones());
   res.n_overlap.assign(static_cast<std::size_t>(n_cap), 0);
 
-  const detail::HashGrid grid(cloud.xyz, opt.radius_m, opt.threads);
+  const detail::CellGrid grid(cloud.xyz, opt.radius_m, opt.threads);
   const auto& order = grid.order();
   const float r2 = opt.radius_m * opt.radius_m;
   auto usable = [&](std::uint32_t i) {
@@ -349,7 +379,7 @@ CaptureGains estimate_gains(const Cloud& cloud, const GainOptions& opt) {
     std::vector<double> tN(nn, 0.0);
     std::vector<Eigen::Vector3d> tI(nn, Eigen::Vector3d::Zero()), tJ(nn, Eigen::Vector3d::Zero());
     std::vector<Run> ranges;
-    detail::HashGrid::BlockCursor near(grid, 1);
+    detail::CellGrid::NeighbourCursor near(grid);
     std::vector<Eigen::Vector3d> local_sum(static_cast<std::size_t>(n_cap));
     std::vector<int> local_n(static_cast<std::size_t>(n_cap), 0);
     std::vector<int> touched;

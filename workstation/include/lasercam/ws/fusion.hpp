@@ -8,8 +8,8 @@
 // are inside, up to R2. The voxel variant gives one point per voxel of size V: the centroid,
 // and the weighted mean colour of the voxel's coloured points.
 //
-// The neighbour search is a hash grid with cell = r built for this (no k-d tree), and the
-// work is spread over all cores.
+// The neighbour search is a grid of cells of size r, the points sorted by cell once (radix
+// sort; no k-d tree, no hash table), and the work is spread over all cores.
 #pragma once
 
 #include <cstddef>
@@ -28,6 +28,7 @@ struct FusionOptions {
   float max_radius_m = 0.0f;  // R2 (>= radius_m) when min_neighbors > 0
   bool colour_uncoloured = true;  // points without colour take their neighbours' mean
   int threads = 0;                // 0 = all cores
+  bool simd = true;               // false: the plain loop, not the AVX2 kernel (for tests)
 };
 
 struct FusionStats {
