@@ -9,12 +9,18 @@
 // the fused colours agree within float tolerance, and prints the time ratios at equal
 // threads first (T against T, 1 against 1), then ours on T against PCL on 1. Then the voxel
 // variant beside pcl::VoxelGrid (ours on 1 thread and on T; PCL's filter is single-threaded).
+// Last, the memory-bandwidth bound: memcpy's rate on this machine in the same run (1 thread
+// and T), and the bytes each variant moves per point, as the least any implementation must
+// (read the input, write the output) and as our passes move them; time at memcpy's rate
+// against the time measured.
 // Exit status: 0 when the outputs agree, 1 when they do not (timings are never asserted).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <memory>
 #include <map>
 #include <random>
 #include <string>
@@ -160,6 +166,58 @@ Agreement compare(const Cloud& c, const lasercam::ws::FusedColours& a,
   return g;
 }
 
+
+// memcpy's rate over buffers far larger than the caches, on `threads` threads (each copies
+// its own slice), best of `repeat`: bytes read + bytes written per second (a copy of B bytes
+// moves 2 B), the unit the bytes-touched figures below use.
+double memcpy_traffic_gbs(std::size_t bytes, int threads, int repeat) {
+  std::unique_ptr<char[]> src(new char[bytes]), dst(new char[bytes]);
+  std::memset(src.get(), 1, bytes);
+  std::memset(dst.get(), 2, bytes);  // both touched: no page faults inside the timing
+  double best = 1e30;
+  for (int k = 0; k < repeat; ++k) {
+    const auto t0 = Clock::now();
+    std::vector<std::thread> pool;
+    const std::size_t slice = (bytes + threads - 1) / threads;
+    for (int t = 0; t < threads; ++t) {
+      const std::size_t b = t * slice, e = std::min(bytes, b + slice);
+      pool.emplace_back([&, b, e] { std::memcpy(dst.get() + b, src.get() + b, e - b); });
+    }
+    for (auto& th : pool) th.join();
+    best = std::min(best, seconds_since(t0));
+  }
+  return 2.0 * static_cast<double>(bytes) / best / 1e9;
+}
+
+// Digits of the grid's radix sort (11 bits at most each) for cells of size `cell` over the
+// cloud's box padded by one cell: as workstation/src/colour/cell_grid.hpp sorts.
+int radix_passes(const Cloud& c, float cell) {
+  Eigen::Vector3f lo = c.xyz[0], hi = c.xyz[0];
+  for (const auto& p : c.xyz) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  double cells = 1.0;
+  for (int k = 0; k < 3; ++k) cells *= std::floor(hi[k] / cell) - std::floor(lo[k] / cell) + 3.0;
+  const int bits = static_cast<int>(std::ceil(std::log2(cells + 1.0)));
+  return (bits + 10) / 11;
+}
+
+// Bytes per point our passes stream through memory (a model read off the code, counting
+// each array once per pass that reads or writes it; the neighbourhood reads of the fusion
+// hit the caches, and a random read or write is counted as its bytes, not its cache line).
+// Grid: bounds (xyz 12) + keys (xyz 12, key+index 8) + per radix pass (count 8, read 8,
+// write 8) + cells (read 8, order 4).
+double grid_bytes(int passes) { return 12.0 + 20.0 + 24.0 * passes + 12.0; }
+// Fusion: + sorted arrays (order 4, cloud xyz/weight/rgb 19, 7 floats 28) + outputs filled
+// (rgb 12, weight 4, count 4) + fusion loop (7 floats 28, order 4, outputs 20).
+double fusion_bytes(int passes) { return grid_bytes(passes) + 51.0 + 20.0 + 52.0; }
+// Voxels: + sums (order 4, cloud 19) + per voxel (centroid 12, rgb 3, weight 4, colour 12,
+// count 4).
+double voxel_bytes(int passes, double voxels_per_point) {
+  return grid_bytes(passes) + 23.0 + 35.0 * voxels_per_point;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -215,7 +273,7 @@ int main(int argc, char** argv) {
     baseT = pcl_fusion(cloud, radius, threads, &b);
     buildT = std::min(buildT, b);
   });
-  std::printf("lasercam hash grid, %d threads: %.3f s; 1 thread: %.3f s (grid build included), "
+  std::printf("lasercam sorted grid, %d threads: %.3f s; 1 thread: %.3f s (grid build included), "
               "mean %.1f neighbours\n", threads, t_ours, t_ours1, st.mean_neighbours);
   std::printf("PCL KdTreeFLANN::radiusSearch, %d threads: %.3f s; 1 thread: %.3f s "
               "(tree build included: best %.3f s / %.3f s)\n", threads, t_pclT, t_pcl1, buildT,
@@ -289,6 +347,35 @@ int main(int argc, char** argv) {
               threads, t_pv / t_vox, matched, pos_bad, col_bad);
   ok = ok && matched == pv.size() && matched == vf.cloud.size() && pos_bad == 0 && col_bad == 0 &&
        vf1.cloud.size() == vf.cloud.size();
+
+  // The memory-bandwidth bound, measured in this run.
+  const std::size_t copy_bytes = std::size_t{256} << 20;  // 256 MiB, 8x the last-level cache
+  const double bw1 = memcpy_traffic_gbs(copy_bytes, 1, repeat);
+  const double bwT = memcpy_traffic_gbs(copy_bytes, threads, repeat);
+  std::printf("memcpy of 256 MiB (best of %d): %.2f GB/s read+written on 1 thread, %.2f GB/s "
+              "on %d\n", repeat, bw1, bwT, threads);
+  const int passes = radix_passes(cloud, radius);
+  const double np = static_cast<double>(cloud.size());
+  const double vpp = static_cast<double>(vf.cloud.size()) / np;
+  struct Bound {
+    const char* name;
+    double least, ours, t1, tT;
+  };
+  const Bound bounds[] = {
+      {"fusion", 19.0 + 20.0, fusion_bytes(passes), t_ours1, t_ours},
+      {"voxels", 19.0 + 35.0 * vpp, voxel_bytes(passes, vpp), t_vox1, t_vox},
+  };
+  for (const Bound& b : bounds) {
+    std::printf("%s: bytes per point: least %.0f (input xyz+weight+rgb 19, output), our passes "
+                "%.0f (%d radix passes); at memcpy's rate %.1f ms (least) / %.1f ms (ours) on 1 "
+                "thread, measured %.1f ms = %.0fx / %.0fx the bound; on %d threads %.1f / %.1f ms, "
+                "measured %.1f ms = %.0fx / %.0fx\n",
+                b.name, b.least, b.ours, passes, 1e3 * b.least * np / (bw1 * 1e9),
+                1e3 * b.ours * np / (bw1 * 1e9), 1e3 * b.t1, b.t1 / (b.least * np / (bw1 * 1e9)),
+                b.t1 / (b.ours * np / (bw1 * 1e9)), threads, 1e3 * b.least * np / (bwT * 1e9),
+                1e3 * b.ours * np / (bwT * 1e9), 1e3 * b.tT, b.tT / (b.least * np / (bwT * 1e9)),
+                b.tT / (b.ours * np / (bwT * 1e9)));
+  }
   std::printf("%s\n", ok ? "OK: outputs agree" : "FAIL: outputs disagree");
   return ok ? 0 : 1;
 }

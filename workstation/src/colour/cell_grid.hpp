@@ -13,6 +13,7 @@
 #include <climits>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <utility>
 #include <vector>
 
@@ -21,6 +22,28 @@
 #include "colour/parallel.hpp"
 
 namespace lasercam::ws::detail {
+
+// A fixed-size array left uninitialised (std::vector zero-fills, and every array here is
+// written in full right after: the fill would be a second pass over memory).
+template <typename T>
+class Array {
+ public:
+  Array() = default;
+  explicit Array(std::size_t n) : p_(n > 0 ? new T[n] : nullptr), n_(n) {}
+  [[nodiscard]] std::size_t size() const { return n_; }
+  [[nodiscard]] T* data() { return p_.get(); }
+  [[nodiscard]] const T* data() const { return p_.get(); }
+  T& operator[](std::size_t i) { return p_[i]; }
+  const T& operator[](std::size_t i) const { return p_[i]; }
+  void swap(Array& o) noexcept {
+    p_.swap(o.p_);
+    std::swap(n_, o.n_);
+  }
+
+ private:
+  std::unique_ptr<T[]> p_;
+  std::size_t n_ = 0;
+};
 
 class CellGrid {
  public:
@@ -69,7 +92,7 @@ class CellGrid {
       };
       if (none <= std::numeric_limits<std::uint32_t>::max()) {
         // Key and point index in one 64-bit word: half the bytes to move.
-        std::vector<std::uint64_t> packed(n);
+        Array<std::uint64_t> packed(n);
         parallel_chunks(n, chunk, t, [&](std::size_t b, std::size_t e, int) {
           for (std::size_t i = b; i < e; ++i) packed[i] = key_of(i) << 32 | i;
         });
@@ -77,13 +100,17 @@ class CellGrid {
         index_cells(packed, none, [](std::uint64_t e) { return e >> 32; },
                     [](std::uint64_t e) { return static_cast<std::uint32_t>(e); });
       } else {
-        std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(n);
+        struct Keyed {
+          std::uint64_t key;
+          std::uint32_t index;
+        };
+        Array<Keyed> keyed(n);
         parallel_chunks(n, chunk, t, [&](std::size_t b, std::size_t e, int) {
           for (std::size_t i = b; i < e; ++i) keyed[i] = {key_of(i), static_cast<std::uint32_t>(i)};
         });
-        radix_sort(keyed, none, [](const auto& e) { return e.first; }, t);
-        index_cells(keyed, none, [](const auto& e) { return e.first; },
-                    [](const auto& e) { return e.second; });
+        radix_sort(keyed, none, [](const Keyed& e) { return e.key; }, t);
+        index_cells(keyed, none, [](const Keyed& e) { return e.key; },
+                    [](const Keyed& e) { return e.index; });
       }
     }
     cell_start_.push_back(static_cast<std::uint32_t>(order_.size()));
@@ -106,7 +133,7 @@ class CellGrid {
   // Points of cell c are order()[cell_begin(c) .. cell_end(c)).
   [[nodiscard]] std::uint32_t cell_begin(std::size_t c) const { return cell_start_[c]; }
   [[nodiscard]] std::uint32_t cell_end(std::size_t c) const { return cell_start_[c + 1]; }
-  [[nodiscard]] const std::vector<std::uint32_t>& order() const { return order_; }
+  [[nodiscard]] const Array<std::uint32_t>& order() const { return order_; }
 
   // The runs of points in the cells within `ring` cells of cell c (a (2 ring + 1)^3 block,
   // clipped to the box): one binary search per column.
@@ -189,7 +216,7 @@ class CellGrid {
   // digits of its own contiguous slice, the slices' offsets follow from the counts (slice
   // by slice within a bucket, so the pass stays stable), then each thread scatters its slice.
   template <typename T, typename KeyOf>
-  static void radix_sort(std::vector<T>& v, std::uint64_t max_key, KeyOf key_of, int threads) {
+  static void radix_sort(Array<T>& v, std::uint64_t max_key, KeyOf key_of, int threads) {
     int bits = 0;
     while (bits < 64 && (max_key >> bits) > 0) ++bits;
     if (bits == 0) return;
@@ -200,7 +227,7 @@ class CellGrid {
     const std::size_t n = v.size();
     const std::size_t slice = std::max<std::size_t>(65536, (n + threads - 1) / std::max(threads, 1));
     const std::size_t n_slices = std::max<std::size_t>(1, (n + slice - 1) / slice);
-    std::vector<T> tmp(n);
+    Array<T> tmp(n);
     std::vector<std::size_t> count(n_slices * buckets);
     for (int p = 0; p < passes; ++p) {
       const int shift = p * digit;
@@ -228,10 +255,10 @@ class CellGrid {
   // order_, cell_key_ and cell_start_ (without its end) from the sorted elements; elements
   // with key `none` (non-finite points) are at the end and left out.
   template <typename T, typename Key, typename Index>
-  void index_cells(const std::vector<T>& v, std::uint64_t none, Key key, Index index) {
+  void index_cells(const Array<T>& v, std::uint64_t none, Key key, Index index) {
     std::size_t m = v.size();
     while (m > 0 && key(v[m - 1]) == none) --m;
-    order_.resize(m);
+    Array<std::uint32_t>(m).swap(order_);
     for (std::size_t s = 0; s < m; ++s) {
       order_[s] = index(v[s]);
       const std::uint64_t k = key(v[s]);
@@ -247,7 +274,7 @@ class CellGrid {
   std::uint64_t nx_ = 0, ny_ = 0, nz_ = 0;             // padded box, in cells
   std::vector<std::uint64_t> cell_key_;
   std::vector<std::uint32_t> cell_start_;
-  std::vector<std::uint32_t> order_;
+  Array<std::uint32_t> order_;
 };
 
 }  // namespace lasercam::ws::detail

@@ -24,6 +24,16 @@ namespace {
 constexpr float kMinWeight = 1e-6f;
 
 using Run = detail::CellGrid::Run;
+
+// The cloud's attributes of point i, fetched ahead of a read in random order.
+void prefetch_point(const Cloud& cl, std::uint32_t i) {
+  __builtin_prefetch(&cl.xyz[i]);
+  if (cl.has_colour()) {
+    __builtin_prefetch(&cl.weight[i]);
+    __builtin_prefetch(&cl.rgb[i]);
+  }
+  if (cl.has_intensity()) __builtin_prefetch(&cl.intensity[i]);
+}
 // SIMD width of the widest distance kernel: the point arrays hold this many floats of
 // slack after their last point, so a kernel may load a whole block at a run's end.
 constexpr std::size_t kLanes = 8;
@@ -31,10 +41,10 @@ constexpr std::size_t kLanes = 8;
 // Points as the fusion loops read them: structure of arrays, premultiplied colour, in the
 // grid's cell order, so that a column of cells is one contiguous run in every array. `cx`
 // is x for coloured points and NaN for the others, so that an uncoloured point is never
-// within any radius of anything (NaN <= r2 is false) and the kernels need no colour flag;
-// `qx` is every point's own x.
+// within any radius of anything (NaN <= r2 is false) and the kernels need no colour flag
+// (an uncoloured query point reads its own x from the cloud).
 struct Soa {
-  std::vector<float> qx, cx, y, z, w, wr, wg, wb;
+  detail::Array<float> cx, y, z, w, wr, wg, wb;
 
   [[nodiscard]] bool coloured(std::size_t j) const { return w[j] > 0.0f; }
 };
@@ -43,27 +53,19 @@ Soa sorted_points(const Cloud& cl, const detail::CellGrid& grid, int threads) {
   const auto& order = grid.order();
   const std::size_t m = order.size();
   Soa s;
-  for (auto* v : {&s.qx, &s.cx, &s.y, &s.z, &s.w, &s.wr, &s.wg, &s.wb}) v->resize(m + kLanes);
+  for (auto* v : {&s.cx, &s.y, &s.z, &s.w, &s.wr, &s.wg, &s.wb}) detail::Array<float>(m + kLanes).swap(*v);
   const bool has = cl.has_colour();
   const float nan = std::numeric_limits<float>::quiet_NaN();
   detail::parallel_chunks(m, 16384, threads, [&](std::size_t b, std::size_t e, int) {
     constexpr std::size_t kAhead = 16;  // the cloud is read in random order: prefetch
     for (std::size_t k = b; k < e; ++k) {
-      if (k + kAhead < e) {
-        const std::uint32_t a = order[k + kAhead];
-        __builtin_prefetch(&cl.xyz[a]);
-        if (has) {
-          __builtin_prefetch(&cl.weight[a]);
-          __builtin_prefetch(&cl.rgb[a]);
-        }
-      }
+      if (k + kAhead < e) prefetch_point(cl, order[k + kAhead]);
       const std::uint32_t i = order[k];
-      s.qx[k] = cl.xyz[i].x();
       s.y[k] = cl.xyz[i].y();
       s.z[k] = cl.xyz[i].z();
       if (has && cl.weight[i] >= 0.0f) {
         const float w = std::max(cl.weight[i], kMinWeight);
-        s.cx[k] = s.qx[k];
+        s.cx[k] = cl.xyz[i].x();
         s.w[k] = w;
         s.wr[k] = w * cl.rgb[i].r;
         s.wg[k] = w * cl.rgb[i].g;
@@ -75,7 +77,7 @@ Soa sorted_points(const Cloud& cl, const detail::CellGrid& grid, int threads) {
     }
   });
   for (std::size_t k = m; k < m + kLanes; ++k) {
-    s.qx[k] = s.cx[k] = nan;
+    s.cx[k] = nan;
     s.y[k] = s.z[k] = s.w[k] = s.wr[k] = s.wg[k] = s.wb[k] = 0.0f;
   }
   return s;
@@ -210,8 +212,8 @@ FusedColours fuse_colours(const Cloud& cloud, const FusionOptions& opt, FusionSt
           __builtin_prefetch(&out.weight[a], 1);
           __builtin_prefetch(&out.count[a], 1);
         }
-        const float qx = P.qx[s], qy = P.y[s], qz = P.z[s];
         const bool qc = P.coloured(s);
+        const float qx = qc ? P.cx[s] : cloud.xyz[order[s]].x(), qy = P.y[s], qz = P.z[s];
         if (!opt.colour_uncoloured && !qc) continue;
         Sum sum = accumulate(P, runs, qx, qy, qz, r2);
         if (dynamic && sum.n - (qc ? 1u : 0u) < static_cast<std::uint32_t>(opt.min_neighbors)) {
@@ -312,15 +314,7 @@ VoxelFusion fuse_voxels(const Cloud& cloud, float voxel_m, int threads) {
       std::uint32_t coloured = 0;
       const std::uint32_t s0 = grid.cell_begin(c), s1 = grid.cell_end(c);
       for (std::uint32_t s = s0; s < s1; ++s) {
-        if (s + kAhead < s_end) {
-          const std::uint32_t a = order[s + kAhead];
-          __builtin_prefetch(&cloud.xyz[a]);
-          if (has) {
-            __builtin_prefetch(&cloud.weight[a]);
-            __builtin_prefetch(&cloud.rgb[a]);
-          }
-          if (has_int) __builtin_prefetch(&cloud.intensity[a]);
-        }
+        if (s + kAhead < s_end) prefetch_point(cloud, order[s + kAhead]);
         const std::uint32_t i = order[s];
         const Eigen::Vector3f& p = cloud.xyz[i];
         x += p.x();
