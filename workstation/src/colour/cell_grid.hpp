@@ -45,6 +45,118 @@ class Array {
   std::size_t n_ = 0;
 };
 
+// One stable counting pass over the elements 0 .. n - 1: place(i, pos) puts element i at
+// pos, grouped by bucket_of(i) in 0 .. buckets - 1, in order. Every thread counts its own
+// contiguous slice, the slices' offsets follow from the counts (slice by slice within a
+// bucket: stable), then each thread places its slice. Returns the first position of every
+// bucket, and n at the end (buckets + 1 entries).
+template <typename BucketOf, typename Place>
+std::vector<std::size_t> bucket_pass(std::size_t n, std::size_t buckets, BucketOf bucket_of,
+                                     Place place, int threads) {
+  const std::size_t slice = std::max<std::size_t>(65536, (n + threads - 1) / std::max(threads, 1));
+  const std::size_t n_slices = std::max<std::size_t>(1, (n + slice - 1) / slice);
+  std::vector<std::size_t> count(n_slices * buckets, 0);
+  parallel_chunks(n, slice, threads, [&](std::size_t b, std::size_t e, int) {
+    std::size_t* c = count.data() + (b / slice) * buckets;
+    for (std::size_t i = b; i < e; ++i) ++c[bucket_of(i)];
+  });
+  std::vector<std::size_t> start(buckets + 1);
+  std::size_t sum = 0;
+  for (std::size_t d = 0; d < buckets; ++d) {
+    start[d] = sum;
+    for (std::size_t s = 0; s < n_slices; ++s) {
+      const std::size_t k = count[s * buckets + d];
+      count[s * buckets + d] = sum;
+      sum += k;
+    }
+  }
+  start[buckets] = sum;
+  parallel_chunks(n, slice, threads, [&](std::size_t b, std::size_t e, int) {
+    std::size_t* c = count.data() + (b / slice) * buckets;
+    for (std::size_t i = b; i < e; ++i) place(i, c[bucket_of(i)]++);
+  });
+  return start;
+}
+
+// The integer cells of a cloud's finite points and their dense keys over the occupied box
+// padded by one cell (see the top of this file); non-finite points take the key none().
+class CellKeys {
+ public:
+  CellKeys(const std::vector<Eigen::Vector3f>& xyz, float cell, int threads) : inv_cell_(1.0f / cell) {
+    const std::size_t n = xyz.size();
+    // The box of the finite points in metres (each chunk its own, merged after), then its
+    // cells: floor is monotone, so the cells' bounds are the bounds' cells.
+    const std::size_t chunk = std::max<std::size_t>(16384, (n + threads - 1) / std::max(threads, 1));
+    const std::size_t n_chunks = std::max<std::size_t>(1, (n + chunk - 1) / chunk);
+    constexpr float kInf = std::numeric_limits<float>::infinity();
+    std::vector<Eigen::Vector3f> lo(n_chunks, Eigen::Vector3f::Constant(kInf));
+    std::vector<Eigen::Vector3f> hi(n_chunks, Eigen::Vector3f::Constant(-kInf));
+    parallel_chunks(n, chunk, threads, [&](std::size_t b, std::size_t e, int) {
+      Eigen::Vector3f l = lo[b / chunk], h = hi[b / chunk];
+      for (std::size_t i = b; i < e; ++i) {
+        if (!finite(xyz[i])) continue;
+        l = l.cwiseMin(xyz[i]);
+        h = h.cwiseMax(xyz[i]);
+      }
+      lo[b / chunk] = l;
+      hi[b / chunk] = h;
+    });
+    Eigen::Vector3f l = lo[0], h = hi[0];
+    for (std::size_t k = 1; k < n_chunks; ++k) {
+      l = l.cwiseMin(lo[k]);
+      h = h.cwiseMax(hi[k]);
+    }
+    if (!(l.array() <= h.array()).all()) return;  // no finite point
+    const Eigen::Vector3i mn = coord(l), mx = coord(h);
+    origin_ = mn - Eigen::Vector3i::Ones();
+    nx_ = static_cast<std::uint64_t>(mx.x() - mn.x()) + 3;
+    ny_ = static_cast<std::uint64_t>(mx.y() - mn.y()) + 3;
+    nz_ = static_cast<std::uint64_t>(mx.z() - mn.z()) + 3;
+    none_ = nx_ * ny_ * nz_;  // at most (2^21 + 2)^3 < 2^64
+  }
+
+  static bool finite(const Eigen::Vector3f& p) {
+    return p.x() - p.x() == 0.0f && p.y() - p.y() == 0.0f && p.z() - p.z() == 0.0f;
+  }
+  // Integer cell of a point, clamped to +-2^20 cells.
+  [[nodiscard]] Eigen::Vector3i coord(const Eigen::Vector3f& p) const {
+    auto c = [this](float v) {
+      constexpr float kLim = static_cast<float>(1 << 20);
+      // floor by truncation (std::floor is a libm call without SSE4.1, and this runs for
+      // every point of every grid).
+      const float x = std::clamp(v * inv_cell_, -kLim, kLim - 1.0f);
+      const int t = static_cast<int>(x);
+      return t - (x < static_cast<float>(t) ? 1 : 0);
+    };
+    return {c(p.x()), c(p.y()), c(p.z())};
+  }
+  [[nodiscard]] std::uint64_t key(const Eigen::Vector3f& p) const {
+    if (!finite(p)) return none_;
+    const Eigen::Vector3i d = coord(p) - origin_;
+    return (static_cast<std::uint64_t>(d.x()) * ny_ + static_cast<std::uint64_t>(d.y())) * nz_ +
+           static_cast<std::uint64_t>(d.z());
+  }
+  // Keys are 0 .. none() - 1; none() is also the key of every non-finite point (0 when the
+  // cloud has no finite point).
+  [[nodiscard]] std::uint64_t none() const { return none_; }
+  [[nodiscard]] std::uint64_t nx() const { return nx_; }
+  [[nodiscard]] std::uint64_t ny() const { return ny_; }
+  [[nodiscard]] std::uint64_t nz() const { return nz_; }
+
+ private:
+  float inv_cell_;
+  Eigen::Vector3i origin_ = Eigen::Vector3i::Zero();  // cell of key 0
+  std::uint64_t nx_ = 0, ny_ = 0, nz_ = 0;             // padded box, in cells
+  std::uint64_t none_ = 0;
+};
+
+// Bits of the keys 0 .. max_key.
+inline int key_bits(std::uint64_t max_key) {
+  int bits = 0;
+  while (bits < 64 && (max_key >> bits) > 0) ++bits;
+  return bits;
+}
+
 class CellGrid {
  public:
   struct Run {
@@ -52,44 +164,15 @@ class CellGrid {
   };
 
   CellGrid(const std::vector<Eigen::Vector3f>& xyz, float cell, int threads = 0)
-      : inv_cell_(1.0f / cell) {
+      : CellGrid(xyz, CellKeys(xyz, cell, thread_count(threads)), thread_count(threads)) {}
+
+  CellGrid(const std::vector<Eigen::Vector3f>& xyz, const CellKeys& keys, int t)
+      : nx_(keys.nx()), ny_(keys.ny()), nz_(keys.nz()) {
     const std::size_t n = xyz.size();
-    const int t = thread_count(threads);
-    // Pass 1: the bounds of the finite points' cells (each chunk its own, merged after).
     const std::size_t chunk = std::max<std::size_t>(16384, (n + t - 1) / std::max(t, 1));
-    const std::size_t n_chunks = (n + chunk - 1) / chunk;
-    std::vector<Eigen::Vector3i> lo(n_chunks, Eigen::Vector3i::Constant(INT32_MAX));
-    std::vector<Eigen::Vector3i> hi(n_chunks, Eigen::Vector3i::Constant(INT32_MIN));
-    parallel_chunks(n, chunk, t, [&](std::size_t b, std::size_t e, int) {
-      Eigen::Vector3i l = lo[b / chunk], h = hi[b / chunk];
-      for (std::size_t i = b; i < e; ++i) {
-        if (!xyz[i].allFinite()) continue;
-        const Eigen::Vector3i c = coord(xyz[i]);
-        l = l.cwiseMin(c);
-        h = h.cwiseMax(c);
-      }
-      lo[b / chunk] = l;
-      hi[b / chunk] = h;
-    });
-    Eigen::Vector3i mn = Eigen::Vector3i::Constant(INT32_MAX), mx = Eigen::Vector3i::Constant(INT32_MIN);
-    for (std::size_t k = 0; k < n_chunks; ++k) {
-      mn = mn.cwiseMin(lo[k]);
-      mx = mx.cwiseMax(hi[k]);
-    }
-    if ((mn.array() <= mx.array()).all()) {
-      origin_ = mn - Eigen::Vector3i::Ones();
-      ny_ = static_cast<std::uint64_t>(mx.y() - mn.y()) + 3;
-      nz_ = static_cast<std::uint64_t>(mx.z() - mn.z()) + 3;
-      nx_ = static_cast<std::uint64_t>(mx.x() - mn.x()) + 3;
-      // Keys 0 .. nx ny nz - 1 (at most (2^21 + 2)^3 < 2^64); non-finite points take the key
-      // nx ny nz, sort to the end and are dropped.
-      const std::uint64_t none = nx_ * ny_ * nz_;
-      auto key_of = [&](std::size_t i) {
-        if (!xyz[i].allFinite()) return none;
-        const Eigen::Vector3i d = coord(xyz[i]) - origin_;
-        return (static_cast<std::uint64_t>(d.x()) * ny_ + static_cast<std::uint64_t>(d.y())) * nz_ +
-               static_cast<std::uint64_t>(d.z());
-      };
+    const std::uint64_t none = keys.none();
+    if (none > 0) {
+      auto key_of = [&](std::size_t i) { return keys.key(xyz[i]); };
       if (none <= std::numeric_limits<std::uint32_t>::max()) {
         // Key and point index in one 64-bit word: half the bytes to move.
         Array<std::uint64_t> packed(n);
@@ -114,19 +197,6 @@ class CellGrid {
       }
     }
     cell_start_.push_back(static_cast<std::uint32_t>(order_.size()));
-  }
-
-  // Integer cell of a point, clamped to +-2^20 cells.
-  [[nodiscard]] Eigen::Vector3i coord(const Eigen::Vector3f& p) const {
-    auto c = [this](float v) {
-      constexpr float kLim = static_cast<float>(1 << 20);
-      // floor by truncation (std::floor is a libm call without SSE4.1, and this runs for
-      // every point of every grid).
-      const float x = std::clamp(v * inv_cell_, -kLim, kLim - 1.0f);
-      const int t = static_cast<int>(x);
-      return t - (x < static_cast<float>(t) ? 1 : 0);
-    };
-    return {c(p.x()), c(p.y()), c(p.z())};
   }
 
   [[nodiscard]] std::size_t cells() const { return cell_key_.size(); }
@@ -212,42 +282,21 @@ class CellGrid {
     }
   }
 
-  // LSD radix sort on key_of(e) in [0, max_key], stable. Each pass: every thread counts the
-  // digits of its own contiguous slice, the slices' offsets follow from the counts (slice
-  // by slice within a bucket, so the pass stays stable), then each thread scatters its slice.
+  // LSD radix sort on key_of(e) in [0, max_key], stable: digits of at most 11 bits.
   template <typename T, typename KeyOf>
   static void radix_sort(Array<T>& v, std::uint64_t max_key, KeyOf key_of, int threads) {
-    int bits = 0;
-    while (bits < 64 && (max_key >> bits) > 0) ++bits;
+    const int bits = key_bits(max_key);
     if (bits == 0) return;
-    const int passes = (bits + 10) / 11;  // digits of at most 11 bits
+    const int passes = (bits + 10) / 11;
     const int digit = (bits + passes - 1) / passes;
-    const std::size_t buckets = std::size_t{1} << digit;
-    const std::uint64_t mask = buckets - 1;
-    const std::size_t n = v.size();
-    const std::size_t slice = std::max<std::size_t>(65536, (n + threads - 1) / std::max(threads, 1));
-    const std::size_t n_slices = std::max<std::size_t>(1, (n + slice - 1) / slice);
-    Array<T> tmp(n);
-    std::vector<std::size_t> count(n_slices * buckets);
+    const std::uint64_t mask = (std::uint64_t{1} << digit) - 1;
+    Array<T> tmp(v.size());
     for (int p = 0; p < passes; ++p) {
       const int shift = p * digit;
-      std::fill(count.begin(), count.end(), 0);
-      parallel_chunks(n, slice, threads, [&](std::size_t b, std::size_t e, int) {
-        std::size_t* c = count.data() + (b / slice) * buckets;
-        for (std::size_t i = b; i < e; ++i) ++c[(key_of(v[i]) >> shift) & mask];
-      });
-      std::size_t sum = 0;
-      for (std::size_t d = 0; d < buckets; ++d) {
-        for (std::size_t s = 0; s < n_slices; ++s) {
-          const std::size_t k = count[s * buckets + d];
-          count[s * buckets + d] = sum;
-          sum += k;
-        }
-      }
-      parallel_chunks(n, slice, threads, [&](std::size_t b, std::size_t e, int) {
-        std::size_t* c = count.data() + (b / slice) * buckets;
-        for (std::size_t i = b; i < e; ++i) tmp[c[(key_of(v[i]) >> shift) & mask]++] = v[i];
-      });
+      bucket_pass(
+          v.size(), std::size_t{1} << digit,
+          [&](std::size_t i) { return static_cast<std::size_t>((key_of(v[i]) >> shift) & mask); },
+          [&](std::size_t i, std::size_t pos) { tmp[pos] = v[i]; }, threads);
       v.swap(tmp);
     }
   }
@@ -269,9 +318,7 @@ class CellGrid {
     }
   }
 
-  float inv_cell_;
-  Eigen::Vector3i origin_ = Eigen::Vector3i::Zero();  // cell of key 0
-  std::uint64_t nx_ = 0, ny_ = 0, nz_ = 0;             // padded box, in cells
+  std::uint64_t nx_ = 0, ny_ = 0, nz_ = 0;  // padded box, in cells
   std::vector<std::uint64_t> cell_key_;
   std::vector<std::uint32_t> cell_start_;
   Array<std::uint32_t> order_;

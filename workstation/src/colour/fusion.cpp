@@ -289,58 +289,150 @@ Cloud fuse(const Cloud& cloud, const FusionOptions& options, FusionStats* stats)
   return out;
 }
 
+namespace {
+
+// A point as the voxel variant reads it, grouped by voxel (24 bytes: below glibc's largest
+// mmap threshold for a few million points, so the memory is reused from one call to the
+// next instead of faulted in again; the key is computed again from x y z, not carried).
+struct VoxelPoint {
+  float x, y, z, weight, intensity;
+  Rgb rgb;
+};
+
+struct VoxelSums {
+  double x = 0, y = 0, z = 0, r = 0, g = 0, b = 0, w = 0, w_raw = 0, in = 0;
+  std::uint32_t n = 0, coloured = 0;
+
+  void add(const VoxelPoint& p) {
+    x += p.x;
+    y += p.y;
+    z += p.z;
+    in += p.intensity;
+    ++n;
+    if (p.weight >= 0.0f) {
+      const double wi = std::max(p.weight, kMinWeight);
+      r += wi * p.rgb.r;
+      g += wi * p.rgb.g;
+      b += wi * p.rgb.b;
+      w += wi;
+      w_raw += p.weight;
+      ++coloured;
+    }
+  }
+};
+
+// One voxel's output before it is placed.
+struct VoxelOut {
+  Eigen::Vector3f xyz, rgb;
+  float weight, intensity;
+  std::uint32_t count;
+};
+
+VoxelOut voxel_out(const VoxelSums& a) {
+  const double cnt = a.n;
+  VoxelOut o{Eigen::Vector3f(static_cast<float>(a.x / cnt), static_cast<float>(a.y / cnt),
+                             static_cast<float>(a.z / cnt)),
+             Eigen::Vector3f::Zero(), Cloud::kNoColour, static_cast<float>(a.in / cnt), a.n};
+  if (a.coloured > 0) {
+    o.rgb = Eigen::Vector3f(static_cast<float>(a.r / a.w), static_cast<float>(a.g / a.w),
+                            static_cast<float>(a.b / a.w));
+    o.weight = static_cast<float>(a.w_raw / a.coloured);
+  }
+  return o;
+}
+
+}  // namespace
+
+// Voxels: one stable counting pass groups the points by the top (at most 11) bits of their
+// voxel key, carrying their attributes (the cloud is read once, front to back); each group
+// is then summed on its own, in a dense array over its key range when that is small beside
+// its points (in cache), else after sorting the group by key. Within a voxel the points are
+// summed in the cloud's order, whatever the thread count.
 VoxelFusion fuse_voxels(const Cloud& cloud, float voxel_m, int threads) {
   VoxelFusion out;
   if (cloud.empty() || !(voxel_m > 0.0f)) return out;
-  const detail::CellGrid grid(cloud.xyz, voxel_m, threads);
-  const std::size_t nv = grid.cells();
-  const auto& order = grid.order();
+  const int t = detail::thread_count(threads);
+  const detail::CellKeys keys(cloud.xyz, voxel_m, t);
+  if (keys.none() == 0) return out;  // no finite point
+  const std::size_t n = cloud.size();
+  const bool has = cloud.has_colour();
+  const bool has_int = cloud.has_intensity();
+  // Key `none` (non-finite points) is the largest: its group is the last, and dropped.
+  const int bits = detail::key_bits(keys.none());
+  const int shift = std::max(0, bits - 11);
+  const std::size_t n_groups = (keys.none() >> shift) + 1;
+  const std::uint64_t span = std::uint64_t{1} << shift;  // keys per group
+  detail::Array<std::uint16_t> group(n);  // at most 2^11 + 1 groups
+  detail::parallel_chunks(n, 16384, t, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i) group[i] = static_cast<std::uint16_t>(keys.key(cloud.xyz[i]) >> shift);
+  });
+  detail::Array<VoxelPoint> grouped(n);
+  const std::vector<std::size_t> start = detail::bucket_pass(
+      n, n_groups, [&](std::size_t i) { return static_cast<std::size_t>(group[i]); },
+      [&](std::size_t i, std::size_t pos) {
+        const Eigen::Vector3f& p = cloud.xyz[i];
+        grouped[pos] = VoxelPoint{p.x(), p.y(), p.z(), has ? cloud.weight[i] : Cloud::kNoColour,
+                                  has_int ? cloud.intensity[i] : 0.0f, has ? cloud.rgb[i] : Rgb{}};
+      },
+      t);
+  detail::Array<std::uint16_t>().swap(group);
+  auto key_of = [&](const VoxelPoint& p) { return keys.key(Eigen::Vector3f(p.x, p.y, p.z)); };
+
+  std::vector<std::vector<VoxelOut>> found(n_groups);
+  std::vector<std::vector<VoxelSums>> dense(static_cast<std::size_t>(t));
+  detail::parallel_chunks(n_groups, 4, t, [&](std::size_t gb, std::size_t ge, int ti) {
+    for (std::size_t g = gb; g < ge; ++g) {
+      const std::size_t b = start[g], e = start[g + 1];
+      if (b == e) continue;
+      VoxelPoint* first = &grouped[b];
+      VoxelPoint* last = first + (e - b);
+      const std::uint64_t base = static_cast<std::uint64_t>(g) << shift;
+      std::vector<VoxelOut>& res = found[g];
+      if (span <= std::max<std::uint64_t>(4096, 4 * (e - b)) && span <= (std::uint64_t{1} << 16)) {
+        std::vector<VoxelSums>& d = dense[static_cast<std::size_t>(ti)];
+        if (d.size() < span) d.resize(span);
+        for (VoxelPoint* p = first; p != last; ++p) {
+          const std::uint64_t k = key_of(*p);
+          if (k != keys.none()) d[k - base].add(*p);
+        }
+        for (std::uint64_t k = 0; k < span; ++k) {
+          if (d[k].n == 0) continue;
+          res.push_back(voxel_out(d[k]));
+          d[k] = VoxelSums{};
+        }
+      } else {
+        std::stable_sort(first, last,
+                         [&](const VoxelPoint& a, const VoxelPoint& c) { return key_of(a) < key_of(c); });
+        for (VoxelPoint* p = first; p != last && key_of(*p) != keys.none();) {
+          VoxelSums a;
+          const std::uint64_t k = key_of(*p);
+          for (; p != last && key_of(*p) == k; ++p) a.add(*p);
+          res.push_back(voxel_out(a));
+        }
+      }
+    }
+  });
+  std::vector<std::size_t> at(n_groups + 1, 0);
+  for (std::size_t g = 0; g < n_groups; ++g) at[g + 1] = at[g] + found[g].size();
+  const std::size_t nv = at[n_groups];
   Cloud& vc = out.cloud;
   vc.xyz.resize(nv);
   vc.rgb.assign(nv, Rgb{});
-  vc.weight.assign(nv, Cloud::kNoColour);
-  const bool has = cloud.has_colour();
-  const bool has_int = cloud.has_intensity();
+  vc.weight.resize(nv);
   if (has_int) vc.intensity.resize(nv);
-  out.rgb.assign(nv, Eigen::Vector3f::Zero());
+  out.rgb.resize(nv);
   out.count.resize(nv);
-  // Each voxel's points are summed in sorted order (in double), so voxels are independent
-  // and shared out among the threads; the cloud is read in that order, with prefetching.
-  detail::parallel_chunks(nv, 2048, threads, [&](std::size_t cb, std::size_t ce, int) {
-    constexpr std::uint32_t kAhead = 16;
-    const std::uint32_t s_end = grid.cell_end(ce - 1);
-    for (std::size_t c = cb; c < ce; ++c) {
-      double x = 0, y = 0, z = 0, r = 0, g = 0, b = 0, w = 0, w_raw = 0, in = 0;
-      std::uint32_t coloured = 0;
-      const std::uint32_t s0 = grid.cell_begin(c), s1 = grid.cell_end(c);
-      for (std::uint32_t s = s0; s < s1; ++s) {
-        if (s + kAhead < s_end) prefetch_point(cloud, order[s + kAhead]);
-        const std::uint32_t i = order[s];
-        const Eigen::Vector3f& p = cloud.xyz[i];
-        x += p.x();
-        y += p.y();
-        z += p.z();
-        if (has_int) in += cloud.intensity[i];
-        if (has && cloud.weight[i] >= 0.0f) {
-          const double wi = std::max(cloud.weight[i], kMinWeight);
-          r += wi * cloud.rgb[i].r;
-          g += wi * cloud.rgb[i].g;
-          b += wi * cloud.rgb[i].b;
-          w += wi;
-          w_raw += cloud.weight[i];
-          ++coloured;
-        }
-      }
-      const double cnt = s1 - s0;
-      vc.xyz[c] = Eigen::Vector3f(static_cast<float>(x / cnt), static_cast<float>(y / cnt),
-                                  static_cast<float>(z / cnt));
-      if (has_int) vc.intensity[c] = static_cast<float>(in / cnt);
-      out.count[c] = s1 - s0;
-      if (coloured > 0) {
-        out.rgb[c] = Eigen::Vector3f(static_cast<float>(r / w), static_cast<float>(g / w),
-                                     static_cast<float>(b / w));
-        vc.rgb[c] = Rgb{to_byte(out.rgb[c][0]), to_byte(out.rgb[c][1]), to_byte(out.rgb[c][2])};
-        vc.weight[c] = static_cast<float>(w_raw / coloured);
+  detail::parallel_chunks(n_groups, 64, t, [&](std::size_t gb, std::size_t ge, int) {
+    for (std::size_t g = gb; g < ge; ++g) {
+      for (std::size_t k = 0; k < found[g].size(); ++k) {
+        const VoxelOut& o = found[g][k];
+        const std::size_t v = at[g] + k;
+        vc.xyz[v] = o.xyz;
+        vc.weight[v] = o.weight;
+        if (has_int) vc.intensity[v] = o.intensity;
+        out.rgb[v] = o.rgb;
+        out.count[v] = o.count;
+        if (o.weight >= 0.0f) vc.rgb[v] = Rgb{to_byte(o.rgb[0]), to_byte(o.rgb[1]), to_byte(o.rgb[2])};
       }
     }
   });
