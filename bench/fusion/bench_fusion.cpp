@@ -203,19 +203,22 @@ int radix_passes(const Cloud& c, float cell) {
   return (bits + 10) / 11;
 }
 
-// Bytes per point our passes stream through memory (a model read off the code, counting
-// each array once per pass that reads or writes it; the neighbourhood reads of the fusion
-// hit the caches, and a random read or write is counted as its bytes, not its cache line).
-// Grid: bounds (xyz 12) + keys (xyz 12, key+index 8) + per radix pass (count 8, read 8,
-// write 8) + cells (read 8, order 4).
-double grid_bytes(int passes) { return 12.0 + 20.0 + 24.0 * passes + 12.0; }
-// Fusion: + sorted arrays (order 4, cloud xyz/weight/rgb 19, 7 floats 28) + outputs filled
-// (rgb 12, weight 4, count 4) + fusion loop (7 floats 28, order 4, outputs 20).
-double fusion_bytes(int passes) { return grid_bytes(passes) + 51.0 + 20.0 + 52.0; }
-// Voxels: + sums (order 4, cloud 19) + per voxel (centroid 12, rgb 3, weight 4, colour 12,
-// count 4).
-double voxel_bytes(int passes, double voxels_per_point) {
-  return grid_bytes(passes) + 23.0 + 35.0 * voxels_per_point;
+// Bytes per point our passes stream through memory (a model read off
+// workstation/src/colour/fusion.cpp and cell_grid.hpp, counting each array once per pass
+// that reads or writes it; the neighbourhood reads of the fusion hit the caches, and a
+// random read or write is counted as its bytes, not its cache line).
+// Fusion: grid = bounds (xyz 12) + keys (xyz 12, key+index 8) + per radix pass (count 8,
+// read 8, write 8) + cells (read 8, order 4); sorted arrays (order 4, cloud xyz/weight/rgb
+// 19, 7 floats 28); outputs filled (rgb 12, weight 4, count 4); fusion loop (7 floats 28,
+// order 4, outputs 20).
+double fusion_bytes(int passes) {
+  return (12.0 + 20.0 + 24.0 * passes + 12.0) + 51.0 + 20.0 + 52.0;
+}
+// Voxels: bounds (xyz 12), groups (xyz 12, group 2), count (group 2), placing (group 2,
+// cloud 19, grouped point 24), sums (grouped 24), per voxel (centroid 12, rgb 3, weight 4,
+// colour 12, count 4).
+double voxel_bytes(double voxels_per_point) {
+  return 12.0 + 14.0 + 2.0 + 45.0 + 24.0 + 35.0 * voxels_per_point;
 }
 
 }  // namespace
@@ -363,11 +366,11 @@ int main(int argc, char** argv) {
   };
   const Bound bounds[] = {
       {"fusion", 19.0 + 20.0, fusion_bytes(passes), t_ours1, t_ours},
-      {"voxels", 19.0 + 35.0 * vpp, voxel_bytes(passes, vpp), t_vox1, t_vox},
+      {"voxels", 19.0 + 35.0 * vpp, voxel_bytes(vpp), t_vox1, t_vox},
   };
   for (const Bound& b : bounds) {
     std::printf("%s: bytes per point: least %.0f (input xyz+weight+rgb 19, output), our passes "
-                "%.0f (%d radix passes); at memcpy's rate %.1f ms (least) / %.1f ms (ours) on 1 "
+                "%.0f (fusion: %d radix passes); at memcpy's rate %.1f ms (least) / %.1f ms (ours) on 1 "
                 "thread, measured %.1f ms = %.0fx / %.0fx the bound; on %d threads %.1f / %.1f ms, "
                 "measured %.1f ms = %.0fx / %.0fx\n",
                 b.name, b.least, b.ours, passes, 1e3 * b.least * np / (bw1 * 1e9),
