@@ -119,6 +119,19 @@ __attribute__((target("avx2"))) inline float hsum8(__m256 v) {
   return ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]));
 }
 
+// The lanes' totals.
+__attribute__((target("avx2"))) inline Sum sum_of(__m256 w, __m256 r, __m256 g, __m256 b, __m256i n) {
+  alignas(32) std::int32_t c[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(c), n);
+  Sum s;
+  s.w = hsum8(w);
+  s.r = hsum8(r);
+  s.g = hsum8(g);
+  s.b = hsum8(b);
+  s.n = static_cast<std::uint32_t>(c[0] + c[1] + c[2] + c[3] + c[4] + c[5] + c[6] + c[7]);
+  return s;
+}
+
 // 8 candidates per step; chosen at run time (the build targets plain x86-64).
 __attribute__((target("avx2"))) Sum accumulate_avx2(const Soa& P, const std::vector<Run>& runs,
                                                     float qx, float qy, float qz, float r2) {
@@ -146,19 +159,72 @@ __attribute__((target("avx2"))) Sum accumulate_avx2(const Soa& P, const std::vec
       sn = _mm256_sub_epi32(sn, _mm256_castps_si256(m));  // a true lane is -1
     }
   }
-  alignas(32) std::int32_t c[8];
-  _mm256_store_si256(reinterpret_cast<__m256i*>(c), sn);
-  Sum s;
-  s.w = hsum8(sw);
-  s.r = hsum8(sr);
-  s.g = hsum8(sg);
-  s.b = hsum8(sb);
-  s.n = static_cast<std::uint32_t>(c[0] + c[1] + c[2] + c[3] + c[4] + c[5] + c[6] + c[7]);
-  return s;
+  return sum_of(sw, sr, sg, sb, sn);
+}
+#endif
+
+// Two query points q[0..2] and q[3..5] against the same runs.
+void accumulate_pair_scalar(const Soa& P, const std::vector<Run>& runs, const float* q, float r2,
+                            Sum* out) {
+  out[0] = accumulate_scalar(P, runs, q[0], q[1], q[2], r2);
+  out[1] = accumulate_scalar(P, runs, q[3], q[4], q[5], r2);
+}
+
+#if defined(LASERCAM_FUSION_AVX2)
+__attribute__((target("avx2"))) void accumulate_pair_avx2(const Soa& P, const std::vector<Run>& runs,
+                                                          const float* q, float r2, Sum* out) {
+  const __m256 X0 = _mm256_set1_ps(q[0]), Y0 = _mm256_set1_ps(q[1]), Z0 = _mm256_set1_ps(q[2]);
+  const __m256 X1 = _mm256_set1_ps(q[3]), Y1 = _mm256_set1_ps(q[4]), Z1 = _mm256_set1_ps(q[5]);
+  const __m256 R2 = _mm256_set1_ps(r2);
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  __m256 w0 = _mm256_setzero_ps(), r0 = w0, g0 = w0, b0 = w0, w1 = w0, r1 = w0, g1 = w0, b1 = w0;
+  __m256i n0 = _mm256_setzero_si256(), n1 = n0;
+  const float *px = P.cx.data(), *py = P.y.data(), *pz = P.z.data(), *pw = P.w.data(),
+              *pr = P.wr.data(), *pg = P.wg.data(), *pb = P.wb.data();
+  for (const Run& rg : runs) {
+    for (std::uint32_t j = rg.begin; j < rg.end; j += 8) {
+      const __m256 x = _mm256_loadu_ps(px + j), y = _mm256_loadu_ps(py + j), z = _mm256_loadu_ps(pz + j);
+      const __m256 inside = _mm256_castsi256_ps(
+          _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int>(rg.end - j)), lane));
+      const __m256 dx0 = _mm256_sub_ps(X0, x), dy0 = _mm256_sub_ps(Y0, y), dz0 = _mm256_sub_ps(Z0, z);
+      const __m256 dx1 = _mm256_sub_ps(X1, x), dy1 = _mm256_sub_ps(Y1, y), dz1 = _mm256_sub_ps(Z1, z);
+      const __m256 m0 = _mm256_and_ps(
+          _mm256_cmp_ps(_mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx0, dx0), _mm256_mul_ps(dy0, dy0)),
+                                      _mm256_mul_ps(dz0, dz0)),
+                        R2, _CMP_LE_OQ),
+          inside);
+      const __m256 m1 = _mm256_and_ps(
+          _mm256_cmp_ps(_mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx1, dx1), _mm256_mul_ps(dy1, dy1)),
+                                      _mm256_mul_ps(dz1, dz1)),
+                        R2, _CMP_LE_OQ),
+          inside);
+      const __m256 w = _mm256_loadu_ps(pw + j), r = _mm256_loadu_ps(pr + j),
+                   g = _mm256_loadu_ps(pg + j), b = _mm256_loadu_ps(pb + j);
+      w0 = _mm256_add_ps(w0, _mm256_and_ps(m0, w));
+      r0 = _mm256_add_ps(r0, _mm256_and_ps(m0, r));
+      g0 = _mm256_add_ps(g0, _mm256_and_ps(m0, g));
+      b0 = _mm256_add_ps(b0, _mm256_and_ps(m0, b));
+      n0 = _mm256_sub_epi32(n0, _mm256_castps_si256(m0));
+      w1 = _mm256_add_ps(w1, _mm256_and_ps(m1, w));
+      r1 = _mm256_add_ps(r1, _mm256_and_ps(m1, r));
+      g1 = _mm256_add_ps(g1, _mm256_and_ps(m1, g));
+      b1 = _mm256_add_ps(b1, _mm256_and_ps(m1, b));
+      n1 = _mm256_sub_epi32(n1, _mm256_castps_si256(m1));
+    }
+  }
+  out[0] = sum_of(w0, r0, g0, b0, n0);
+  out[1] = sum_of(w1, r1, g1, b1, n1);
 }
 #endif
 
 using Kernel = Sum (*)(const Soa&, const std::vector<Run>&, float, float, float, float);
+using PairKernel = void (*)(const Soa&, const std::vector<Run>&, const float*, float, Sum*);
+PairKernel pick_pair_kernel() {
+#if defined(LASERCAM_FUSION_AVX2)
+  if (__builtin_cpu_supports("avx2")) return accumulate_pair_avx2;
+#endif
+  return accumulate_pair_scalar;
+}
 Kernel pick_kernel() {
 #if defined(LASERCAM_FUSION_AVX2)
   if (__builtin_cpu_supports("avx2")) return accumulate_avx2;
@@ -171,12 +237,15 @@ Kernel pick_kernel() {
 FusedColours fuse_colours(const Cloud& cloud, const FusionOptions& opt, FusionStats* stats) {
   const std::size_t n = cloud.size();
   FusedColours out;
-  out.rgb.assign(n, Eigen::Vector3f::Zero());
+  // rgb is written for every point of the grid below (resize leaves Eigen vectors
+  // uninitialised: no fill pass); weight and count only where a colour is found.
+  out.rgb.resize(n);
   out.weight.assign(n, Cloud::kNoColour);
   out.count.assign(n, 0);
   FusionStats st;
   st.n_points = n;
   if (n == 0 || !(opt.radius_m > 0.0f)) {
+    std::fill(out.rgb.begin(), out.rgb.end(), Eigen::Vector3f::Zero());
     if (stats) *stats = st;
     return out;
   }
@@ -186,15 +255,20 @@ FusedColours fuse_colours(const Cloud& cloud, const FusionOptions& opt, FusionSt
   const float R2sq = static_cast<float>(static_cast<double>(opt.max_radius_m) * opt.max_radius_m);
   const int big_ring = dynamic ? static_cast<int>(std::ceil(opt.max_radius_m / opt.radius_m)) : 1;
   static const Kernel vector_kernel = pick_kernel();
+  static const PairKernel vector_pair_kernel = pick_pair_kernel();
   const Kernel accumulate = opt.simd ? vector_kernel : accumulate_scalar;
+  const PairKernel accumulate_pair = opt.simd ? vector_pair_kernel : accumulate_pair_scalar;
 
   const detail::CellGrid grid(cloud.xyz, opt.radius_m, opt.threads);
   const Soa P = sorted_points(cloud, grid, opt.threads);
   const auto& order = grid.order();
+  if (order.size() < n) std::fill(out.rgb.begin(), out.rgb.end(), Eigen::Vector3f::Zero());  // non-finite points
 
   std::atomic<std::size_t> n_grown{0}, n_below{0}, n_out{0};
   std::atomic<std::uint64_t> n_sum{0};
   constexpr std::uint32_t kAhead = 8;
+  // An uncoloured point's own x is not in P.cx.
+  auto query_x = [&](std::uint32_t s) { return P.coloured(s) ? P.cx[s] : cloud.xyz[order[s]].x(); };
   detail::parallel_chunks(grid.cells(), 256, opt.threads, [&](std::size_t cb, std::size_t ce, int) {
     std::vector<Run> runs, big_runs;
     detail::CellGrid::NeighbourCursor near(grid);
@@ -204,6 +278,7 @@ FusedColours fuse_colours(const Cloud& cloud, const FusionOptions& opt, FusionSt
     for (std::size_t c = cb; c < ce; ++c) {
       near.block(c, runs);
       bool big_ready = false;
+      Sum pair[2];
       for (std::uint32_t s = grid.cell_begin(c); s < grid.cell_end(c); ++s) {
         if (s + kAhead < order.size()) {
           // The outputs are written in the cloud's order, i.e. at random: prefetch them.
@@ -212,10 +287,25 @@ FusedColours fuse_colours(const Cloud& cloud, const FusionOptions& opt, FusionSt
           __builtin_prefetch(&out.weight[a], 1);
           __builtin_prefetch(&out.count[a], 1);
         }
+        const std::uint32_t i = order[s];
         const bool qc = P.coloured(s);
-        const float qx = qc ? P.cx[s] : cloud.xyz[order[s]].x(), qy = P.y[s], qz = P.z[s];
-        if (!opt.colour_uncoloured && !qc) continue;
-        Sum sum = accumulate(P, runs, qx, qy, qz, r2);
+        const float qx = query_x(s), qy = P.y[s], qz = P.z[s];
+        // The cell's points two at a time through one pass over the runs (one load of each
+        // candidate for both).
+        const std::uint32_t k = s - grid.cell_begin(c);
+        if (k % 2 == 0) {
+          if (s + 1 < grid.cell_end(c)) {
+            const float q[6] = {qx, qy, qz, query_x(s + 1), P.y[s + 1], P.z[s + 1]};
+            accumulate_pair(P, runs, q, r2, pair);
+          } else {
+            pair[0] = accumulate(P, runs, qx, qy, qz, r2);
+          }
+        }
+        if (!opt.colour_uncoloured && !qc) {
+          out.rgb[i] = Eigen::Vector3f::Zero();
+          continue;
+        }
+        Sum sum = pair[k % 2];
         if (dynamic && sum.n - (qc ? 1u : 0u) < static_cast<std::uint32_t>(opt.min_neighbors)) {
           // Grow the radius to the K-th coloured neighbour's distance, up to R2.
           if (!big_ready) {
@@ -245,8 +335,10 @@ FusedColours fuse_colours(const Cloud& cloud, const FusionOptions& opt, FusionSt
             sum = accumulate(P, big_runs, qx, qy, qz, rho2);
           }
         }
-        if (sum.n == 0) continue;
-        const std::uint32_t i = order[s];
+        if (sum.n == 0) {
+          out.rgb[i] = Eigen::Vector3f::Zero();
+          continue;
+        }
         out.rgb[i] = Eigen::Vector3f(sum.r, sum.g, sum.b) / sum.w;
         out.weight[i] = sum.w / static_cast<float>(sum.n);
         out.count[i] = sum.n;
