@@ -208,12 +208,22 @@ TEST(Fusion, NonFinitePointsTakeNoPart) {
       for (int k = 0; k < 3; ++k) EXPECT_NEAR(f.rgb[i][k], ref.rgb[j][k], 1e-3f) << i;
     }
   }
-  const VoxelFusion vr = fuse_voxels(finite, 0.07f), v = fuse_voxels(c, 0.07f);
-  ASSERT_EQ(v.cloud.size(), vr.cloud.size());
-  for (std::size_t k = 0; k < v.cloud.size(); ++k) {
-    EXPECT_EQ(v.count[k], vr.count[k]);
-    EXPECT_EQ(v.cloud.xyz[k], vr.cloud.xyz[k]);
-    EXPECT_EQ(v.rgb[k], vr.rgb[k]);
+  // Voxels: a small box (summed in dense arrays), then one far point more in both clouds (a
+  // box of ~10^13 voxels: each group sorted by key instead).
+  Cloud finite_far = finite;
+  for (int far = 0; far < 2; ++far) {
+    const VoxelFusion vr = fuse_voxels(finite_far, 0.07f), v = fuse_voxels(c, 0.07f);
+    ASSERT_EQ(v.cloud.size(), vr.cloud.size()) << far;
+    for (std::size_t k = 0; k < v.cloud.size(); ++k) {
+      EXPECT_EQ(v.count[k], vr.count[k]);
+      EXPECT_EQ(v.cloud.xyz[k], vr.cloud.xyz[k]);
+      EXPECT_EQ(v.rgb[k], vr.rgb[k]);
+    }
+    for (Cloud* cl : {&finite_far, &c}) {
+      cl->xyz.emplace_back(5000.0f, -3000.0f, 100.0f);
+      cl->rgb.push_back(Rgb{1, 2, 3});
+      cl->weight.push_back(0.5f);
+    }
   }
 }
 

@@ -435,7 +435,7 @@ VoxelOut voxel_out(const VoxelSums& a) {
 
 }  // namespace
 
-// Voxels: one stable counting pass groups the points by the top (at most 11) bits of their
+// Voxels: one stable counting pass groups the points by the top (at most 8) bits of their
 // voxel key, carrying their attributes (the cloud is read once, front to back); each group
 // is then summed on its own, in a dense array over its key range when that is small beside
 // its points (in cache), else after sorting the group by key. Within a voxel the points are
@@ -451,41 +451,51 @@ VoxelFusion fuse_voxels(const Cloud& cloud, float voxel_m, int threads) {
   const bool has_int = cloud.has_intensity();
   // Key `none` (non-finite points) is the largest: its group is the last, and dropped.
   const int bits = detail::key_bits(keys.none());
-  const int shift = std::max(0, bits - 11);
+  // 2^8 groups: few enough that the placing pass's open cache lines (one per group) stay in
+  // the first-level cache.
+  const int shift = std::max(0, bits - 8);
   const std::size_t n_groups = (keys.none() >> shift) + 1;
   const std::uint64_t span = std::uint64_t{1} << shift;  // keys per group
-  detail::Array<std::uint16_t> group(n);  // at most 2^11 + 1 groups
+  // Per point: its group (at most 2^8 + 1 groups) in the high half, its key within the
+  // group (low 16 bits; used only where a group spans at most 2^16 keys) in the low half.
+  const bool dense_keys = shift <= 16;
+  detail::Array<std::uint32_t> key_info(n);
   detail::parallel_chunks(n, 16384, t, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t i = b; i < e; ++i) group[i] = static_cast<std::uint16_t>(keys.key(cloud.xyz[i]) >> shift);
+    for (std::size_t i = b; i < e; ++i) {
+      const std::uint64_t k = keys.key(cloud.xyz[i]);
+      key_info[i] = static_cast<std::uint32_t>((k >> shift) << 16 | (k & (span - 1) & 0xFFFF));
+    }
   });
   detail::Array<VoxelPoint> grouped(n);
+  detail::Array<std::uint16_t> local(dense_keys ? n : 0);  // kept beside: 24-byte points
   const std::vector<std::size_t> start = detail::bucket_pass(
-      n, n_groups, [&](std::size_t i) { return static_cast<std::size_t>(group[i]); },
+      n, n_groups, [&](std::size_t i) { return static_cast<std::size_t>(key_info[i] >> 16); },
       [&](std::size_t i, std::size_t pos) {
         const Eigen::Vector3f& p = cloud.xyz[i];
         grouped[pos] = VoxelPoint{p.x(), p.y(), p.z(), has ? cloud.weight[i] : Cloud::kNoColour,
                                   has_int ? cloud.intensity[i] : 0.0f, has ? cloud.rgb[i] : Rgb{}};
+        if (dense_keys) local[pos] = static_cast<std::uint16_t>(key_info[i]);
       },
       t);
-  detail::Array<std::uint16_t>().swap(group);
+  detail::Array<std::uint32_t>().swap(key_info);
   auto key_of = [&](const VoxelPoint& p) { return keys.key(Eigen::Vector3f(p.x, p.y, p.z)); };
 
   std::vector<std::vector<VoxelOut>> found(n_groups);
   std::vector<std::vector<VoxelSums>> dense(static_cast<std::size_t>(t));
+  std::vector<std::vector<std::pair<std::uint64_t, std::size_t>>> sparse(static_cast<std::size_t>(t));
   detail::parallel_chunks(n_groups, 4, t, [&](std::size_t gb, std::size_t ge, int ti) {
     for (std::size_t g = gb; g < ge; ++g) {
       const std::size_t b = start[g], e = start[g + 1];
       if (b == e) continue;
-      VoxelPoint* first = &grouped[b];
-      VoxelPoint* last = first + (e - b);
       const std::uint64_t base = static_cast<std::uint64_t>(g) << shift;
       std::vector<VoxelOut>& res = found[g];
-      if (span <= std::max<std::uint64_t>(4096, 4 * (e - b)) && span <= (std::uint64_t{1} << 16)) {
+      if (dense_keys && span <= std::max<std::uint64_t>(4096, 4 * (e - b))) {
         std::vector<VoxelSums>& d = dense[static_cast<std::size_t>(ti)];
         if (d.size() < span) d.resize(span);
-        for (VoxelPoint* p = first; p != last; ++p) {
-          const std::uint64_t k = key_of(*p);
-          if (k != keys.none()) d[k - base].add(*p);
+        // The non-finite points' key none() is no cell's: it can only share the last group.
+        const bool none_here = keys.none() - base < span;
+        for (std::size_t j = b; j < e; ++j) {
+          if (!none_here || base + local[j] != keys.none()) d[local[j]].add(grouped[j]);
         }
         for (std::uint64_t k = 0; k < span; ++k) {
           if (d[k].n == 0) continue;
@@ -493,12 +503,16 @@ VoxelFusion fuse_voxels(const Cloud& cloud, float voxel_m, int threads) {
           d[k] = VoxelSums{};
         }
       } else {
-        std::stable_sort(first, last,
-                         [&](const VoxelPoint& a, const VoxelPoint& c) { return key_of(a) < key_of(c); });
-        for (VoxelPoint* p = first; p != last && key_of(*p) != keys.none();) {
+        // (key, position) pairs: each key computed once; the position breaks ties, so a
+        // voxel's points stay in the cloud's order.
+        std::vector<std::pair<std::uint64_t, std::size_t>>& kp = sparse[static_cast<std::size_t>(ti)];
+        kp.clear();
+        for (std::size_t j = b; j < e; ++j) kp.emplace_back(key_of(grouped[j]), j);
+        std::sort(kp.begin(), kp.end());
+        for (std::size_t j = 0; j < kp.size() && kp[j].first != keys.none();) {
           VoxelSums a;
-          const std::uint64_t k = key_of(*p);
-          for (; p != last && key_of(*p) == k; ++p) a.add(*p);
+          const std::uint64_t k = kp[j].first;
+          for (; j < kp.size() && kp[j].first == k; ++j) a.add(grouped[kp[j].second]);
           res.push_back(voxel_out(a));
         }
       }
