@@ -214,11 +214,11 @@ int radix_passes(const Cloud& c, float cell) {
 double fusion_bytes(int passes) {
   return (12.0 + 20.0 + 24.0 * passes + 12.0) + 51.0 + 20.0 + 52.0;
 }
-// Voxels: bounds (xyz 12), groups (xyz 12, group 2), count (group 2), placing (group 2,
-// cloud 19, grouped point 24), sums (grouped 24), per voxel (centroid 12, rgb 3, weight 4,
-// colour 12, count 4).
+// Voxels: bounds (xyz 12), keys (xyz 12, group and local key 4), count (4), placing (4,
+// cloud 19, grouped point 24, local key 2), sums (grouped point 24, local key 2), per voxel
+// (centroid 12, rgb 3, weight 4, colour 12, count 4).
 double voxel_bytes(double voxels_per_point) {
-  return 12.0 + 14.0 + 2.0 + 45.0 + 24.0 + 35.0 * voxels_per_point;
+  return 12.0 + 16.0 + 4.0 + 49.0 + 26.0 + 35.0 * voxels_per_point;
 }
 
 }  // namespace
