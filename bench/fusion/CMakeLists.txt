@@ -1,4 +1,4 @@
-# Colour fusion: lasercam's hash-grid fusion against a PCL KdTreeFLANN::radiusSearch baseline,
+# Colour fusion: lasercam's sorted-grid fusion against a PCL KdTreeFLANN::radiusSearch baseline,
 # and the voxel variant beside pcl::VoxelGrid, on the same synthetic map, in one run.
 add_executable(bench_fusion bench_fusion.cpp)
 target_include_directories(bench_fusion SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})

@@ -3,7 +3,7 @@
 //   bench_fusion [--points N] [--radius R] [--voxel V] [--threads T] [--repeat K]
 //
 // Builds a synthetic corridor map (walls, floor, ceiling; several captures with their own
-// lighting gains; paper weights), fuses it with lasercam's hash-grid fusion and with a
+// lighting gains; paper weights), fuses it with lasercam's sorted-grid fusion and with a
 // baseline written on PCL's KdTreeFLANN::radiusSearch, each on 1 thread and on T threads,
 // every one timed the same way (best of K runs, tree or grid build included), checks that
 // the fused colours agree within float tolerance, and prints the time ratios at equal
