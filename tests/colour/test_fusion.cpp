@@ -334,6 +334,23 @@ Cloud cloud_with_intensity(std::size_t n, unsigned seed) {
 
 TEST(Fusion, VoxelVariantEqualsBruteForce) { expect_voxels_equal_brute_force(cloud_with_intensity(4000, 19), 0.07f); }
 
+// A box of between 2^24 and 2^28 voxels: the voxel variant uses more than 256 groups, each
+// still summed in a dense array.
+TEST(Fusion, VoxelVariantInABoxOfTensOfMillionsOfVoxels) {
+  const Cloud c = cloud_with_intensity(4000, 29);
+  const float V = 0.005f;
+  Eigen::Vector3f lo = c.xyz[0], hi = c.xyz[0];
+  for (const auto& p : c.xyz) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const Eigen::Vector3f ext = (hi - lo) / V;
+  const double cells = (ext.x() + 3.0) * (ext.y() + 3.0) * (ext.z() + 3.0);
+  ASSERT_GT(cells, 16777216.0);
+  ASSERT_LT(cells, 268435456.0);
+  expect_voxels_equal_brute_force(c, V);
+}
+
 // A cloud spread over kilometres: more voxels in its box than a 32-bit key holds, so the
 // grid sorts (key, index) pairs instead of packing both into one word.
 TEST(Fusion, VoxelVariantOverAWideExtent) {

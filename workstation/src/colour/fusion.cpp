@@ -452,11 +452,12 @@ VoxelFusion fuse_voxels(const Cloud& cloud, float voxel_m, int threads) {
   // Key `none` (non-finite points) is the largest: its group is the last, and dropped.
   const int bits = detail::key_bits(keys.none());
   // 2^8 groups: few enough that the placing pass's open cache lines (one per group) stay in
-  // the first-level cache.
-  const int shift = std::max(0, bits - 8);
+  // the first-level cache; for a box of more than 2^24 voxels, up to 2^12 groups, so that a
+  // group still spans at most 2^16 keys (boxes up to 2^28 voxels).
+  const int shift = bits <= 24 ? std::max(0, bits - 8) : std::max(16, bits - 12);
   const std::size_t n_groups = (keys.none() >> shift) + 1;
   const std::uint64_t span = std::uint64_t{1} << shift;  // keys per group
-  // Per point: its group (at most 2^8 + 1 groups) in the high half, its key within the
+  // Per point: its group (at most 2^12 + 1 groups) in the high half, its key within the
   // group (low 16 bits; used only where a group spans at most 2^16 keys) in the low half.
   const bool dense_keys = shift <= 16;
   detail::Array<std::uint32_t> key_info(n);
@@ -482,6 +483,7 @@ VoxelFusion fuse_voxels(const Cloud& cloud, float voxel_m, int threads) {
 
   std::vector<std::vector<VoxelOut>> found(n_groups);
   std::vector<std::vector<VoxelSums>> dense(static_cast<std::size_t>(t));
+  std::vector<std::vector<std::uint64_t>> seen_bits(static_cast<std::size_t>(t));
   std::vector<std::vector<std::pair<std::uint64_t, std::size_t>>> sparse(static_cast<std::size_t>(t));
   detail::parallel_chunks(n_groups, 4, t, [&](std::size_t gb, std::size_t ge, int ti) {
     for (std::size_t g = gb; g < ge; ++g) {
@@ -489,18 +491,29 @@ VoxelFusion fuse_voxels(const Cloud& cloud, float voxel_m, int threads) {
       if (b == e) continue;
       const std::uint64_t base = static_cast<std::uint64_t>(g) << shift;
       std::vector<VoxelOut>& res = found[g];
-      if (dense_keys && span <= std::max<std::uint64_t>(4096, 4 * (e - b))) {
+      if (dense_keys) {
+        // Sums by local key, and a bitmap of the keys seen, read back in key order.
         std::vector<VoxelSums>& d = dense[static_cast<std::size_t>(ti)];
-        if (d.size() < span) d.resize(span);
+        std::vector<std::uint64_t>& seen = seen_bits[static_cast<std::size_t>(ti)];
+        if (d.size() < span) {
+          d.resize(span);
+          seen.assign(span / 64 + 1, 0);
+        }
         // The non-finite points' key none() is no cell's: it can only share the last group.
         const bool none_here = keys.none() - base < span;
         for (std::size_t j = b; j < e; ++j) {
-          if (!none_here || base + local[j] != keys.none()) d[local[j]].add(grouped[j]);
+          const std::uint16_t k = local[j];
+          if (none_here && base + k == keys.none()) continue;
+          d[k].add(grouped[j]);
+          seen[k >> 6] |= std::uint64_t{1} << (k & 63);
         }
-        for (std::uint64_t k = 0; k < span; ++k) {
-          if (d[k].n == 0) continue;
-          res.push_back(voxel_out(d[k]));
-          d[k] = VoxelSums{};
+        for (std::size_t wi = 0; wi <= (span - 1) / 64; ++wi) {
+          for (std::uint64_t bitsw = seen[wi]; bitsw != 0; bitsw &= bitsw - 1) {
+            const std::size_t k = wi * 64 + static_cast<std::size_t>(__builtin_ctzll(bitsw));
+            res.push_back(voxel_out(d[k]));
+            d[k] = VoxelSums{};
+          }
+          seen[wi] = 0;
         }
       } else {
         // (key, position) pairs: each key computed once; the position breaks ties, so a
