@@ -8,3 +8,13 @@ if(TARGET lasercamd AND TARGET lasercam-sim)
     DEPENDS lasercamd lasercam-sim USES_TERMINAL
     COMMENT "lasercamd streaming benchmark (30 s + baseline)")
 endif()
+
+# The soak test: 10 minutes streaming from the simulator, RSS, fds and CPU sampled every 30 s
+# and checked flat within 5 %. `ninja bench_daemon_soak` (root); not a ctest test.
+if(TARGET lasercamd AND TARGET lasercam-sim)
+  add_custom_target(bench_daemon_soak
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/soak.sh" "${PROJECT_SOURCE_DIR}"
+            "$<TARGET_FILE:lasercam-sim>" "$<TARGET_FILE:lasercamd>" 10
+    DEPENDS lasercamd lasercam-sim USES_TERMINAL
+    COMMENT "lasercamd soak test (10 min)")
+endif()

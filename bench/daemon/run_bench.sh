@@ -30,14 +30,8 @@ ip netns add "$ns" || { echo "needs root (ip netns)"; exit 77; }
 ip netns exec "$ns" ip link set lo up
 ip netns exec "$ns" ip route add 224.0.0.0/4 dev lo
 
-# CPU seconds (user+system) and peak RSS (kB) of a pid.
-# On-CPU time in ns (schedstat), not the stat file's 10 ms ticks: the daemon runs for a
-# few ms a second, so tick counts would be too coarse to compare runs.
-cpu_s() { cat /proc/"$1"/task/*/schedstat | awk '{s += $1} END {print s / 1e9}'; }
-hwm_kb() { awk '/VmHWM/ {print $2}' "/proc/$1/status"; }
-# Context switches (voluntary + involuntary) over all threads: a thread that sleeps in poll
-# and is woken counts one voluntary switch per wake-up.
-ctx_n() { cat /proc/"$1"/task/*/status | awk '/^(non)?voluntary_ctxt_switches/ {s += $2} END {print s}'; }
+# shellcheck source=daemon_bench.sh
+source "$(dirname "${BASH_SOURCE[0]}")/daemon_bench.sh"
 
 measure() {  # name config -> "cpu_s hwm_kb scans_total window_ms window_start_us window_end_us ctx"
   local name=$1 cfg=$2
@@ -76,11 +70,9 @@ sed -e 's|^device = "unix:/run/lasercam-sim/camera.sock"|device = ""|' \
 grep -q '^device = ""' "$run/sick-only.toml" || { echo "sick-only config: camera line not found"; exit 1; }
 sed -e "s|/run/lasercam-sim|$run/none|g" "$src/sim/lasercamd-sim.toml" > "$run/idle.toml"
 
-ip netns exec "$ns" "$sim" --scene "$src/sim/scenes/calibration-room.toml" --sick "$run/sick" \
-  --powercube "$run/powercube" --camera "$run/camera.sock" --duration $((secs + 30)) --quiet \
-  > "$run/sim.out" 2> "$run/sim.log" &
-pids+=($!)
-for _ in $(seq 100); do grep -q ready "$run/sim.out" 2>/dev/null && break; sleep 0.1; done
+# Long enough for the three runs (each: 3 s bring-up, the window, 0.5 s, the stop).
+start_sim "$ns" "$sim" "$src" "$run" $((3 * (secs + 6) + 10)) || exit 1
+pids+=("$sim_pid")
 
 read -r f_cpu f_hwm f_total f_ms f_w0 f_w1 f_ctx < <(measure full "$run/stream.toml")
 read -r o_cpu o_hwm o_total o_ms o_w0 o_w1 o_ctx < <(measure sick-only "$run/sick-only.toml")

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace lasercamd {
 namespace sick = lasercam::sick;
@@ -128,6 +129,7 @@ void SickDriver::enter(State s, std::int64_t now_us) {
     case State::kStreaming:
       last_valid_scan_us_ = now_us;
       stream_started_us_ = now_us;
+      next_end_us_ = 0;
       // Keep the mirror's phase across a restart; lock it (and publish nothing) only when
       // there is none yet.
       warmup_left_ = cfg_.grid_timing ? cfg_.warmup_scans : 0;
@@ -284,6 +286,11 @@ void SickDriver::handle_scan(const sick::Frame& f, std::int64_t arrival_us) {
     t.last_beam_mono_us = t.first_beam_mono_us + duration_us;
   }
   t.latency_us = static_cast<std::int32_t>(arrival_us - t.last_beam_mono_us);
+  next_end_us_ = 0;
+  if (cfg_.grid_timing) {
+    next_end_us_ = t.last_beam_mono_us + static_cast<std::int64_t>(std::llround(g->scan_period_s() * 1e6)) +
+                   tx_us(f.raw.size()) + cfg_.latency_us;
+  }
   last_latency_us_ = t.latency_us;
   last_valid_scan_us_ = arrival_us;
   if (warmup_left_ > 0) {
@@ -293,6 +300,30 @@ void SickDriver::handle_scan(const sick::Frame& f, std::int64_t arrival_us) {
   }
   ++counters_.scans;
   listener_.on_scan(scan_, t);
+}
+
+std::int64_t SickDriver::stall_us() const {
+  // A scan period, or a telegram's transmission when the line is the limit.
+  auto g = lasercam::scan_geometry(cfg_.fov_deg, cfg_.resolution_cdeg);
+  const double period_us = std::max(g ? g->scan_period_s() * 1e6 : 26'667.0,
+                                    static_cast<double>(tx_us(812)));
+  return static_cast<std::int64_t>(cfg_.stall_periods * period_us);
+}
+
+std::int64_t SickDriver::next_due_us() const {
+  constexpr std::int64_t kNever = std::numeric_limits<std::int64_t>::max();
+  switch (state_) {
+    case State::kClosed:
+      return kNever;
+    case State::kStreaming:
+      return last_valid_scan_us_ + stall_us() + 1;  // tick() re-initialises after "more than"
+    case State::kConfirmingBaud:
+      if (expect_cmd_ == 0) return settle_until_us_;
+      break;
+    default:
+      break;
+  }
+  return expect_cmd_ != 0 ? deadline_us_ : kNever;
 }
 
 void SickDriver::tick(std::int64_t now_us) {
@@ -305,11 +336,7 @@ void SickDriver::tick(std::int64_t now_us) {
       }
       break;
     case State::kStreaming: {
-      // A scan period, or a telegram's transmission when the line is the limit.
-      auto g = lasercam::scan_geometry(cfg_.fov_deg, cfg_.resolution_cdeg);
-      const double period_us = std::max(g ? g->scan_period_s() * 1e6 : 26'667.0,
-                                        static_cast<double>(tx_us(812)));
-      if (now_us - last_valid_scan_us_ > static_cast<std::int64_t>(cfg_.stall_periods * period_us)) {
+      if (now_us - last_valid_scan_us_ > stall_us()) {
         ++counters_.reinits;
         last_error_ = "no valid scan for " + std::to_string(cfg_.stall_periods) +
                       " scan periods: re-initialising";

@@ -87,6 +87,16 @@ class SickDriver {
   void stop();
   void on_bytes(std::span<const std::uint8_t> bytes, std::int64_t now_us);
   void tick(std::int64_t now_us);
+  // When tick() next has something to do (a reply's deadline, the baud settling, the stall
+  // check of a stream); INT64_MAX when only bytes can move it on. The daemon sleeps until then.
+  [[nodiscard]] std::int64_t next_due_us() const;
+  // Streaming on the grid: the earliest time the next telegram can be complete (the last
+  // scan's last beam on the grid + a scan period + the telegram's transmission + the host
+  // latency); 0 when not known. Never later than the telegram's real end, as the grid is a
+  // lower envelope of the arrivals, so a reader that sleeps until then misses nothing.
+  [[nodiscard]] std::int64_t next_telegram_end_us() const {
+    return state_ == State::kStreaming && framer_.buffered() == 0 ? next_end_us_ : 0;
+  }
   // Sends "stop streaming" (0x20 0x25), for shutdown.
   void send_stop_stream();
 
@@ -120,6 +130,7 @@ class SickDriver {
   void next_probe(std::int64_t now_us);
   void fail(const std::string& why, std::int64_t now_us);
   [[nodiscard]] std::int64_t tx_us(std::size_t bytes) const;
+  [[nodiscard]] std::int64_t stall_us() const;
 
   SickDriverConfig cfg_;
   Link& link_;
@@ -142,6 +153,7 @@ class SickDriver {
   ScanClock scan_clock_;
   int warmup_left_ = 0;
   std::size_t last_scan_size_ = 0;
+  std::int64_t next_end_us_ = 0;
   SickCounters counters_;
   std::string last_error_;
   std::int32_t last_latency_us_ = 0;

@@ -176,16 +176,20 @@ void SweepController::publish_slot(Slot& s) {
   sink_.publish_scan(s.msg);
 }
 
+bool SweepController::in_unfitted_move(const Slot& s) const {
+  const Move& m = moves_[move_idx_];
+  return m.valid && !m.usable(cfg_.model_spread_us) && s.mid_mono_us >= m.t_cmd_us &&
+         phase_ != Phase::kDwelling;
+}
+
 void SweepController::process_scans(std::int64_t now_us, bool flush) {
   const std::int64_t last = last_reading_us();
   while (count_ > 0) {
     Slot& s = slots_[head_];
-    const Move& m = moves_[move_idx_];
-    const bool in_unfitted_move = m.valid && !m.usable(cfg_.model_spread_us) &&
-                                  s.mid_mono_us >= m.t_cmd_us && phase_ != Phase::kDwelling;
+    const bool unfitted = in_unfitted_move(s);
     const std::int64_t age = now_us - s.arrival_mono_us;
-    const bool ready = flush || age >= (in_unfitted_move ? cfg_.model_hold_us : cfg_.scan_hold_us) ||
-                       (last >= s.mid_mono_us && !in_unfitted_move);
+    const bool ready = flush || age >= (unfitted ? cfg_.model_hold_us : cfg_.scan_hold_us) ||
+                       (last >= s.mid_mono_us && !unfitted);
     if (!ready) break;
     publish_slot(s);
     const std::int64_t mid = s.mid_mono_us;
@@ -309,6 +313,22 @@ void SweepController::nod(std::int64_t now_us) {
 void SweepController::tick(std::int64_t now_us) {
   process_scans(now_us, false);
   nod(now_us);
+}
+
+std::int64_t SweepController::next_due_us() const {
+  std::int64_t due = std::numeric_limits<std::int64_t>::max();
+  if (count_ > 0) {
+    const Slot& s = slots_[head_];
+    due = s.arrival_mono_us + (in_unfitted_move(s) ? cfg_.model_hold_us : cfg_.scan_hold_us);
+  }
+  // maybe_close: "now > end + sweep_close_us".
+  if (closing_.valid) due = std::min(due, closing_.end_us + cfg_.sweep_close_us + 1);
+  if (phase_ == Phase::kDwelling && tilt_.tilt_ready()) {
+    std::int64_t wait = cfg_.dwell_us;
+    if (cfg_.camera_enabled && !image_taken_) wait = std::max(wait, cfg_.image_timeout_us);
+    due = std::min(due, at_limit_us_ + wait);
+  }
+  return due;
 }
 
 std::optional<FrameUse> SweepController::offer_frame(std::int64_t exposure_start_mono_us,

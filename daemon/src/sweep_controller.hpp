@@ -82,7 +82,13 @@ class SweepController {
   void on_scan(const lasercam::sick::Scan& scan, const ScanTiming& timing, std::int64_t now_us);
   void on_tilt(const TiltReading& r, std::int64_t now_us);
   void on_tilt_fault(std::int64_t now_us);
+  // Publishes the scans whose wait is over, closes a sweep whose late scans are in, starts the
+  // next move when the dwell is over. Call after every event and at next_due_us().
   void tick(std::int64_t now_us);
+  // When tick() next has something to do on its own (a scan's longest wait, a sweep's close,
+  // a dwell's end); INT64_MAX when only an event (a reading, a frame, the tilt unit becoming
+  // ready) can move it on.
+  [[nodiscard]] std::int64_t next_due_us() const;
   // A camera frame arrived: should it be published, and as what? (Then call frame_used.)
   std::optional<FrameUse> offer_frame(std::int64_t exposure_start_mono_us,
                                       std::int32_t exposure_us);
@@ -123,6 +129,9 @@ class SweepController {
     bool valid = false;
   };
   [[nodiscard]] bool sweeping() const { return phase_ == Phase::kSweeping; }
+  // A queued scan in a move whose model is not fitted yet waits for the model (model_hold_us),
+  // else for the reading after its middle (scan_hold_us at most).
+  [[nodiscard]] bool in_unfitted_move(const Slot& s) const;
   void process_scans(std::int64_t now_us, bool flush);
   void publish_slot(Slot& s);
   void maybe_close(std::int64_t now_us, std::int64_t processed_mid_us);

@@ -7,6 +7,12 @@ if(TARGET lasercamd)
   add_dependencies(test_daemon lasercamd)
 endif()
 
+# The poll loop over the device table, with fake devices (pipes, real time).
+lasercam_add_gtest(test_daemon_loop
+  SOURCES test_daemon_loop.cpp
+  LIBS lasercam::daemon
+  LABELS daemon)
+
 # The real lasercamd binary: sd_notify and the watchdog over a socket of the test's own, the
 # command line's usage errors.
 if(TARGET lasercamd)

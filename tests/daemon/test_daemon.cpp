@@ -411,6 +411,11 @@ struct Bench {
   int images = 0;
   std::vector<std::pair<std::int64_t, float>> truth;  // scan first beam, tilt mid
   std::vector<float> pos_ms;                           // the arm, every millisecond
+  // As the daemon drives it: tick after every event and at next_due_us() only (else every
+  // 5 ms, as the old 5 ms loop did).
+  bool due_driven = false;
+  int due_ticks = 0;    // ticks at next_due_us()
+  int stuck_ticks = 0;  // ticks at next_due_us() after which it was still due (a spin)
 
   static SweepConfig config() {
     SweepConfig c;
@@ -429,6 +434,7 @@ struct Bench {
   }
   void run(std::int64_t until) {
     for (std::int64_t t = 0; t <= until; t += 1'000) {
+      bool event = false;
       if (!tilt.moves.empty() && (!moving || tilt.moves.back() != target)) {
         move_from = arm_at(t);
         target = tilt.moves.back();
@@ -448,6 +454,7 @@ struct Bench {
         r.position_rad = pos;
         r.state = moving ? pc::state::kMotion : 0;
         ctl.on_tilt(r, t);
+        event = true;
         next_reading = t + 20'000;
       }
       if (t >= next_scan + 40'000) {  // arrives 40 ms after its first beam
@@ -456,11 +463,13 @@ struct Bench {
         tm.first_beam_mono_us = next_scan;
         tm.arrival_mono_us = t;
         ctl.on_scan(scan, tm, t);
+        event = true;
         const auto mid_ms = (next_scan + static_cast<std::int64_t>(g.mid_time_s() * 1e6)) / 1000;
         truth.emplace_back(next_scan, pos_ms[static_cast<std::size_t>(mid_ms)]);
         next_scan += 26'667;
       }
       if (t >= next_frame) {
+        event = true;
         if (auto use = ctl.offer_frame(t - 10'000, 8'000)) {
           ++images;
           EXPECT_EQ(use->sweep_id, images - 1);  // the image of the next sweep, in order
@@ -468,7 +477,16 @@ struct Bench {
         }
         next_frame = t + 100'000;
       }
-      if (t % 5'000 == 0) ctl.tick(t);
+      if (!due_driven) {
+        if (t % 5'000 == 0) ctl.tick(t);
+      } else {
+        if (event) ctl.tick(t);
+        if (t >= ctl.next_due_us()) {
+          ++due_ticks;
+          ctl.tick(t);
+          if (ctl.next_due_us() <= t) ++stuck_ticks;
+        }
+      }
     }
   }
 };
@@ -506,6 +524,34 @@ TEST(SweepController, SweepsImagesScanIdsAndTilts) {
   for (const auto& s : b.sink.sweeps) EXPECT_EQ(per_sweep[s.sweep_id], s.nscans);
   EXPECT_GT(per_sweep[-1], 0);  // positioning and dwells
   EXPECT_EQ(b.sink.tilts.size(), 601u);
+}
+
+// The daemon ticks the controller only after events and at its next_due_us(): the same
+// sweeps, images, scans and tilts as ticking it every 5 ms, and a due time is never one that
+// a tick leaves still due (the loop would spin).
+TEST(SweepController, DeadlinesDriveItAsATickDid) {
+  Bench ticked;
+  ticked.run(12'000'000);
+  Bench due;
+  due.due_driven = true;
+  due.run(12'000'000);
+  EXPECT_EQ(due.stuck_ticks, 0);
+  EXPECT_GT(due.due_ticks, 0);  // the dwells end on their deadlines
+  EXPECT_LT(due.due_ticks, 100);  // ... and little else: not a tick in disguise
+  ASSERT_EQ(due.sink.sweeps.size(), ticked.sink.sweeps.size());
+  for (std::size_t k = 0; k < due.sink.sweeps.size(); ++k) {
+    // A sweep starts when its dwell is over: on the deadline, no longer on the next 5 ms tick.
+    EXPECT_LE(due.sink.sweeps[k].start_utime, ticked.sink.sweeps[k].start_utime);
+    EXPECT_GT(due.sink.sweeps[k].start_utime, ticked.sink.sweeps[k].start_utime - 5'000);
+    EXPECT_NEAR(due.sink.sweeps[k].nscans, ticked.sink.sweeps[k].nscans, 1);
+  }
+  EXPECT_EQ(due.images, ticked.images);
+  ASSERT_EQ(due.sink.scans.size(), ticked.sink.scans.size());
+  for (std::size_t i = 0; i < due.sink.scans.size(); ++i) {
+    EXPECT_EQ(due.sink.scans[i].utime, ticked.sink.scans[i].utime);
+    EXPECT_NEAR(due.sink.scans[i].tilt_mid_rad, due.truth[i].second, 2.1e-3);
+  }
+  EXPECT_EQ(due.sink.tilts.size(), ticked.sink.tilts.size());
 }
 
 TEST(SweepController, TiltFaultClosesTheSweep) {

@@ -1,0 +1,28 @@
+# Sourced by the daemon's benchmarks (run_bench.sh, soak.sh): what /proc says of a pid, and
+# the simulator they run the daemon against.
+#   cpu_s PID    on-CPU seconds over all threads, from schedstat (nanoseconds; the stat file's
+#                10 ms ticks are too coarse for a daemon that runs a few ms a second)
+#   ctx_n PID    context switches (voluntary + involuntary) over all threads: a thread asleep
+#                in poll counts one voluntary switch per wake-up
+#   hwm_kb PID   peak RSS (VmHWM), kB
+#   rss_kb PID   RSS now (VmRSS), kB
+#   fd_n PID     open file descriptors
+cpu_s() { cat /proc/"$1"/task/*/schedstat | awk '{s += $1} END {printf "%.6f\n", s / 1e9}'; }
+ctx_n() { cat /proc/"$1"/task/*/status | awk '/^(non)?voluntary_ctxt_switches/ {s += $2} END {print s}'; }
+hwm_kb() { awk '/VmHWM/ {print $2}' "/proc/$1/status"; }
+rss_kb() { awk '/VmRSS/ {print $2}' "/proc/$1/status"; }
+fd_n() { ls /proc/"$1"/fd | wc -l; }
+
+# start_sim NS SIM SRC RUN SECONDS: lasercam-sim (calibration-room) in the namespace NS, its
+# devices under RUN (sick, powercube, camera.sock) as sim/lasercamd-sim.toml expects them
+# after /run/lasercam-sim -> RUN; sets sim_pid; status 1 when it is not ready within 10 s.
+start_sim() {
+  local ns=$1 sim=$2 src=$3 run=$4 secs=$5
+  ip netns exec "$ns" "$sim" --scene "$src/sim/scenes/calibration-room.toml" --sick "$run/sick" \
+    --powercube "$run/powercube" --camera "$run/camera.sock" --duration "$secs" --quiet \
+    > "$run/sim.out" 2> "$run/sim.log" &
+  sim_pid=$!
+  for _ in $(seq 100); do grep -q ready "$run/sim.out" 2>/dev/null && return 0; sleep 0.1; done
+  echo "the simulator did not start: $(tail -3 "$run/sim.log")"
+  return 1
+}

@@ -1,0 +1,122 @@
+#include "serial_device.hpp"
+
+#include <algorithm>
+
+#include "lasercam/clock.hpp"
+
+namespace lasercamd {
+namespace {
+
+// The kernel's timer slack (50 us for a normal thread) and our own latency.
+constexpr std::int64_t kHoldMarginUs = 500;
+
+// Until when to leave a port unread whose frame is complete at `end_us` at the earliest: 0
+// (read on the next byte) when that is too soon to be worth a wake-up saved.
+std::int64_t hold_until(std::int64_t end_us, std::int64_t now_us) {
+  return end_us - now_us > 2 * kHoldMarginUs ? end_us - kHoldMarginUs : 0;
+}
+
+}  // namespace
+
+SerialDevice::SerialDevice(std::string name, std::string path, int baud, Backoff backoff)
+    : Device(std::move(name), backoff), path_(std::move(path)), baud_(baud) {}
+
+lasercam::Result<void> SerialDevice::open_device(std::int64_t /*now_us*/) {
+  auto p = SerialPort::open(path_, baud_);
+  if (!p) return lasercam::fail(p.error().message);
+  port_ = std::move(*p);
+  failed_ = false;
+  hold_until_us_ = 0;
+  return {};
+}
+
+void SerialDevice::opened(std::int64_t now_us) {
+  protocol_->start(now_us, baud_);
+  check_failed(now_us);
+}
+
+void SerialDevice::close_device() {
+  port_.close();
+  hold_until_us_ = 0;
+  protocol_->stop();
+}
+
+void SerialDevice::check_failed(std::int64_t now_us) {
+  if (failed_ && is_open()) lost(failure_, now_us);
+}
+
+void SerialDevice::update_hold(std::int64_t now_us) {
+  hold_until_us_ = 0;
+  if (!is_open() || port_.baud() <= 0) return;
+  if (const std::size_t missing = protocol_->bytes_missing(); missing > 0) {
+    const auto rest_us = static_cast<std::int64_t>(missing) * 10'000'000 / port_.baud();  // 10 bits a byte
+    hold_until_us_ = hold_until(now_us + rest_us, now_us);
+  } else if (const std::int64_t end = protocol_->next_frame_end_us(); end > 0) {
+    hold_until_us_ = hold_until(end, now_us);
+  }
+}
+
+void SerialDevice::on_readable(std::int64_t now_us) {
+  for (int guard = 0; guard < 64 && is_open(); ++guard) {
+    auto n = port_.read(buf_);
+    if (!n) {
+      lost(n.error().message, now_us);
+      return;
+    }
+    if (*n == 0) break;
+    now_us = lasercam::monotonic_us();  // as close to the read as possible
+    protocol_->on_bytes({buf_.data(), *n}, now_us);
+    check_failed(now_us);
+    if (*n < buf_.size()) break;
+  }
+  update_hold(lasercam::monotonic_us());
+}
+
+std::int64_t SerialDevice::due_us() const {
+  const std::int64_t due = protocol_->next_due_us();
+  return hold_until_us_ > 0 ? std::min(due, hold_until_us_) : due;
+}
+
+void SerialDevice::tick(std::int64_t now_us) {
+  const bool hold_over = hold_until_us_ > 0 && now_us >= hold_until_us_;
+  if (hold_over) hold_until_us_ = 0;  // the port is polled again
+  if (now_us >= protocol_->next_due_us()) {
+    protocol_->tick(now_us);
+    check_failed(now_us);
+    // A request just sent (a position poll): its reply cannot be complete before its bytes.
+    if (!hold_over && hold_until_us_ == 0) update_hold(now_us);
+  }
+}
+
+void SerialDevice::fill_status(lasercam::status_t& status) {
+  protocol_->fill_status(status, port_.is_open(), reconnects());
+  if (const std::string& e = protocol_->last_error(); !e.empty() && e != last_driver_error_) {
+    last_driver_error_ = e;
+    const std::string message = std::string(role()) + ": " + e;
+    log::warning(message);
+    report_error(message);
+  }
+}
+
+void SerialDevice::shutdown() {
+  if (is_open()) protocol_->shutdown();
+}
+
+void SerialDevice::write(std::span<const std::uint8_t> bytes) {
+  if (!port_.is_open() || failed_) return;
+  if (auto r = port_.write(bytes); !r) {
+    failed_ = true;
+    failure_ = r.error().message;
+  }
+}
+
+void SerialDevice::set_baud(int baud) {
+  if (!port_.is_open() || failed_) return;
+  if (baud == port_.baud()) return;
+  if (auto r = port_.set_baud(baud); !r) {
+    failed_ = true;
+    failure_ = r.error().message;
+  }
+}
+
+}  // namespace lasercamd
