@@ -5,7 +5,8 @@
 #   full       SICK, PowerCube and camera (the robot as it records)
 #   sick-only  the SICK alone (camera "", the PowerCube's device absent), to set the daemon
 #              beside other drivers of the same scanner
-#   idle       no devices (its poll loop): the baseline
+#   idle       no devices (every device path missing, the shipped reopen back-off of
+#              0.25 s doubling to 2 s): its poll loop, the baseline
 # Reports CPU seconds per 1000 scans, % of one core, wake-ups per second (context switches,
 # voluntary + involuntary, summed over the daemon's threads: each return from poll is one),
 # peak RSS (VmHWM). The scans are those
@@ -68,7 +69,12 @@ sed -e 's|^device = "unix:/run/lasercam-sim/camera.sock"|device = ""|' \
     -e 's|^reopen_min_s = .*|reopen_min_s = 2.0|' -e 's|^reopen_max_s = .*|reopen_max_s = 2.0|' \
     "$src/sim/lasercamd-sim.toml" > "$run/sick-only.toml"
 grep -q '^device = ""' "$run/sick-only.toml" || { echo "sick-only config: camera line not found"; exit 1; }
-sed -e "s|/run/lasercam-sim|$run/none|g" "$src/sim/lasercamd-sim.toml" > "$run/idle.toml"
+# Idle: no device present (every path missing), retried on the shipped back-off
+# (daemon/lasercamd.example.toml: 0.25 s doubling to 2 s), not the simulator's fast 0.1 s.
+sed -e "s|/run/lasercam-sim|$run/none|g" \
+    -e 's|^reopen_min_s = .*|reopen_min_s = 0.25|' -e 's|^reopen_max_s = .*|reopen_max_s = 2.0|' \
+    "$src/sim/lasercamd-sim.toml" > "$run/idle.toml"
+grep -q '^reopen_max_s = 2.0' "$run/idle.toml" || { echo "idle config: reopen line not found"; exit 1; }
 
 # Long enough for the three runs (each: 3 s bring-up, the window, 0.5 s, the stop).
 start_sim "$ns" "$sim" "$src" "$run" $((3 * (secs + 6) + 10)) || exit 1

@@ -59,6 +59,7 @@ void PowerCubeDriver::request(const pc::Message& m, Pending what, std::int64_t n
   const auto w = pc::encode(m);
   pending_ = what;
   sent_us_ = now_us;
+  request_wire_ = w.bytes().size();
   reply_bytes_ = 0;
   deadline_us_ = now_us + cfg_.reply_timeout_us;
   link_.write(w.bytes());

@@ -87,6 +87,14 @@ class PowerCubeDriver {
   [[nodiscard]] std::size_t poll_reply_bytes_missing() const {
     return pending_ == Pending::kPoll && reply_bytes_ < poll_reply_min_wire_ ? poll_reply_min_wire_ - reply_bytes_ : 0;
   }
+  // Wire bytes still to cross the line before the poll's reply can be complete: the request
+  // itself too while nothing of the reply has been read (it was written at
+  // request_sent_us()). 0 as poll_reply_bytes_missing().
+  [[nodiscard]] std::size_t poll_bytes_to_reply() const {
+    const std::size_t m = poll_reply_bytes_missing();
+    return m > 0 && reply_bytes_ == 0 ? m + request_wire_ : m;
+  }
+  [[nodiscard]] std::int64_t request_sent_us() const { return sent_us_; }
   // Time the last FRAMP request was written (its reply confirmed it).
   [[nodiscard]] std::int64_t last_move_sent_us() const { return move_sent_us_; }
 
@@ -106,6 +114,7 @@ class PowerCubeDriver {
   Pending pending_ = Pending::kNone;
   std::int64_t sent_us_ = 0;
   std::size_t reply_bytes_ = 0;  // bytes read since the request in flight was sent
+  std::size_t request_wire_ = 0;  // the request in flight's size on the wire
   std::size_t poll_reply_min_wire_ = 0;
   std::int64_t deadline_us_ = 0;
   std::int64_t next_poll_us_ = 0;

@@ -10,10 +10,14 @@ namespace {
 // The kernel's timer slack (50 us for a normal thread) and our own latency.
 constexpr std::int64_t kHoldMarginUs = 500;
 
-// Until when to leave a port unread whose frame is complete at `end_us` at the earliest: 0
-// (read on the next byte) when that is too soon to be worth a wake-up saved.
-std::int64_t hold_until(std::int64_t end_us, std::int64_t now_us) {
-  return end_us - now_us > 2 * kHoldMarginUs ? end_us - kHoldMarginUs : 0;
+// Until when to leave a port unread whose next frame is `due`: 0 (read every piece) when that
+// is too soon to be worth a wake-up saved.
+std::int64_t hold_until(const FrameDue& due, std::int64_t now_us, int baud) {
+  if (due.end_us <= 0) return 0;
+  if (due.exact) return due.end_us - now_us > 2 * kHoldMarginUs ? due.end_us - kHoldMarginUs : 0;
+  // Whole: after its end, two byte times and the margin later (bytes a writer paces late).
+  const std::int64_t t = due.end_us + 2 * wire_us(1, baud) + kHoldMarginUs;
+  return t > now_us ? t : 0;
 }
 
 }  // namespace
@@ -48,12 +52,7 @@ void SerialDevice::check_failed(std::int64_t now_us) {
 void SerialDevice::update_hold(std::int64_t now_us) {
   hold_until_us_ = 0;
   if (!is_open() || port_.baud() <= 0) return;
-  if (const std::size_t missing = protocol_->bytes_missing(); missing > 0) {
-    const auto rest_us = static_cast<std::int64_t>(missing) * 10'000'000 / port_.baud();  // 10 bits a byte
-    hold_until_us_ = hold_until(now_us + rest_us, now_us);
-  } else if (const std::int64_t end = protocol_->next_frame_end_us(); end > 0) {
-    hold_until_us_ = hold_until(end, now_us);
-  }
+  hold_until_us_ = hold_until(protocol_->next_frame(now_us, port_.baud()), now_us, port_.baud());
 }
 
 void SerialDevice::on_readable(std::int64_t now_us) {

@@ -4,11 +4,12 @@
 // mean. One class for both devices: what differs is only the protocol.
 //
 // Read holds: a frame that is still arriving (a pty, a UART's FIFO or a USB adapter delivers a
-// few bytes at a time) is not read piece by piece; the port is left unpolled until shortly
-// before the frame can be complete (its missing bytes' transmission time at the port's baud,
-// less a margin for the kernel's timer slack and our own latency), so that its end is still
-// seen on time. Between SICK telegrams the protocol also says when the next can first be
-// complete (on the mirror's grid), and the port is left unpolled until then.
+// few bytes at a time) is not read piece by piece. The protocol says when the frame can first
+// be complete (its missing bytes' transmission time at the port's baud; between SICK
+// telegrams, the next one's end on the mirror's grid) and whether its arrival is a
+// measurement (FrameDue): then the port is left unpolled until shortly before that (a margin
+// for the kernel's timer slack and our own latency), so that its end is still seen on time;
+// otherwise until a little after it, and the frame is read whole in one wake-up.
 #pragma once
 
 #include <array>
@@ -24,6 +25,20 @@
 
 namespace lasercamd {
 
+// The wire time of `bytes` at `baud` (10 bits a byte: start, 8 data, stop).
+[[nodiscard]] inline std::int64_t wire_us(std::size_t bytes, int baud) {
+  return baud > 0 ? static_cast<std::int64_t>(bytes) * 10'000'000 / baud : 0;
+}
+
+// When the frame being received (or the next one) can first be complete, and how to read it:
+// exact: its last bytes as they come (a hold until shortly before end_us, then every piece),
+//        when its arrival time is a measurement;
+// else:  whole, once it surely is (a hold until a little after end_us): one wake-up.
+struct FrameDue {
+  std::int64_t end_us = 0;  // 0: unknown (read every piece)
+  bool exact = true;
+};
+
 // One protocol's driver as a SerialDevice drives it.
 class SerialProtocol {
  public:
@@ -33,10 +48,8 @@ class SerialProtocol {
   virtual void on_bytes(std::span<const std::uint8_t> bytes, std::int64_t now_us) = 0;
   virtual void tick(std::int64_t now_us) = 0;
   [[nodiscard]] virtual std::int64_t next_due_us() const = 0;  // kNever: only bytes move it on
-  // Wire bytes at least still to come for the frame being received (0: none expected).
-  [[nodiscard]] virtual std::size_t bytes_missing() const = 0;
-  // The earliest time the next frame can be complete when none is being received (0: unknown).
-  [[nodiscard]] virtual std::int64_t next_frame_end_us() const { return 0; }
+  // The frame in progress or expected next, `now_us` the time of the last read.
+  [[nodiscard]] virtual FrameDue next_frame(std::int64_t now_us, int port_baud) const = 0;
   virtual void shutdown() = 0;  // stop a stream, halt a move
   [[nodiscard]] virtual std::string_view role() const = 0;
   [[nodiscard]] virtual DeviceState state() const = 0;

@@ -44,8 +44,14 @@ class SickProtocol final : public DriverProtocol<SickDriver>, private SickListen
       : DriverProtocol(config, link, static_cast<SickListener&>(*this), sweeps) {}
 
   void start(std::int64_t now_us, int port_baud) override { driver_.start(now_us, port_baud); }
-  [[nodiscard]] std::size_t bytes_missing() const override { return driver_.bytes_missing(); }
-  [[nodiscard]] std::int64_t next_frame_end_us() const override { return driver_.next_telegram_end_us(); }
+  // A telegram being received: its end is a measurement (the scan's time). Between telegrams:
+  // the next one's end on the grid, seen exactly or read whole (SickDriver::next_telegram_exact).
+  [[nodiscard]] FrameDue next_frame(std::int64_t now_us, int port_baud) const override {
+    if (const std::size_t missing = driver_.bytes_missing(); missing > 0) {
+      return {now_us + wire_us(missing, port_baud), true};
+    }
+    return {driver_.next_telegram_end_us(), driver_.next_telegram_exact()};
+  }
   void shutdown() override { driver_.send_stop_stream(); }
   [[nodiscard]] std::string_view role() const override { return "sick"; }
   [[nodiscard]] DeviceState state() const override {
@@ -67,7 +73,18 @@ class PowerCubeProtocol final : public DriverProtocol<PowerCubeDriver>, public T
       : DriverProtocol(config, link, static_cast<TiltListener&>(*this), sweeps) {}
 
   void start(std::int64_t now_us, int /*port_baud*/) override { driver_.start(now_us); }
-  [[nodiscard]] std::size_t bytes_missing() const override { return driver_.poll_reply_bytes_missing(); }
+  // A position poll's reply is read whole: its reading is stamped at the midpoint of request
+  // and reply, so a reply read up to a few byte times late moves the stamp by half that
+  // (0.3-0.5 ms at 38400 baud), well inside where in the round trip the module samples; the
+  // move's model (SweepController::fit_move) uses the request time, which it leaves alone.
+  [[nodiscard]] FrameDue next_frame(std::int64_t now_us, int port_baud) const override {
+    const std::size_t missing = driver_.poll_reply_bytes_missing();
+    if (missing == 0) return {0, false};
+    if (driver_.poll_bytes_to_reply() > missing) {  // nothing of the reply yet
+      return {driver_.request_sent_us() + wire_us(driver_.poll_bytes_to_reply(), port_baud), false};
+    }
+    return {now_us + wire_us(missing, port_baud), false};
+  }
   void shutdown() override { driver_.send_halt(); }
   [[nodiscard]] std::string_view role() const override { return "tilt"; }
   [[nodiscard]] DeviceState state() const override {

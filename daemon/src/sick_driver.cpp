@@ -286,6 +286,7 @@ void SickDriver::handle_scan(const sick::Frame& f, std::int64_t arrival_us) {
     t.last_beam_mono_us = t.first_beam_mono_us + duration_us;
   }
   t.latency_us = static_cast<std::int32_t>(arrival_us - t.last_beam_mono_us);
+  ++telegrams_;
   next_end_us_ = 0;
   if (cfg_.grid_timing) {
     next_end_us_ = t.last_beam_mono_us + static_cast<std::int64_t>(std::llround(g->scan_period_s() * 1e6)) +

@@ -97,6 +97,15 @@ class SickDriver {
   [[nodiscard]] std::int64_t next_telegram_end_us() const {
     return state_ == State::kStreaming && framer_.buffered() == 0 ? next_end_us_ : 0;
   }
+  // Whether the next telegram's end should be seen as it arrives (its arrival then bounds the
+  // scan's time closely) rather than read whole once it is surely complete (one wake-up, but
+  // an arrival later than the real one). The grid is the lower envelope of the arrivals, so
+  // late ones never move it as long as each window holds close ones: every kExactEvery-th
+  // telegram is seen exactly, and every one until the grid is locked and the warm-up is over.
+  static constexpr std::uint64_t kExactEvery = 4;
+  [[nodiscard]] bool next_telegram_exact() const {
+    return !scan_clock_.locked() || warmup_left_ > 0 || telegrams_ % kExactEvery == 0;
+  }
   // Sends "stop streaming" (0x20 0x25), for shutdown.
   void send_stop_stream();
 
@@ -154,6 +163,7 @@ class SickDriver {
   int warmup_left_ = 0;
   std::size_t last_scan_size_ = 0;
   std::int64_t next_end_us_ = 0;
+  std::uint64_t telegrams_ = 0;  // valid scan telegrams decoded
   SickCounters counters_;
   std::string last_error_;
   std::int32_t last_latency_us_ = 0;

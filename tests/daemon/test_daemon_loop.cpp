@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <fcntl.h>
+#include <pty.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -16,6 +17,7 @@
 #include "device.hpp"
 #include "lasercam/clock.hpp"
 #include "publisher.hpp"
+#include "serial_device.hpp"
 #include "unique_fd.hpp"
 
 namespace lasercamd {
@@ -173,6 +175,97 @@ TEST(DaemonLoop, ConfiguredButAbsentDevicesCostOnlyTheirBackoff) {
   // turn. Both ports share their times (same back-off), so about 7 wake-ups, at most 13.
   EXPECT_GE(daemon.wakeups(), 6);
   EXPECT_LE(daemon.wakeups(), 14);
+}
+
+// A protocol whose frames are 40 bytes: after a frame's first bytes it says when the frame
+// can be complete (as the drivers do from the bytes missing), exact or to be read whole.
+class FortyByteFrames final : public SerialProtocol {
+ public:
+  explicit FortyByteFrames(bool exact) : exact_(exact) {}
+  void start(std::int64_t /*now_us*/, int /*port_baud*/) override {}
+  void stop() override {}
+  void on_bytes(std::span<const std::uint8_t> bytes, std::int64_t now_us) override {
+    reads_us.push_back(now_us);
+    got += bytes.size();
+  }
+  void tick(std::int64_t /*now_us*/) override {}
+  [[nodiscard]] std::int64_t next_due_us() const override { return kNever; }
+  [[nodiscard]] FrameDue next_frame(std::int64_t now_us, int port_baud) const override {
+    const std::size_t missing = got % 40 == 0 ? 0 : 40 - got % 40;
+    return {missing > 0 ? now_us + wire_us(missing, port_baud) : 0, exact_};
+  }
+  void shutdown() override {}
+  [[nodiscard]] std::string_view role() const override { return "frames"; }
+  [[nodiscard]] DeviceState state() const override { return {0, "ok"}; }
+  [[nodiscard]] const std::string& last_error() const override { return error_; }
+  void fill_status(lasercam::status_t& /*s*/, bool /*open*/, std::int64_t /*reconnects*/) const override {}
+
+  std::vector<std::int64_t> reads_us;
+  std::size_t got = 0;
+
+ private:
+  bool exact_;
+  std::string error_;
+};
+
+// A 40-byte frame at 9600 baud (41.7 ms on the wire) written to a pty in 8 pieces. Read whole,
+// it costs two reads: its first piece, then the rest once it can be complete (pieces 4 ms
+// apart: all there by then). Read exactly, pieces that come after the hold (8 ms apart, slower
+// than the line) are seen as they come.
+struct PtyFrame {
+  explicit PtyFrame(bool exact) {
+    int master = -1, slave = -1;
+    char name[128];
+    if (::openpty(&master, &slave, name, nullptr, nullptr) != 0) return;
+    master_.reset(master);
+    slave_.reset(slave);  // keeps the pty up between the daemon's reopens
+    auto dev = std::make_unique<SerialDevice>("frames", name, 9600, Backoff(10'000, 10'000));
+    auto proto = std::make_unique<FortyByteFrames>(exact);
+    frames = proto.get();
+    dev->set_protocol(std::move(proto));
+    device = std::move(dev);
+  }
+  void write_frame(int ms_apart) {
+    const std::uint8_t piece[5] = {1, 2, 3, 4, 5};
+    for (int i = 0; i < 8; ++i) {
+      if (i > 0) std::this_thread::sleep_for(std::chrono::milliseconds(ms_apart));
+      ASSERT_EQ(::write(master_.get(), piece, sizeof piece), 5);
+    }
+  }
+  UniqueFd master_, slave_;
+  std::unique_ptr<SerialDevice> device;
+  FortyByteFrames* frames = nullptr;
+};
+
+TEST(DaemonLoop, AFrameReadWholeCostsTwoReadsNotOnePerPiece) {
+  for (const bool exact : {false, true}) {
+    SCOPED_TRACE(exact ? "exact" : "whole");
+    PtyFrame pty(exact);
+    ASSERT_TRUE(pty.device) << "openpty failed";
+    auto pub = Publisher::create("memq://");
+    ASSERT_TRUE(pub);
+    const DaemonConfig cfg = quiet_config();
+    Daemon daemon(cfg, *pub);
+    daemon.add(std::move(pty.device));
+    std::thread writer([&] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));  // the port is open by then
+      pty.write_frame(exact ? 8 : 4);
+    });
+    daemon.run(for_ms(150));
+    writer.join();
+    EXPECT_EQ(pty.frames->got, 40u);
+    if (!exact) {
+      // The first piece, then everything else in one read after the last piece was written.
+      ASSERT_EQ(pty.frames->reads_us.size(), 2u);
+      // ... no earlier than the 35 missing bytes' wire time (36.5 ms), 2 byte times and the
+      // 0.5 ms margin after the first read: the frame is complete when it is read.
+      EXPECT_GE(pty.frames->reads_us[1] - pty.frames->reads_us[0], 36'458 + 2 * 1'041 + 500);
+    } else {
+      // The hold ends before the frame can be complete: the last pieces one by one.
+      EXPECT_GT(pty.frames->reads_us.size(), 2u);
+    }
+    EXPECT_LE(daemon.wakeups(), exact ? 10 : 4);  // (and the end of the run)
+  }
 }
 
 }  // namespace
