@@ -16,7 +16,7 @@
 #include "serial_device.hpp"
 #include "serial_protocols.hpp"
 #include "socket_camera.hpp"
-#include "unique_fd.hpp"
+#include "lasercam/unique_fd.hpp"
 
 namespace lasercamd {
 namespace {
@@ -164,7 +164,7 @@ void Daemon::shutdown() {
 }
 
 int Daemon::run(const RunOptions& options) {
-  UniqueFd sigfd;
+  lasercam::UniqueFd sigfd;
   if (options.handle_signals) {
     sigset_t mask;
     sigemptyset(&mask);

@@ -7,7 +7,7 @@
 #include <string>
 #include <string_view>
 
-#include "unique_fd.hpp"
+#include "lasercam/unique_fd.hpp"
 
 namespace lasercamd {
 
@@ -22,7 +22,7 @@ class Notifier {
   [[nodiscard]] std::int64_t watchdog_interval_us() const { return watchdog_us_ / 2; }
 
  private:
-  UniqueFd fd_;
+  lasercam::UniqueFd fd_;
   std::string path_;  // as in NOTIFY_SOCKET; abstract when it starts with '@'
   std::int64_t watchdog_us_ = 0;
 };

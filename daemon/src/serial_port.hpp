@@ -9,7 +9,7 @@
 #include <string>
 
 #include "lasercam/result.hpp"
-#include "unique_fd.hpp"
+#include "lasercam/unique_fd.hpp"
 
 namespace lasercamd {
 
@@ -38,7 +38,7 @@ class SerialPort {
   static bool supported_baud(int baud);
 
  private:
-  UniqueFd fd_;
+  lasercam::UniqueFd fd_;
   int baud_ = 0;
   std::string path_;
 };

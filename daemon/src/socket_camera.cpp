@@ -21,7 +21,7 @@ lasercam::Result<void> SocketCamera::open() {
   addr.sun_family = AF_UNIX;
   if (path_.size() >= sizeof(addr.sun_path)) return lasercam::fail("unix:", path_, ": path too long");
   std::memcpy(addr.sun_path, path_.c_str(), path_.size() + 1);
-  UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
+  lasercam::UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
   if (!fd) return lasercam::fail("unix:", path_, ": socket: ", std::strerror(errno));
   if (::connect(fd.get(), reinterpret_cast<const sockaddr*>(&addr), sizeof(addr)) != 0) {
     return lasercam::fail("unix:", path_, ": connect: ", std::strerror(errno));

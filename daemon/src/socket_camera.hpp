@@ -10,7 +10,7 @@
 
 #include "camera_source.hpp"
 #include "lasercam/camera_socket.hpp"
-#include "unique_fd.hpp"
+#include "lasercam/unique_fd.hpp"
 
 namespace lasercamd {
 
@@ -26,7 +26,7 @@ class SocketCamera final : public CameraSource {
  private:
   CameraSettings settings_;
   std::string path_;
-  UniqueFd fd_;
+  lasercam::UniqueFd fd_;
   lasercam::camsock::FrameReader reader_;
   std::optional<lasercam::camsock::Frame> current_;  // keeps the payload the frame points at
   std::array<std::uint8_t, 65536> buf_{};

@@ -22,7 +22,7 @@
 #include <string>
 
 #include "camera_source.hpp"
-#include "unique_fd.hpp"
+#include "lasercam/unique_fd.hpp"
 
 namespace lasercamd {
 
@@ -82,7 +82,7 @@ class V4l2Camera final : public CameraSource {
   void release_buffers();
 
   CameraSettings settings_;
-  UniqueFd fd_;
+  lasercam::UniqueFd fd_;
   std::array<Buffer, kMaxBuffers> buffers_{};
   int buffer_count_ = 0;        // granted by REQBUFS (0 = none requested)
   int held_buffer_ = -1;        // dequeued by the last read(), re-queued by the next

@@ -40,39 +40,23 @@ Result<void> PtyPort::open(const std::string& link) {
     if (!S_ISLNK(st.st_mode)) return fail(link, ": exists and is not a symlink; refusing to replace it");
     ::unlink(link.c_str());
   }
-  const int m = ::posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
-  if (m < 0) return fail("posix_openpt: ", errno_text());
-  if (::grantpt(m) != 0 || ::unlockpt(m) != 0) {
-    const std::string e = errno_text();
-    ::close(m);
-    return fail("grantpt/unlockpt: ", e);
-  }
+  UniqueFd m(::posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC));
+  if (!m) return fail("posix_openpt: ", errno_text());
+  if (::grantpt(m.get()) != 0 || ::unlockpt(m.get()) != 0) return fail("grantpt/unlockpt: ", errno_text());
   char name[128] = {};
-  if (::ptsname_r(m, name, sizeof name) != 0) {
-    ::close(m);
-    return fail("ptsname: ", errno_text());
-  }
-  const int s = ::open(name, O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
-  if (s < 0) {
-    const std::string e = errno_text();
-    ::close(m);
-    return fail(name, ": ", e);
-  }
+  if (::ptsname_r(m.get(), name, sizeof name) != 0) return fail("ptsname: ", errno_text());
+  UniqueFd s(::open(name, O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC));
+  if (!s) return fail(name, ": ", errno_text());
   termios t{};
-  if (::tcgetattr(s, &t) == 0) {
+  if (::tcgetattr(s.get(), &t) == 0) {
     ::cfmakeraw(&t);
     ::cfsetispeed(&t, B9600);
     ::cfsetospeed(&t, B9600);
-    ::tcsetattr(s, TCSANOW, &t);
+    ::tcsetattr(s.get(), TCSANOW, &t);
   }
-  if (::symlink(name, link.c_str()) != 0) {
-    const std::string e = errno_text();
-    ::close(s);
-    ::close(m);
-    return fail(link, ": cannot link the pty: ", e);
-  }
-  master_ = m;
-  slave_ = s;
+  if (::symlink(name, link.c_str()) != 0) return fail(link, ": cannot link the pty: ", errno_text());
+  master_ = std::move(m);
+  slave_ = std::move(s);
   link_ = link;
   slave_name_ = name;
   return ok();
@@ -90,27 +74,26 @@ void PtyPort::close() {
     }
     link_.clear();
   }
-  if (slave_ >= 0) ::close(slave_);
-  if (master_ >= 0) ::close(master_);
-  slave_ = master_ = -1;
+  slave_.reset();
+  master_.reset();
 }
 
 int PtyPort::host_baud() const {
-  if (master_ < 0) return 0;
+  if (!master_) return 0;
   termios t{};
-  if (::tcgetattr(master_, &t) != 0) return 0;
+  if (::tcgetattr(master_.get(), &t) != 0) return 0;
   return speed_to_baud(::cfgetospeed(&t));
 }
 
 std::size_t PtyPort::read(std::span<std::uint8_t> buf) {
-  if (master_ < 0) return 0;
-  const ssize_t n = ::read(master_, buf.data(), buf.size());
+  if (!master_) return 0;
+  const ssize_t n = ::read(master_.get(), buf.data(), buf.size());
   return n > 0 ? static_cast<std::size_t>(n) : 0;
 }
 
 std::size_t PtyPort::write(std::span<const std::uint8_t> bytes) {
-  if (master_ < 0 || bytes.empty()) return 0;
-  const ssize_t n = ::write(master_, bytes.data(), bytes.size());
+  if (!master_ || bytes.empty()) return 0;
+  const ssize_t n = ::write(master_.get(), bytes.data(), bytes.size());
   return n > 0 ? static_cast<std::size_t>(n) : 0;
 }
 

@@ -32,6 +32,7 @@
 #include "lasercam/sim/pty.hpp"
 #include "lasercam/sim/truth.hpp"
 #include "lasercam/sim/world.hpp"
+#include "lasercam/unique_fd.hpp"
 #include "odometry_message.hpp"
 
 namespace lasercam::sim {
@@ -103,7 +104,7 @@ class RenderWorker {
  public:
   RenderWorker(const Scene& scene, const RayCaster& caster, std::string save_dir)
       : renderer_(scene, caster, 1, 2), scene_(scene), save_dir_(std::move(save_dir)) {
-    efd_ = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+    efd_.reset(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
     thread_ = std::thread([this] { loop(); });
   }
   ~RenderWorker() {
@@ -113,9 +114,8 @@ class RenderWorker {
     }
     cv_.notify_all();
     thread_.join();
-    if (efd_ >= 0) ::close(efd_);
   }
-  int fd() const { return efd_; }
+  int fd() const { return efd_.get(); }
   bool busy() {
     std::lock_guard<std::mutex> lk(mu_);
     return job_.has_value() || working_;
@@ -129,7 +129,7 @@ class RenderWorker {
   }
   std::deque<std::vector<std::uint8_t>> take() {
     std::uint64_t v = 0;
-    (void)!::read(efd_, &v, sizeof v);
+    (void)!::read(efd_.get(), &v, sizeof v);
     std::lock_guard<std::mutex> lk(mu_);
     std::deque<std::vector<std::uint8_t>> out;
     out.swap(done_);
@@ -179,7 +179,7 @@ class RenderWorker {
         if (!frame.empty()) done_.push_back(std::move(frame));
       }
       const std::uint64_t one = 1;
-      (void)!::write(efd_, &one, sizeof one);
+      (void)!::write(efd_.get(), &one, sizeof one);
     }
   }
 
@@ -190,7 +190,7 @@ class RenderWorker {
   bool cached_coarse_ = false;
   const Scene& scene_;
   std::string save_dir_;
-  int efd_ = -1;
+  UniqueFd efd_;
   std::mutex mu_;
   std::condition_variable cv_;
   std::optional<RenderJob> job_;
@@ -201,7 +201,7 @@ class RenderWorker {
 };
 
 struct Client {
-  int fd = -1;
+  UniqueFd fd;
   std::vector<std::uint8_t> pending;
   std::size_t off = 0;
 };
@@ -236,7 +236,7 @@ struct Simulator::Impl {
   PowerCubeEmulator pc;
   PtyPort ports[2];
   bool vanished[2] = {false, false};
-  int listen_fd = -1;
+  UniqueFd listen_fd;
   std::vector<Client> clients;
   std::unique_ptr<RenderWorker> worker;
   TruthWriter truth;
@@ -255,11 +255,7 @@ struct Simulator::Impl {
   std::vector<int> fault_done;       // vanish: 0 pending, 1 gone, 2 back; error: 1 fired
 
   ~Impl() {
-    for (auto& c : clients) ::close(c.fd);
-    if (listen_fd >= 0) {
-      ::close(listen_fd);
-      ::unlink(opt.camera_path.c_str());
-    }
+    if (listen_fd) ::unlink(opt.camera_path.c_str());
   }
 
   Result<void> open_camera() {
@@ -268,14 +264,14 @@ struct Simulator::Impl {
       if (!S_ISSOCK(st.st_mode)) return fail(opt.camera_path, ": exists and is not a socket");
       ::unlink(opt.camera_path.c_str());
     }
-    listen_fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-    if (listen_fd < 0) return fail("socket: ", std::strerror(errno));
+    listen_fd.reset(::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
+    if (!listen_fd) return fail("socket: ", std::strerror(errno));
     sockaddr_un a{};
     a.sun_family = AF_UNIX;
     if (opt.camera_path.size() >= sizeof a.sun_path) return fail(opt.camera_path, ": path too long");
     std::memcpy(a.sun_path, opt.camera_path.c_str(), opt.camera_path.size());
-    if (::bind(listen_fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
-        ::listen(listen_fd, 8) != 0) {
+    if (::bind(listen_fd.get(), reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+        ::listen(listen_fd.get(), 8) != 0) {
       return fail(opt.camera_path, ": ", std::strerror(errno));
     }
     return ok();
@@ -417,7 +413,7 @@ struct Simulator::Impl {
 
   static void flush_client(Client& c) {
     while (c.off < c.pending.size()) {
-      const ssize_t n = ::send(c.fd, c.pending.data() + c.off, c.pending.size() - c.off,
+      const ssize_t n = ::send(c.fd.get(), c.pending.data() + c.off, c.pending.size() - c.off,
                                MSG_NOSIGNAL | MSG_DONTWAIT);
       if (n <= 0) break;
       c.off += static_cast<std::size_t>(n);
@@ -504,12 +500,12 @@ Result<void> Simulator::run(const std::atomic<bool>* stop) {
     std::vector<pollfd> fds;
     fds.push_back({m.ports[0].fd(), POLLIN, 0});
     fds.push_back({m.ports[1].fd(), POLLIN, 0});
-    fds.push_back({m.listen_fd, POLLIN, 0});
+    fds.push_back({m.listen_fd.get(), POLLIN, 0});
     fds.push_back({m.worker->fd(), POLLIN, 0});
     fds.push_back({m.opt.signal_fd, POLLIN, 0});
     const std::size_t first_client = fds.size();
     for (const auto& c : m.clients) {
-      fds.push_back({c.fd, static_cast<short>(POLLIN | (c.off < c.pending.size() ? POLLOUT : 0)), 0});
+      fds.push_back({c.fd.get(), static_cast<short>(POLLIN | (c.off < c.pending.size() ? POLLOUT : 0)), 0});
     }
     const double wait = std::max(0.0, next - now_s());
     timespec ts{static_cast<time_t>(wait), static_cast<long>((wait - std::floor(wait)) * 1e9)};
@@ -527,9 +523,9 @@ Result<void> Simulator::run(const std::atomic<bool>* stop) {
     }
     if (fds[2].revents & POLLIN) {
       for (;;) {
-        const int c = ::accept4(m.listen_fd, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
-        if (c < 0) break;
-        m.clients.push_back({c, {}, 0});
+        UniqueFd c(::accept4(m.listen_fd.get(), nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC));
+        if (!c) break;
+        m.clients.push_back({std::move(c), {}, 0});
       }
     }
     if (fds[3].revents & POLLIN) {
@@ -540,14 +536,13 @@ Result<void> Simulator::run(const std::atomic<bool>* stop) {
       if (fds[i].revents & POLLOUT) Impl::flush_client(c);
       if (fds[i].revents & (POLLIN | POLLHUP | POLLERR)) {
         std::uint8_t junk[256];
-        const ssize_t r = ::recv(c.fd, junk, sizeof junk, MSG_DONTWAIT);
+        const ssize_t r = ::recv(c.fd.get(), junk, sizeof junk, MSG_DONTWAIT);
         if (r == 0 || (r < 0 && errno != EAGAIN && errno != EWOULDBLOCK)) {
-          ::close(c.fd);
-          c.fd = -1;
+          c.fd.reset();
         }
       }
     }
-    std::erase_if(m.clients, [](const Client& c) { return c.fd < 0; });
+    std::erase_if(m.clients, [](const Client& c) { return !c.fd; });
   }
   m.truth.sweeps(m.world, now_s());
   m.truth.flush();

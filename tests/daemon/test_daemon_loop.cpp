@@ -18,7 +18,7 @@
 #include "lasercam/clock.hpp"
 #include "publisher.hpp"
 #include "serial_device.hpp"
-#include "unique_fd.hpp"
+#include "lasercam/unique_fd.hpp"
 
 namespace lasercamd {
 namespace {
@@ -76,7 +76,7 @@ class FakeDevice final : public Device {
 
  private:
   int fails_;
-  UniqueFd read_, write_;
+  lasercam::UniqueFd read_, write_;
 };
 
 DaemonConfig quiet_config() {
@@ -186,6 +186,8 @@ class FortyByteFrames final : public SerialProtocol {
   void stop() override {}
   void on_bytes(std::span<const std::uint8_t> bytes, std::int64_t now_us) override {
     reads_us.push_back(now_us);
+    sizes.push_back(bytes.size());
+    log += std::to_string(bytes.size()) + " bytes at " + std::to_string(now_us) + " us; ";
     got += bytes.size();
   }
   void tick(std::int64_t /*now_us*/) override {}
@@ -201,6 +203,8 @@ class FortyByteFrames final : public SerialProtocol {
   void fill_status(lasercam::status_t& /*s*/, bool /*open*/, std::int64_t /*reconnects*/) const override {}
 
   std::vector<std::int64_t> reads_us;
+  std::vector<std::size_t> sizes;
+  std::string log;  // every read, for a failure's message
   std::size_t got = 0;
 
  private:
@@ -209,7 +213,7 @@ class FortyByteFrames final : public SerialProtocol {
 };
 
 // A 40-byte frame at 9600 baud (41.7 ms on the wire) written to a pty in 8 pieces. Read whole,
-// it costs two reads: its first piece, then the rest once it can be complete (pieces 4 ms
+// it costs two reads: its first piece, then the rest once it can be complete (pieces 1 ms
 // apart: all there by then). Read exactly, pieces that come after the hold (8 ms apart, slower
 // than the line) are seen as they come.
 struct PtyFrame {
@@ -232,7 +236,7 @@ struct PtyFrame {
       ASSERT_EQ(::write(master_.get(), piece, sizeof piece), 5);
     }
   }
-  UniqueFd master_, slave_;
+  lasercam::UniqueFd master_, slave_;
   std::unique_ptr<SerialDevice> device;
   FortyByteFrames* frames = nullptr;
 };
@@ -249,20 +253,23 @@ TEST(DaemonLoop, AFrameReadWholeCostsTwoReadsNotOnePerPiece) {
     daemon.add(std::move(pty.device));
     std::thread writer([&] {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));  // the port is open by then
-      pty.write_frame(exact ? 8 : 4);
+      pty.write_frame(exact ? 8 : 1);
     });
     daemon.run(for_ms(150));
     writer.join();
     EXPECT_EQ(pty.frames->got, 40u);
     if (!exact) {
       // The first piece, then everything else in one read after the last piece was written.
-      ASSERT_EQ(pty.frames->reads_us.size(), 2u);
-      // ... no earlier than the 35 missing bytes' wire time (36.5 ms), 2 byte times and the
-      // 0.5 ms margin after the first read: the frame is complete when it is read.
-      EXPECT_GE(pty.frames->reads_us[1] - pty.frames->reads_us[0], 36'458 + 2 * 1'041 + 500);
+      ASSERT_EQ(pty.frames->reads_us.size(), 2u) << pty.frames->log;
+      // ... no earlier than the missing bytes' wire time (1.042 ms each at 9600 baud), 2 byte
+      // times and the 0.5 ms margin after the first read: the frame is complete when read.
+      const auto missing = static_cast<std::int64_t>(40 - pty.frames->sizes[0]);
+      EXPECT_GE(pty.frames->reads_us[1] - pty.frames->reads_us[0],
+                missing * 10'000'000 / 9600 + 2 * (10'000'000 / 9600) + 500)
+          << pty.frames->log;
     } else {
       // The hold ends before the frame can be complete: the last pieces one by one.
-      EXPECT_GT(pty.frames->reads_us.size(), 2u);
+      EXPECT_GT(pty.frames->reads_us.size(), 2u) << pty.frames->log;
     }
     EXPECT_LE(daemon.wakeups(), exact ? 10 : 4);  // (and the end of the run)
   }

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "jpeg_encoder.hpp"
-#include "unique_fd.hpp"
+#include "lasercam/unique_fd.hpp"
 #include "v4l2_camera.hpp"
 
 namespace {
@@ -169,13 +169,13 @@ TEST(V4l2Camera, FourccNames) {
 TEST(V4l2UniqueFd, ClosesOnceAndMoves) {
   const int raw = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
   ASSERT_GE(raw, 0);
-  lasercamd::UniqueFd a(raw);
-  lasercamd::UniqueFd b(std::move(a));
+  lasercam::UniqueFd a(raw);
+  lasercam::UniqueFd b(std::move(a));
   EXPECT_FALSE(a.valid());  // NOLINT(bugprone-use-after-move): moved-from state is defined
   EXPECT_EQ(b.get(), raw);
   b.reset();
   EXPECT_EQ(::fcntl(raw, F_GETFD), -1);  // closed
-  lasercamd::UniqueFd c(::open("/dev/null", O_RDONLY | O_CLOEXEC));
+  lasercam::UniqueFd c(::open("/dev/null", O_RDONLY | O_CLOEXEC));
   const int kept = c.release();
   EXPECT_FALSE(c.valid());
   EXPECT_NE(::fcntl(kept, F_GETFD), -1);  // release() did not close

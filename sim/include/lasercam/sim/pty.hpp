@@ -8,6 +8,7 @@
 #include <string>
 
 #include "lasercam/result.hpp"
+#include "lasercam/unique_fd.hpp"
 
 namespace lasercam::sim {
 
@@ -23,8 +24,8 @@ class PtyPort {
   Result<void> open(const std::string& link);
   // Closes both sides and removes the link.
   void close();
-  [[nodiscard]] bool is_open() const { return master_ >= 0; }
-  [[nodiscard]] int fd() const { return master_; }
+  [[nodiscard]] bool is_open() const { return master_.valid(); }
+  [[nodiscard]] int fd() const { return master_.get(); }
   [[nodiscard]] const std::string& slave_name() const { return slave_name_; }
   // The baud rate the client set on its side (0 when it is not a standard rate).
   [[nodiscard]] int host_baud() const;
@@ -35,8 +36,8 @@ class PtyPort {
   std::size_t write(std::span<const std::uint8_t> bytes);
 
  private:
-  int master_ = -1;
-  int slave_ = -1;
+  UniqueFd master_;
+  UniqueFd slave_;
   std::string link_;
   std::string slave_name_;
 };

@@ -1,12 +1,13 @@
 // A move-only owner of a file descriptor (after libcamera's UniqueFD): closes it when it goes
-// out of scope, never twice. Used for the camera, serial ports, timerfd and signalfd.
+// out of scope, never twice. Used for the daemon's serial ports, camera, signalfd and notify
+// socket, and the simulator's ptys, sockets and eventfd.
 #pragma once
 
 #include <unistd.h>
 
 #include <utility>
 
-namespace lasercamd {
+namespace lasercam {
 
 class UniqueFd {
  public:
@@ -38,4 +39,4 @@ class UniqueFd {
   int fd_ = -1;
 };
 
-}  // namespace lasercamd
+}  // namespace lasercam
