@@ -3,12 +3,15 @@
 #   cpu_s PID    on-CPU seconds over all threads, from schedstat (nanoseconds; the stat file's
 #                10 ms ticks are too coarse for a daemon that runs a few ms a second)
 #   ctx_n PID    context switches (voluntary + involuntary) over all threads: a thread asleep
-#                in poll counts one voluntary switch per wake-up
+#                in poll counts one voluntary switch per wake-up; involuntary ones are
+#                preemptions (another task, such as the LCM logger the daemon just woke)
+#   vctx_n PID   the voluntary ones alone: the daemon's own wake-ups
 #   hwm_kb PID   peak RSS (VmHWM), kB
 #   rss_kb PID   RSS now (VmRSS), kB
 #   fd_n PID     open file descriptors
 cpu_s() { cat /proc/"$1"/task/*/schedstat | awk '{s += $1} END {printf "%.6f\n", s / 1e9}'; }
 ctx_n() { cat /proc/"$1"/task/*/status | awk '/^(non)?voluntary_ctxt_switches/ {s += $2} END {print s}'; }
+vctx_n() { cat /proc/"$1"/task/*/status | awk '/^voluntary_ctxt_switches/ {s += $2} END {print s}'; }
 hwm_kb() { awk '/VmHWM/ {print $2}' "/proc/$1/status"; }
 rss_kb() { awk '/VmRSS/ {print $2}' "/proc/$1/status"; }
 fd_n() { ls /proc/"$1"/fd | wc -l; }

@@ -7,9 +7,9 @@
 #              beside other drivers of the same scanner
 #   idle       no devices (every device path missing, the shipped reopen back-off of
 #              0.25 s doubling to 2 s): its poll loop, the baseline
-# Reports CPU seconds per 1000 scans, % of one core, wake-ups per second (context switches,
-# voluntary + involuntary, summed over the daemon's threads: each return from poll is one),
-# peak RSS (VmHWM). The scans are those
+# Reports CPU seconds per 1000 scans, % of one core, context switches per second (voluntary +
+# involuntary, summed over the daemon's threads) and of those the voluntary ones (each a
+# wake-up from poll), peak RSS (VmHWM). The scans are those
 # published inside the measured window: lcm-logger records the window and the LASER_SCAN
 # events whose receive time falls inside it are counted (not a nominal 37.5 per second).
 # Needs root (ip netns) and lcm-logger.
@@ -34,7 +34,7 @@ ip netns exec "$ns" ip route add 224.0.0.0/4 dev lo
 # shellcheck source=daemon_bench.sh
 source "$(dirname "${BASH_SOURCE[0]}")/daemon_bench.sh"
 
-measure() {  # name config -> "cpu_s hwm_kb scans_total window_ms window_start_us window_end_us ctx"
+measure() {  # name config -> "cpu_s hwm_kb scans_total window_ms window_start_us window_end_us ctx vctx"
   local name=$1 cfg=$2
   ip netns exec "$ns" "$daemon" --config "$cfg" 2> "$run/$name.log" &
   local pid=$!
@@ -42,14 +42,16 @@ measure() {  # name config -> "cpu_s hwm_kb scans_total window_ms window_start_u
   ip netns exec "$ns" lcm-logger --quiet -c LASER_SCAN "$run/$name.lcmlog" > /dev/null 2>&1 &
   local logger=$!
   sleep 3   # bring-up (probing, baud switch, homing) is not the steady state
-  local c0 n0 x0
+  local c0 n0 x0 v0
   c0=$(cpu_s $pid)
   x0=$(ctx_n $pid)
+  v0=$(vctx_n $pid)
   n0=$(date +%s%N)
   sleep "$secs"
-  local c1 hwm n1 x1
+  local c1 hwm n1 x1 v1
   c1=$(cpu_s $pid)
   x1=$(ctx_n $pid)
+  v1=$(vctx_n $pid)
   n1=$(date +%s%N)
   hwm=$(hwm_kb $pid)
   sleep 0.5  # scans published just before n1 reach the logger
@@ -59,7 +61,7 @@ measure() {  # name config -> "cpu_s hwm_kb scans_total window_ms window_start_u
   wait $pid
   local scans
   scans=$(awk '/stopped:/ {print $2}' "$run/$name.log" | tr -d ,)
-  echo "$(awk -v a="$c0" -v b="$c1" 'BEGIN {print b - a}') $hwm ${scans:-0} $(( (n1 - n0) / 1000000 )) $(( n0 / 1000 )) $(( n1 / 1000 )) $(( x1 - x0 ))"
+  echo "$(awk -v a="$c0" -v b="$c1" 'BEGIN {print b - a}') $hwm ${scans:-0} $(( (n1 - n0) / 1000000 )) $(( n0 / 1000 )) $(( n1 / 1000 )) $(( x1 - x0 )) $(( v1 - v0 ))"
 }
 
 sed -e "s|/run/lasercam-sim|$run|g" "$src/sim/lasercamd-sim.toml" > "$run/stream.toml"
@@ -80,18 +82,18 @@ grep -q '^reopen_max_s = 2.0' "$run/idle.toml" || { echo "idle config: reopen li
 start_sim "$ns" "$sim" "$src" "$run" $((3 * (secs + 6) + 10)) || exit 1
 pids+=("$sim_pid")
 
-read -r f_cpu f_hwm f_total f_ms f_w0 f_w1 f_ctx < <(measure full "$run/stream.toml")
-read -r o_cpu o_hwm o_total o_ms o_w0 o_w1 o_ctx < <(measure sick-only "$run/sick-only.toml")
-read -r i_cpu i_hwm _ i_ms _ _ i_ctx < <(measure idle "$run/idle.toml")
-python3 - "$run" "$secs" "$f_cpu" "$f_hwm" "$f_total" "$f_ms" "$f_w0" "$f_w1" "$f_ctx" \
-  "$o_cpu" "$o_hwm" "$o_total" "$o_ms" "$o_w0" "$o_w1" "$o_ctx" "$i_cpu" "$i_hwm" "$i_ms" \
-  "$i_ctx" <<'PY'
+read -r f_cpu f_hwm f_total f_ms f_w0 f_w1 f_ctx f_v < <(measure full "$run/stream.toml")
+read -r o_cpu o_hwm o_total o_ms o_w0 o_w1 o_ctx o_v < <(measure sick-only "$run/sick-only.toml")
+read -r i_cpu i_hwm _ i_ms _ _ i_ctx i_v < <(measure idle "$run/idle.toml")
+python3 - "$run" "$secs" "$f_cpu" "$f_hwm" "$f_total" "$f_ms" "$f_w0" "$f_w1" "$f_ctx" "$f_v" \
+  "$o_cpu" "$o_hwm" "$o_total" "$o_ms" "$o_w0" "$o_w1" "$o_ctx" "$o_v" "$i_cpu" "$i_hwm" "$i_ms" \
+  "$i_ctx" "$i_v" <<'PY'
 import struct
 import sys
 
 run = sys.argv[1]
-(secs, f_cpu, f_hwm, f_total, f_ms, f_w0, f_w1, f_ctx, o_cpu, o_hwm, o_total, o_ms, o_w0, o_w1,
- o_ctx, i_cpu, i_hwm, i_ms, i_ctx) = map(float, sys.argv[2:])
+(secs, f_cpu, f_hwm, f_total, f_ms, f_w0, f_w1, f_ctx, f_v, o_cpu, o_hwm, o_total, o_ms, o_w0,
+ o_w1, o_ctx, o_v, i_cpu, i_hwm, i_ms, i_ctx, i_v) = map(float, sys.argv[2:])
 
 
 def scans_in_window(path, w0, w1):
@@ -111,22 +113,24 @@ def scans_in_window(path, w0, w1):
     return n
 
 
-def report(name, cpu, hwm, total, ms, w0, w1, ctx):
+def report(name, cpu, hwm, total, ms, w0, w1, ctx, vol):
     scans = scans_in_window(f"{run}/{name}.lcmlog", w0, w1)
     s = ms / 1000.0
     print(f"{name}: lasercamd streaming at 500000 baud for {s:.1f} s: {scans} scans published in "
           f"the window ({scans / s:.2f} per s; {total:.0f} in all, bring-up included)")
     per_k = f"{1000 * cpu / scans:.3f} CPU s per 1000 scans" if scans else "no scans: no per-scan figure"
     print(f"  CPU {cpu:.3f} s = {100 * cpu / s:.3f} % of one core; {per_k}; "
-          f"{ctx / s:.1f} wake-ups/s; peak RSS {hwm / 1024:.1f} MB")
+          f"{ctx / s:.1f} context switches/s, {vol / s:.1f} of them wake-ups (voluntary); "
+          f"peak RSS {hwm / 1024:.1f} MB")
     return scans
 
 
-full = report("full", f_cpu, f_hwm, f_total, f_ms, f_w0, f_w1, f_ctx)
-sick = report("sick-only", o_cpu, o_hwm, o_total, o_ms, o_w0, o_w1, o_ctx)
+full = report("full", f_cpu, f_hwm, f_total, f_ms, f_w0, f_w1, f_ctx, f_v)
+sick = report("sick-only", o_cpu, o_hwm, o_total, o_ms, o_w0, o_w1, o_ctx, o_v)
 print(f"idle: baseline (same daemon, no devices, poll loop) for {i_ms / 1000:.1f} s:")
 print(f"  CPU {i_cpu:.3f} s = {100 * i_cpu / (i_ms / 1000):.3f} % of one core; "
-      f"{i_ctx / (i_ms / 1000):.1f} wake-ups/s; peak RSS {i_hwm / 1024:.1f} MB")
+      f"{i_ctx / (i_ms / 1000):.1f} context switches/s, {i_v / (i_ms / 1000):.1f} of them wake-ups "
+      f"(voluntary); peak RSS {i_hwm / 1024:.1f} MB")
 print(f"ratio CPU full/idle: {f_cpu / max(i_cpu, 1e-3):.1f}x, sick-only/idle: "
       f"{o_cpu / max(i_cpu, 1e-3):.1f}x; targets: < 1 % of a core (full), < 0.05 % (idle), < 10 MB")
 if full == 0 or sick == 0:

@@ -102,7 +102,7 @@ class SickDriver {
   // an arrival later than the real one). The grid is the lower envelope of the arrivals, so
   // late ones never move it as long as each window holds close ones: every kExactEvery-th
   // telegram is seen exactly, and every one until the grid is locked and the warm-up is over.
-  static constexpr std::uint64_t kExactEvery = 4;
+  static constexpr std::uint64_t kExactEvery = 8;
   [[nodiscard]] bool next_telegram_exact() const {
     return !scan_clock_.locked() || warmup_left_ > 0 || telegrams_ % kExactEvery == 0;
   }

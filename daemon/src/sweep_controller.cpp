@@ -318,8 +318,12 @@ void SweepController::tick(std::int64_t now_us) {
 std::int64_t SweepController::next_due_us() const {
   std::int64_t due = std::numeric_limits<std::int64_t>::max();
   if (count_ > 0) {
+    // A scan whose wait for its tilt is over goes out at the next event (the next telegram,
+    // a reading) if one comes within kSlackUs, else then: a wake-up saved per scan when no
+    // tilt comes (no tilt unit), for a scan that is already 250 ms late.
+    constexpr std::int64_t kSlackUs = 30'000;
     const Slot& s = slots_[head_];
-    due = s.arrival_mono_us + (in_unfitted_move(s) ? cfg_.model_hold_us : cfg_.scan_hold_us);
+    due = s.arrival_mono_us + (in_unfitted_move(s) ? cfg_.model_hold_us : cfg_.scan_hold_us) + kSlackUs;
   }
   // maybe_close: "now > end + sweep_close_us".
   if (closing_.valid) due = std::min(due, closing_.end_us + cfg_.sweep_close_us + 1);

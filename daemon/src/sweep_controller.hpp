@@ -85,9 +85,9 @@ class SweepController {
   // Publishes the scans whose wait is over, closes a sweep whose late scans are in, starts the
   // next move when the dwell is over. Call after every event and at next_due_us().
   void tick(std::int64_t now_us);
-  // When tick() next has something to do on its own (a scan's longest wait, a sweep's close,
-  // a dwell's end); INT64_MAX when only an event (a reading, a frame, the tilt unit becoming
-  // ready) can move it on.
+  // When tick() next has something to do on its own (a scan's longest wait, up to 30 ms
+  // late, a sweep's close, a dwell's end); INT64_MAX when only an event (a reading, a frame,
+  // the tilt unit becoming ready) can move it on.
   [[nodiscard]] std::int64_t next_due_us() const;
   // A camera frame arrived: should it be published, and as what? (Then call frame_used.)
   std::optional<FrameUse> offer_frame(std::int64_t exposure_start_mono_us,
