@@ -1,11 +1,19 @@
+# One binary, a file per module.
 lasercam_add_gtest(test_daemon
-  SOURCES test_daemon.cpp
+  SOURCES test_sick_driver.cpp test_scan_clock.cpp test_powercube_driver.cpp
+          test_sweep_controller.cpp test_daemon_config.cpp
   LIBS lasercam::daemon
   LABELS daemon)
 target_include_directories(test_daemon PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
 if(TARGET lasercamd)
   add_dependencies(test_daemon lasercamd)
 endif()
+
+# The poll loop over the device table, with fake devices (pipes, real time).
+lasercam_add_gtest(test_daemon_loop
+  SOURCES test_daemon_loop.cpp
+  LIBS lasercam::daemon
+  LABELS daemon)
 
 # The real lasercamd binary: sd_notify and the watchdog over a socket of the test's own, the
 # command line's usage errors.
