@@ -5,8 +5,9 @@
 // Per log: sweeps with the nominal rig (the log's LASERCAM_RIG or --rig), into the base frame,
 // the map graph for the first poses; then one problem over every log's sweeps. Writes the
 // calibrated rig as a TOML [rig] table (every --rig option and the daemon's [rig] take it),
-// and with --report: DIR/rig_calibration.json and DIR/rig_section.png (a vertical section
-// through the map, nominal rig above, calibrated below).
+// and with --report: DIR/rig_calibration.json and DIR/rig_section.png (the floor and a wall
+// in a vertical slab through the first log's sweeps at 1 mm a pixel, nominal rig left,
+// calibrated right).
 //
 // Exit codes: 0 written; 5 the sweeps cannot calibrate the rig (the message says why: too
 // few planes, planes in too few directions, no tilt motion); 3 a log or --rig unreadable or
@@ -16,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 #include "commands.hpp"
@@ -38,26 +40,114 @@ struct Opts {
   double max_sigma_mm = 1.0, max_sigma_deg = 0.02;
 } opts;
 
-// A vertical section (|y| < half_width in the first sweep's base frame) of every sweep under
-// `rig`, drawn x right, z up, 1 px per `px_m`; rows [y0, y0 + h) of `img`.
-void draw_section(ws::RgbImage& img, int y0, int h, const std::vector<ws::RigSweepBeams>& beams,
-                  const std::vector<Isometry>& poses, const Rig& rig, double x_min, double z_min,
-                  double px_m, double half_width) {
-  const std::uint8_t palette[6][3] = {{220, 60, 40}, {40, 120, 220}, {30, 160, 70},
-                                      {200, 150, 20}, {140, 60, 200}, {20, 170, 170}};
+// The first log's sweeps in its world frame under `rig`, the points of the vertical slab
+// |y| < half_width (x, z) with the sweep each came from.
+struct SlabPoint {
+  float x, z;
+  std::size_t sweep;
+};
+std::vector<SlabPoint> slab(const std::vector<ws::RigSweepBeams>& beams, const std::vector<Isometry>& poses,
+                            const Rig& rig, double half_width) {
+  std::vector<SlabPoint> out;
   for (std::size_t k = 0; k < beams.size(); ++k) {
     if (beams[k].group != beams.front().group) continue;
     const ws::Cloud c = ws::rebuild_in_base(beams[k], rig);
     for (const auto& p : c.xyz) {
       const Eigen::Vector3d w = poses[k] * p.cast<double>();
-      if (std::abs(w.y()) > half_width) continue;
-      const int x = static_cast<int>((w.x() - x_min) / px_m);
-      const int y = y0 + h - 1 - static_cast<int>((w.z() - z_min) / px_m);
-      if (x < 0 || x >= img.width || y < y0 || y >= y0 + h) continue;
-      std::uint8_t* d = img.data.data() + (static_cast<std::size_t>(y) * img.width + x) * 3;
-      for (int i = 0; i < 3; ++i) d[i] = palette[k % 6][i];
+      if (std::abs(w.y()) <= half_width) out.push_back({static_cast<float>(w.x()), static_cast<float>(w.z()), k});
     }
   }
+  return out;
+}
+
+// The most populated 1 cm bin of `value` over the points that `keep` accepts (NaN if none).
+template <typename Value, typename Keep>
+double densest(const std::vector<SlabPoint>& pts, Value value, Keep keep) {
+  std::map<long, std::size_t> bins;
+  for (const auto& p : pts) {
+    if (keep(p)) ++bins[std::lround(value(p) * 100.0)];
+  }
+  long best = 0;
+  std::size_t n = 0;
+  for (const auto& [b, c] : bins) {
+    if (c > n) best = b, n = c;
+  }
+  return n ? best / 100.0 : std::nan("");
+}
+
+// Draws the slab's points inside [x0, x0 + w_m] x [z0, z0 + h_m] into img at (px0, py0), one
+// pixel per `m_px` metres, one colour per sweep.
+void draw_window(ws::RgbImage& img, int px0, int py0, const std::vector<SlabPoint>& pts, double x0, double z0,
+                 double w_m, double h_m, double m_px) {
+  const std::uint8_t palette[6][3] = {{220, 60, 40}, {40, 120, 220}, {30, 160, 70},
+                                      {200, 150, 20}, {140, 60, 200}, {20, 170, 170}};
+  const int w = static_cast<int>(w_m / m_px), h = static_cast<int>(h_m / m_px);
+  for (int i = -1; i <= w; ++i) {  // a frame round the window
+    for (int y : {py0 - 1, py0 + h}) {
+      if (px0 + i >= 0 && px0 + i < img.width && y >= 0 && y < img.height)
+        std::fill_n(img.data.data() + (static_cast<std::size_t>(y) * img.width + px0 + i) * 3, 3, 160);
+    }
+  }
+  for (int j = -1; j <= h; ++j) {
+    for (int x : {px0 - 1, px0 + w}) {
+      if (x >= 0 && x < img.width && py0 + j >= 0 && py0 + j < img.height)
+        std::fill_n(img.data.data() + (static_cast<std::size_t>(py0 + j) * img.width + x) * 3, 3, 160);
+    }
+  }
+  for (const auto& p : pts) {
+    const int x = static_cast<int>((p.x - x0) / m_px);
+    const int y = h - 1 - static_cast<int>((p.z - z0) / m_px);
+    if (x < 0 || x >= w || y < 0 || y >= h) continue;
+    for (int dy = 0; dy < 2 && y + dy < h; ++dy) {  // 2 x 2 px a point
+      for (int dx = 0; dx < 2 && x + dx < w; ++dx) {
+        std::uint8_t* d = img.data.data() + (static_cast<std::size_t>(py0 + y + dy) * img.width + px0 + x + dx) * 3;
+        for (int i = 0; i < 3; ++i) d[i] = palette[p.sweep % 6][i];
+      }
+    }
+  }
+}
+
+// rig_section.png: the floor and a wall in a vertical slab through the first log's sweeps, at
+// 1 mm a pixel, the nominal rig on the left and the calibrated one on the right: a rig error
+// shows as surfaces doubled or spread between sweeps (one colour per sweep).
+ws::RgbImage section_image(const std::vector<ws::RigSweepBeams>& beams, const std::vector<Isometry>& nominal_poses,
+                           const Rig& nominal, const std::vector<Isometry>& calibrated_poses, const Rig& calibrated) {
+  // A slab 1 m wide: the floor and a wall facing the robot are flat along y, so a wide slab
+  // only adds points to the same profile.
+  constexpr double kHalfWidth = 0.5, kPx = 0.001;
+  const auto a = slab(beams, nominal_poses, nominal, kHalfWidth);
+  const auto b = slab(beams, calibrated_poses, calibrated, kHalfWidth);
+  // The floor: the densest height below the axis 0.5-4 m ahead; a wall: the densest x beyond
+  // 1 m within 1 m of the axis' height (both from the calibrated points).
+  const double floor_z = densest(b, [](const SlabPoint& p) { return p.z; },
+                                 [](const SlabPoint& p) { return p.z < -0.3f && p.x > 0.5f && p.x < 4.0f; });
+  const double wall_x = densest(b, [](const SlabPoint& p) { return p.x; },
+                                [](const SlabPoint& p) { return std::abs(p.z) < 1.0f && p.x > 1.0f; });
+  // Centre each window on the surface's densest stretch.
+  const double floor_x = densest(b, [](const SlabPoint& p) { return p.x; }, [&](const SlabPoint& p) {
+    return std::abs(p.z - floor_z) < 0.05 && p.x > 0.5f;
+  });
+  const double wall_z = densest(b, [](const SlabPoint& p) { return p.z; }, [&](const SlabPoint& p) {
+    return std::abs(p.x - wall_x) < 0.05;
+  });
+  const double fw = 1.2, fh = 0.08;  // floor window: 1.2 m along, 8 cm high
+  const double ww = 0.08, wh = 1.2;  // wall window: 8 cm deep, 1.2 m high
+  const int gap = 20;
+  const int fwp = static_cast<int>(fw / kPx), fhp = static_cast<int>(fh / kPx);
+  const int wwp = static_cast<int>(ww / kPx), whp = static_cast<int>(wh / kPx);
+  ws::RgbImage img(2 * fwp + 3 * gap, fhp + whp + 3 * gap);
+  std::fill(img.data.begin(), img.data.end(), 255);
+  if (std::isfinite(floor_z) && std::isfinite(floor_x)) {
+    const double fx0 = floor_x - fw / 2;
+    draw_window(img, gap, gap, a, fx0, floor_z - fh / 2, fw, fh, kPx);
+    draw_window(img, 2 * gap + fwp, gap, b, fx0, floor_z - fh / 2, fw, fh, kPx);
+  }
+  if (std::isfinite(wall_x) && std::isfinite(wall_z)) {
+    const double wz0 = std::max(wall_z - wh / 2, floor_z + 0.1);
+    draw_window(img, gap + (fwp - wwp) / 2, 2 * gap + fhp, a, wall_x - ww / 2, wz0, ww, wh, kPx);
+    draw_window(img, 2 * gap + fwp + (fwp - wwp) / 2, 2 * gap + fhp, b, wall_x - ww / 2, wz0, ww, wh, kPx);
+  }
+  return img;
 }
 
 std::string toml_string(const std::string& s) {
@@ -205,13 +295,7 @@ int run(const GlobalOptions& g) {
       f << "\n";
       if (!f) throw CommandError(exit_code::kFailure, opts.report + "/rig_calibration.json: cannot write");
     }
-    // The section: 8 m x 3 m around the first sweep at 5 mm a pixel, nominal above.
-    const double px = 0.005, x_min = -1.0, z_min = -1.5;
-    const int w = 1800, h = 600;
-    ws::RgbImage img(w, 2 * h + 10);
-    std::fill(img.data.begin(), img.data.end(), 255);
-    draw_section(img, 0, h, beams, poses, *nominal, x_min, z_min, px, 0.03);
-    draw_section(img, h + 10, h, beams, cal->T_world_base, cal->rig, x_min, z_min, px, 0.03);
+    const ws::RgbImage img = section_image(beams, poses, *nominal, cal->T_world_base, cal->rig);
     if (auto r = ws::write_png(img, opts.report + "/rig_section.png"); !r)
       throw CommandError(exit_code::kFailure, r.error().message);
   }

@@ -131,8 +131,9 @@ std::string rig_section(const ReportInputs& in, ReportFigures& f) {
       f.notes.push_back(rel + ": " + ec.message());
     } else {
       f.images.push_back(rel);
-      html += figure(rel, "A vertical section through the sweeps (5 mm a pixel, one colour per sweep): "
-                          "the nominal rig above, the calibrated rig below; doubled surfaces collapse");
+      html += figure(rel, "The floor (top: 1.2 m along, 8 cm high) and a wall (below: 8 cm deep, 1.2 m high) in a "
+                          "1 m wide vertical slab through the first log's sweeps, 1 mm a pixel, one colour per "
+                          "sweep: the nominal rig on the left, the calibrated rig on the right");
     }
   }
 
