@@ -118,8 +118,7 @@ std::string robot_without_errors() {
 // The nominal robot as a rig file (written once per run).
 const std::string& nominal_rig() {
   static const std::string path = [] {
-    const std::string p = std::filesystem::temp_directory_path().string() + "/lasercam-robot-nominal-" +
-                          std::to_string(::getpid()) + ".toml";
+    const std::string p = scratch("robot-nominal") + "/robot.toml";
     std::ofstream(p) << robot_without_errors();
     return p;
   }();

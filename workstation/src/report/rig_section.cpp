@@ -71,13 +71,11 @@ Result<RigFile> read_rig_calibration(const std::string& path) {
   return r;
 }
 
-std::string num(double v, int decimals) { return fmt(v, decimals); }
-
 std::string diff_rows(const std::optional<RigDifference>& a, const std::optional<RigDifference>& b) {
   std::string h = "<table><tr><th>against the true rig</th><th>nominal rig</th><th>calibrated rig</th></tr>\n";
   auto row = [&](const char* name, double x, double y, const char* unit, int d) {
-    h += std::string("<tr><td>") + name + "</td><td class=\"num\">" + num(x, d) + " " + unit +
-         "</td><td class=\"num\">" + num(y, d) + " " + unit + "</td></tr>\n";
+    h += std::string("<tr><td>") + name + "</td><td class=\"num\">" + fmt(x, d) + " " + unit +
+         "</td><td class=\"num\">" + fmt(y, d) + " " + unit + "</td></tr>\n";
   };
   row("rotation about the tilt axis (encoder zero + mount pitch)", a->about_axis_deg, b->about_axis_deg, "deg", 3);
   row("rotation across the tilt axis", a->across_axis_deg, b->across_axis_deg, "deg", 3);
@@ -106,10 +104,10 @@ std::string rig_section(const ReportInputs& in, ReportFigures& f) {
         }
       }
       html += "<p>From " + std::to_string(g.sweeps) + " sweeps and " + std::to_string(g.planes) +
-              " planes: encoder offset " + num(g.encoder_offset_deg, 3) + " deg, backlash " +
-              num(g.backlash_deg, 3) + " deg, the laser's mount moved " + num(g.mount_translation_mm, 2) +
-              " mm and " + num(g.mount_rotation_deg, 3) + " deg from the nominal one. Planes' point-to-plane RMS " +
-              num(*g.rms_nominal_mm, 2) + " mm with the nominal rig, " + num(*g.rms_mm, 2) +
+              " planes: encoder offset " + fmt(g.encoder_offset_deg, 3) + " deg, backlash " +
+              fmt(g.backlash_deg, 3) + " deg, the laser's mount moved " + fmt(g.mount_translation_mm, 2) +
+              " mm and " + fmt(g.mount_rotation_deg, 3) + " deg from the nominal one. Planes' point-to-plane RMS " +
+              fmt(*g.rms_nominal_mm, 2) + " mm with the nominal rig, " + fmt(*g.rms_mm, 2) +
               " mm with the calibrated one.</p>\n";
       if (!g.held.empty()) {
         html += "<p class=\"note\">Held at the nominal value (the sweeps cannot tell them):</p><ul>\n";
@@ -170,8 +168,8 @@ std::string rig_section(const ReportInputs& in, ReportFigures& f) {
     auto row = [&](const std::string& name, const std::optional<double>& a, const std::optional<double>& b,
                    double scale, const char* unit, int d) {
       if (!a && !b) return;
-      html += "<tr><td>" + html_escape(name) + "</td><td class=\"num\">" + (a ? num(scale * *a, d) + " " + unit : "") +
-              "</td><td class=\"num\">" + (b ? num(scale * *b, d) + " " + unit : "") + "</td></tr>\n";
+      html += "<tr><td>" + html_escape(name) + "</td><td class=\"num\">" + (a ? fmt(scale * *a, d) + " " + unit : "") +
+              "</td><td class=\"num\">" + (b ? fmt(scale * *b, d) + " " + unit : "") + "</td></tr>\n";
     };
     auto pick = [](const std::optional<CalibErrors>& e, auto member) -> std::optional<double> {
       if (!e) return std::nullopt;
