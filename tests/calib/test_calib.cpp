@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "lasercam/ws/calib.hpp"
+#include "doc_row.hpp"
 #include "synthetic.hpp"
 
 namespace lasercam::ws::calib {
@@ -103,12 +104,8 @@ TEST(Homography, RefusesDegenerateLayouts) {
 }
 
 // The figures of docs/calibration.md (synthetic rows).
-void print_row(const char* name, const Solution& s, const synth::Rig& rig) {
-  std::printf("| %s | %s | %d | %.2f cm | %.3f deg | %.3f px | %.3f px |\n", name, s.method.c_str(),
-              s.calibration.n_correspondences,
-              100 * translation_between(s.calibration.T_camera_arm, rig.T_camera_arm),
-              rot_err_deg(s.calibration.T_camera_arm, rig.T_camera_arm), s.calibration.rms_px,
-              s.calibration.heldout_rms_px);
+test::DocRow print_row(const char* name, const Solution& s, const synth::Rig& rig) {
+  return test::print_row(name, s.calibration, rig.T_camera_arm);
 }
 
 TEST(Pnp, ThreeCapturesMeetTheTargets) {
@@ -116,7 +113,8 @@ TEST(Pnp, ThreeCapturesMeetTheTargets) {
   const auto caps = captures(rig, 3, 8, 2.0, 6.0, 100);
   const Solution s = calibrate_pnp(caps, rig.camera);
   ASSERT_TRUE(s.ok()) << s.error;
-  print_row("synthetic, 3 captures x 8 targets, 2-6 m", s, rig);
+  const char* row = "synthetic, 3 captures x 8 targets, 2-6 m";
+  test::expect_published(print_row(row, s, rig), {24, 0.23, 0.007, 0.47, 0.55}, row);
   EXPECT_EQ(s.calibration.n_correspondences, 24);
   EXPECT_LT(translation_between(s.calibration.T_camera_arm, rig.T_camera_arm), 0.01);
   EXPECT_LT(rot_err_deg(s.calibration.T_camera_arm, rig.T_camera_arm), 0.2);
@@ -127,17 +125,12 @@ TEST(Pnp, ThreeCapturesMeetTheTargets) {
   EXPECT_EQ(s.heldout.outliers, 0);
 }
 
-// A target whose laser centroid is off (partly hidden from the laser) in one capture: the
-// full fit rejects it as an outlier. The fold that holds that capture out is fitted on the
-// other captures alone and never sees the full fit's decision: it must predict the target,
-// find it about 7 px off, and reject it by its own rule. Before, the folds reused the
-// all-data rejection and pose, and the target was never held out at all (23 held out, none
-// rejected).
-TEST(Pnp, HeldOutFoldsDoTheirOwnRejection) {
-  const auto rig = default_rig();
+// ThreeCapturesMeetTheTargets' captures with capture 1's disc 0 seen 7 px off by the laser
+// (its reflective points shifted sideways at its depth, f = 520 px), as a target partly
+// hidden from the laser would be.
+std::vector<Capture> captures_with_one_target_off(const synth::Rig& rig) {
   auto caps = captures(rig, 3, 8, 2.0, 6.0, 100);
   const auto discs = synth::random_discs(rig, 8, 2.0, 6.0, 100 + 17 * 1);  // capture 1's
-  // Shift disc 0's reflective points sideways by 7 px at its depth (f = 520 px).
   const Eigen::Vector3d c = discs[0].centre;
   const float shift = static_cast<float>(7.0 * c.x() / 520.0);
   Cloud& cloud = caps[1].cloud_arm;
@@ -147,7 +140,19 @@ TEST(Pnp, HeldOutFoldsDoTheirOwnRejection) {
     cloud.xyz[i].y() += shift;
     ++moved;
   }
-  ASSERT_GT(moved, 4);
+  EXPECT_GT(moved, 4);
+  return caps;
+}
+
+// A target whose laser centroid is off (partly hidden from the laser) in one capture: the
+// full fit rejects it as an outlier. The fold that holds that capture out is fitted on the
+// other captures alone and never sees the full fit's decision: it must predict the target,
+// find it about 7 px off, and reject it by its own rule. Before, the folds reused the
+// all-data rejection and pose, and the target was never held out at all (23 held out, none
+// rejected).
+TEST(Pnp, HeldOutFoldsDoTheirOwnRejection) {
+  const auto rig = default_rig();
+  const auto caps = captures_with_one_target_off(rig);
   const Solution s = calibrate_pnp(caps, rig.camera);
   ASSERT_TRUE(s.ok()) << s.error;
   print_row("synthetic, 3 captures x 8 targets, one laser centroid 7 px off", s, rig);
@@ -186,8 +191,13 @@ TEST(HomographyMethod, ParallaxOnDepthVariation) {
   const auto caps = captures(rig, 3, 8, 2.0, 6.0, 100);
   const Solution s = calibrate_homography(caps, rig.camera);
   ASSERT_TRUE(s.ok()) << s.error;
-  print_row("synthetic, 3 captures x 8 targets, 2-6 m", s, rig);
+  const char* row = "synthetic, 3 captures x 8 targets, 2-6 m";
+  test::expect_published(print_row(row, s, rig), {24, 10.63, 1.735, 4.03, 4.69}, row);
   EXPECT_EQ(s.calibration.n_correspondences, 24);
+  // Held out by capture, each fold's pairs picked by the full method's fit on the two
+  // captures it keeps: all 24 targets found again.
+  EXPECT_EQ(s.heldout.n, 24);
+  for (const Residual& r : s.residuals) EXPECT_GE(r.heldout_px, 0.0);
   // The map is fitted; its error is the parallax of a 10 cm baseline over 2-6 m, well above
   // the full method's.
   EXPECT_GT(s.calibration.heldout_rms_px, 2.0);
@@ -195,6 +205,39 @@ TEST(HomographyMethod, ParallaxOnDepthVariation) {
   EXPECT_LT(rot_err_deg(s.calibration.T_camera_arm, rig.T_camera_arm), 3.0);
   ASSERT_TRUE(s.calibration.homography);
   EXPECT_NEAR(s.calibration.homography->focal_px, 114.6, 0.1);
+}
+
+// The homography takes its pairs from the full method's fit, whose outlier rejection drops
+// the shifted target. Each held-out fold picks its pairs again with the full method's fit on
+// the captures it keeps, and the held-out capture's by that fit's pose: the shifted target is
+// held out too (24, not the 23 pairs), and nothing the all-data fit decided enters a fold.
+// Before, the held-out targets were the all-data pairs, each left out of the DLT alone.
+TEST(HomographyMethod, HeldOutFoldsPickTheirOwnPairs) {
+  const auto rig = default_rig();
+  const auto caps = captures_with_one_target_off(rig);
+  const Solution s = calibrate_homography(caps, rig.camera);
+  ASSERT_TRUE(s.ok()) << s.error;
+  print_row("synthetic, 3 captures x 8 targets, one laser centroid 7 px off", s, rig);
+  std::printf("held out %d, %.3f px\n", s.heldout.n, s.heldout.all_rms_px);
+  EXPECT_EQ(s.calibration.n_correspondences, 23);
+  EXPECT_EQ(s.heldout.n, 24);
+  EXPECT_EQ(s.heldout.outliers, 0);  // no outlier rule: every held-out target counts
+  EXPECT_DOUBLE_EQ(s.heldout.all_rms_px, s.calibration.heldout_rms_px);
+  for (const Residual& r : s.residuals) EXPECT_GE(r.heldout_px, 0.0);
+}
+
+// One capture: each target is held out, its fold's pairs picked by the full method's fit
+// without that target.
+TEST(HomographyMethod, OneCaptureHoldsOutEachTarget) {
+  const auto rig = default_rig();
+  const auto caps = captures(rig, 1, 8, 2.0, 6.0, 200);
+  const Solution s = calibrate_homography(caps, rig.camera);
+  ASSERT_TRUE(s.ok()) << s.error;
+  print_row("synthetic, 1 capture x 8 targets, 2-6 m", s, rig);
+  EXPECT_EQ(s.heldout.n, s.calibration.n_correspondences);
+  EXPECT_GE(s.heldout.n, 7);
+  EXPECT_GT(s.calibration.heldout_rms_px, s.calibration.rms_px);
+  for (const Residual& r : s.residuals) EXPECT_GE(r.heldout_px, 0.0);
 }
 
 TEST(HomographyMethod, ExactOnOnePlaneFarAway) {
@@ -209,7 +252,8 @@ TEST(HomographyMethod, ExactOnOnePlaneFarAway) {
   }
   const Solution s = calibrate_homography(caps, rig.camera);
   ASSERT_TRUE(s.ok()) << s.error;
-  print_row("synthetic, 3 captures x 8 targets, all at 7 m", s, rig);
+  const char* row = "synthetic, 3 captures x 8 targets, all at 7 m";
+  test::expect_published(print_row(row, s, rig), {24, 10.63, 0.229, 1.77, 2.97}, row);
   // No parallax left: what remains is the laser's sampling (0.5 deg beams, 6 cm apart at 7 m;
   // one virtual pixel is 4.5 camera pixels).
   EXPECT_LT(s.calibration.heldout_rms_px, 3.0);

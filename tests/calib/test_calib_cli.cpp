@@ -15,6 +15,7 @@
 
 #include "lasercam/config.hpp"
 #include "lasercam/ws/calib.hpp"
+#include "doc_row.hpp"
 #include "synthetic.hpp"
 #include "synthetic_log.hpp"
 
@@ -146,8 +147,8 @@ TEST(CalibrateCli, PnpFromALog) {
   EXPECT_EQ(cal->method, "pnp");
   const double t_err = translation_between(cal->T_camera_arm, cam.T_camera_arm);
   const double r_err = rad_to_deg(rotation_angle_between(cal->T_camera_arm, cam.T_camera_arm));
-  std::printf("| synthetic log (ws_core room + 8 stickers, 2.5 and 5 m), 3 captures | pnp | %d | %.2f cm | %.3f deg | %.3f px | %.3f px |\n",
-              cal->n_correspondences, 100 * t_err, r_err, cal->rms_px, cal->heldout_rms_px);
+  const char* row = "synthetic log (ws_core room + 8 stickers, 2.5 and 5 m), 3 captures";
+  test::expect_published(test::print_row(row, *cal, cam.T_camera_arm), {23, 0.20, 0.022, 0.41, 0.46}, row);
   EXPECT_GE(cal->n_correspondences, 3 * 7);
   EXPECT_LT(t_err, 0.01);
   EXPECT_LT(r_err, 0.2);
@@ -162,9 +163,7 @@ TEST(CalibrateCli, PnpFromALog) {
   auto ch = read_calibration((dir / "calib_h.yaml").string());
   ASSERT_TRUE(ch) << ch.error().message;
   ASSERT_TRUE(ch->homography);
-  std::printf("| synthetic log (ws_core room + 8 stickers, 2.5 and 5 m), 3 captures | homography | %d | %.2f cm | %.3f deg | %.3f px | %.3f px |\n",
-              ch->n_correspondences, 100 * translation_between(ch->T_camera_arm, cam.T_camera_arm),
-              rad_to_deg(rotation_angle_between(ch->T_camera_arm, cam.T_camera_arm)), ch->rms_px, ch->heldout_rms_px);
+  test::expect_published(test::print_row(row, *ch, cam.T_camera_arm), {23, 9.74, 0.989, 5.17, 5.88}, row);
   EXPECT_GT(ch->heldout_rms_px, cal->heldout_rms_px);
 }
 

@@ -19,6 +19,7 @@
 #include "lasercam/sim/truth.hpp"
 #include "lasercam/sim/world.hpp"
 #include "lasercam/ws/calib.hpp"
+#include "doc_row.hpp"
 
 namespace lasercam::ws::calib {
 namespace {
@@ -88,12 +89,6 @@ SimData simulate() {
   return out;
 }
 
-void print_row(const char* name, const Solution& s, const Calibration& truth) {
-  std::printf("| %s | %s | %d | %.2f cm | %.3f deg | %.3f px | %.3f px |\n", name, s.method.c_str(),
-              s.calibration.n_correspondences, 100 * translation_between(s.calibration.T_camera_arm, truth.T_camera_arm),
-              rad_to_deg(rotation_angle_between(s.calibration.T_camera_arm, truth.T_camera_arm)), s.calibration.rms_px,
-              s.calibration.heldout_rms_px);
-}
 
 TEST(CalibSim, CalibrationRoomAgainstTruth) {
   if (!fs::exists(kScene)) GTEST_SKIP() << "no " << kScene;
@@ -124,7 +119,8 @@ TEST(CalibSim, CalibrationRoomAgainstTruth) {
       }
     }
   }
-  print_row("lasercam-sim world, calibration-room.toml, 4 poses", s, d.truth);
+  const char* row = "lasercam-sim world, calibration-room.toml, 4 poses";
+  test::expect_published(test::print_row(row, s.calibration, d.truth.T_camera_arm), {29, 0.50, 0.068, 0.74, 0.83}, row);
   std::printf("held out: %d targets, %d beyond their fold's outlier rule, %.3f px RMS over all\n",
               s.heldout.n, s.heldout.outliers, s.heldout.all_rms_px);
   if (std::getenv("CALIB_SIM_DEBUG")) {
@@ -142,7 +138,8 @@ TEST(CalibSim, CalibrationRoomAgainstTruth) {
   // baseline over 2-6 m costs it several pixels.
   const Solution h = calibrate_homography(d.captures, d.truth.camera, o);
   ASSERT_TRUE(h.ok()) << h.error;
-  print_row("lasercam-sim world, calibration-room.toml, 4 poses", h, d.truth);
+  test::expect_published(test::print_row(row, h.calibration, d.truth.T_camera_arm), {22, 9.65, 1.114, 6.35, 7.64}, row);
+  std::printf("homography held out: %d targets, %.3f px\n", h.heldout.n, h.heldout.all_rms_px);
   EXPECT_GT(h.calibration.heldout_rms_px, s.calibration.heldout_rms_px);
   EXPECT_LT(rad_to_deg(rotation_angle_between(h.calibration.T_camera_arm, d.truth.T_camera_arm)), 3.0);
 }

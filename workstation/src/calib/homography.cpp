@@ -145,13 +145,9 @@ Solution calibrate_homography(const std::vector<Capture>& captures,
   const bool have_camera = camera && camera->K(0, 0) > 0 && camera->width > 0;
   std::vector<detail::Pair2d> pairs;  // all captures
   int laser_total = 0, camera_total = 0;
-  // With intrinsics, the full method's correspondences (robust over all captures) pick the
-  // pairs; the 2D layout matching of the paper is the fallback.
-  std::optional<Solution> seed;
-  if (have_camera) {
-    Solution p = calibrate_pnp(captures, *camera, opts);
-    if (p.ok()) seed = std::move(p);
-  }
+  // Per capture: laser blob centroids (virtual pixels), camera blob centroids (ideal pixels
+  // with intrinsics).
+  std::vector<std::vector<Eigen::Vector2d>> laser(captures.size()), cam(captures.size());
   for (std::size_t c = 0; c < captures.size(); ++c) {
     CaptureFindings f;
     f.label = captures[c].label;
@@ -162,31 +158,51 @@ Solution calibrate_homography(const std::vector<Capture>& captures,
     f.blobs = segment_colour(captures[c].image, opts.hsv, opts.camera_blobs);
     laser_total += static_cast<int>(f.laser_blobs.size());
     camera_total += static_cast<int>(f.blobs.size());
-    std::vector<Eigen::Vector2d> a, b;
-    for (const Blob& bl : f.laser_blobs) a.push_back(bl.centroid);
-    for (const Blob& bl : f.blobs) b.push_back(bl.centroid);
-    if (have_camera) b = detail::ideal_pixels(*camera, b);
-    if (seed) {
-      for (const Residual& r : seed->residuals) {
-        if (r.capture != static_cast<int>(c)) continue;
-        const auto uv = f.virtual_image.project(r.point_arm);
-        if (!uv) continue;
-        int best = -1;
-        double bd = 3.0;  // virtual pixels
-        for (std::size_t i = 0; i < a.size(); ++i) {
-          if ((a[i] - *uv).norm() < bd) {
-            bd = (a[i] - *uv).norm();
-            best = static_cast<int>(i);
-          }
+    for (const Blob& bl : f.laser_blobs) laser[c].push_back(bl.centroid);
+    for (const Blob& bl : f.blobs) cam[c].push_back(bl.centroid);
+    if (have_camera) cam[c] = detail::ideal_pixels(*camera, cam[c]);
+    sol.captures.push_back(std::move(f));
+  }
+  // With intrinsics, the full method's correspondences (its robust fit over all captures) pick
+  // the pairs: each matched reflector goes with the laser blob at its virtual projection. The
+  // 2D layout matching of the paper, capture by capture, is the fallback.
+  const auto pairs_of = [&](const std::vector<detail::Correspondence>& cs) {
+    std::vector<detail::Pair2d> out;
+    for (const auto& k : cs) {
+      const auto c = static_cast<std::size_t>(k.capture);
+      const CaptureFindings& f = sol.captures[c];
+      const auto uv = f.virtual_image.project(f.reflectors[static_cast<std::size_t>(k.i)].centroid);
+      if (!uv) continue;
+      int best = -1;
+      double bd = 3.0;  // virtual pixels
+      for (std::size_t i = 0; i < laser[c].size(); ++i) {
+        if ((laser[c][i] - *uv).norm() < bd) {
+          bd = (laser[c][i] - *uv).norm();
+          best = static_cast<int>(i);
         }
-        if (best >= 0) pairs.push_back({static_cast<int>(c), best, r.blob, a[best], b[r.blob]});
       }
-    } else {
-      for (const auto& [i, j] : detail::match_2d(a, b, opts.match_tolerance_px)) {
-        pairs.push_back({static_cast<int>(c), i, j, a[i], b[j]});
+      if (best >= 0) {
+        out.push_back({k.capture, best, k.j, laser[c][static_cast<std::size_t>(best)],
+                       cam[c][static_cast<std::size_t>(k.j)], k.i});
       }
     }
-    sol.captures.push_back(std::move(f));
+    return out;
+  };
+  bool seeded = false;
+  if (have_camera) {
+    const detail::PnpFold full = detail::pnp_fold(sol.captures, *camera, opts, {});
+    if (full.ok) {
+      seeded = true;
+      pairs = pairs_of(full.kept);
+    }
+  }
+  if (!seeded) {
+    for (std::size_t c = 0; c < captures.size(); ++c) {
+      for (const auto& [i, j] : detail::match_2d(laser[c], cam[c], opts.match_tolerance_px)) {
+        pairs.push_back({static_cast<int>(c), i, j, laser[c][static_cast<std::size_t>(i)],
+                         cam[c][static_cast<std::size_t>(j)]});
+      }
+    }
   }
   if (sol.captures.empty() || laser_total == 0 || camera_total == 0) {
     sol.failure = Failure::kNoTargets;
@@ -212,18 +228,62 @@ Solution calibrate_homography(const std::vector<Capture>& captures,
     sol.error = H.error().message;
     return sol;
   }
-  // Held out: each target predicted by the map fitted without it.
+  // Held out, as in the full method: each capture predicted by a map fitted on the other
+  // captures alone (each target by the map fitted without it when there is one capture).
+  // With intrinsics, a fold's pairs are picked again by the full method's fit on the data the
+  // fold keeps (its own search and outlier rejection: nothing decided with the held-out data),
+  // and the held-out capture's by that fit's pose, as a new capture's would be. Without, the
+  // 2D matching is done capture by capture, so a fold keeps the other captures' pairs.
   std::vector<double> heldout(pairs.size(), -1.0);
-  if (pairs.size() >= 5) {
-    for (std::size_t k = 0; k < pairs.size(); ++k) {
-      std::vector<Eigen::Vector2d> s2, d2;
-      for (std::size_t i = 0; i < pairs.size(); ++i) {
-        if (i == k) continue;
-        s2.push_back(src[i]);
-        d2.push_back(dst[i]);
+  std::vector<double> herr;
+  const auto same = [](const detail::Pair2d& x, const detail::Pair2d& y) {
+    return x.capture == y.capture && x.i == y.i && x.j == y.j;
+  };
+  const auto evaluate = [&](const std::vector<detail::Pair2d>& train, const std::vector<detail::Pair2d>& test) {
+    if (test.empty()) return;
+    std::vector<Eigen::Vector2d> s2, d2;
+    for (const auto& q : train) {
+      s2.push_back(q.a);
+      d2.push_back(q.b);
+    }
+    const auto Hk = fit_homography(s2, d2);
+    if (!Hk) return;
+    for (const auto& q : test) {
+      const double e = (apply_homography(*Hk, q.a) - q.b).norm();
+      herr.push_back(e);
+      for (std::size_t k = 0; k < pairs.size(); ++k) {
+        if (same(pairs[k], q)) heldout[k] = e;
       }
-      auto Hk = fit_homography(s2, d2);
-      if (Hk) heldout[k] = (apply_homography(*Hk, src[k]) - dst[k]).norm();
+    }
+  };
+  std::vector<int> caps_used;
+  for (const auto& p : pairs) {
+    if (std::find(caps_used.begin(), caps_used.end(), p.capture) == caps_used.end()) caps_used.push_back(p.capture);
+  }
+  if (caps_used.size() >= 2) {
+    for (const int c : caps_used) {
+      if (seeded) {
+        const detail::PnpFold fold = detail::pnp_fold(sol.captures, *camera, opts, {c, -1, -1});
+        if (fold.ok) evaluate(pairs_of(fold.kept), pairs_of(fold.held));
+        continue;
+      }
+      std::vector<detail::Pair2d> train, test;
+      for (const auto& p : pairs) (p.capture == c ? test : train).push_back(p);
+      evaluate(train, test);
+    }
+  } else {
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      if (seeded) {
+        const detail::PnpFold fold =
+            detail::pnp_fold(sol.captures, *camera, opts, {pairs[k].capture, pairs[k].reflector, pairs[k].j});
+        if (fold.ok) evaluate(pairs_of(fold.kept), {pairs[k]});
+        continue;
+      }
+      std::vector<detail::Pair2d> train;
+      for (std::size_t i = 0; i < pairs.size(); ++i) {
+        if (i != k) train.push_back(pairs[i]);
+      }
+      evaluate(train, {pairs[k]});
     }
   }
   HomographyModel model = sol.captures.front().virtual_image.model;
@@ -244,8 +304,7 @@ Solution calibrate_homography(const std::vector<Capture>& captures,
     const Eigen::Vector3d o = sol.captures.front().virtual_image.origin_arm;
     cal.T_camera_arm = make_transform(R_camera_arm, -R_camera_arm * o);
   }
-  double sum2 = 0, hsum2 = 0;
-  int hn = 0;
+  double sum2 = 0;
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const auto& p = pairs[k];
     const CaptureFindings& f = sol.captures[static_cast<std::size_t>(p.capture)];
@@ -268,16 +327,16 @@ Solution calibrate_homography(const std::vector<Capture>& captures,
       }
     }
     r.heldout_px = heldout[k];
-    if (heldout[k] >= 0) {
-      hsum2 += heldout[k] * heldout[k];
-      ++hn;
-    }
     sol.residuals.push_back(r);
   }
   cal.n_correspondences = static_cast<int>(pairs.size());
   cal.rms_px = std::sqrt(sum2 / static_cast<double>(pairs.size()));
-  cal.heldout_rms_px = hn > 0 ? std::sqrt(hsum2 / hn) : -1.0;
-  if (hn == 0) sol.warnings.push_back("only 4 targets matched: no held-out error can be measured");
+  double hsum2 = 0;
+  for (const double e : herr) hsum2 += e * e;
+  cal.heldout_rms_px = herr.empty() ? -1.0 : std::sqrt(hsum2 / static_cast<double>(herr.size()));
+  sol.heldout.n = static_cast<int>(herr.size());
+  sol.heldout.all_rms_px = cal.heldout_rms_px;  // the homography has no outlier rule
+  if (herr.empty()) sol.warnings.push_back("no held-out error could be measured (too few targets)");
   if (pairs.size() < 6) sol.warnings.push_back("few targets (" + std::to_string(pairs.size()) + "): use 6 or more");
   sol.warnings.push_back(
       "the homography is exact only for targets on one plane or a camera sharing the laser's "

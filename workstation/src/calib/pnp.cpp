@@ -23,11 +23,7 @@ struct View {
   std::vector<Eigen::Vector2d> n;   // blob centroids, undistorted normalised
 };
 
-struct Match {
-  int capture = 0;
-  int i = 0;  // reflector
-  int j = 0;  // blob
-};
+using Match = detail::Correspondence;  // reflector i to blob j
 
 Isometry from_rt(const cv::Mat& rvec, const cv::Mat& tvec) {
   cv::Mat R;
@@ -290,7 +286,66 @@ std::vector<View> without_target(std::vector<View> views, const Match& t) {
   return views;
 }
 
+// A fold: the fit from scratch on `views` less `out`, with the indices of `views`, and what it
+// predicts for `out` (detail::PnpFold). Without anything left out, the full fit.
+struct Fold {
+  Fit fit;
+  std::vector<Match> held;
+};
+
+Fold fit_without(const std::vector<View>& views, const detail::LeaveOut& out, const CameraModel& camera,
+                 const Options& opts, double tol_n) {
+  Fold f;
+  if (out.capture < 0) {
+    f.fit = fit(views, camera, opts, tol_n);
+    return f;
+  }
+  if (out.i >= 0) {
+    const Match t{out.capture, out.i, out.j};
+    f.fit = fit(without_target(views, t), camera, opts, tol_n);
+    // Back to the indices of `views`: the fold's copy of the capture lost reflector t.i and
+    // blob t.j.
+    const auto back = [&t](Match& k) {
+      if (k.capture != t.capture) return;
+      if (k.i >= t.i) ++k.i;
+      if (k.j >= t.j) ++k.j;
+    };
+    for (Match& k : f.fit.m) back(k);
+    for (auto& o : f.fit.rejected) back(o.match);
+    if (f.fit.failure == Failure::kNone) f.held = {t};
+    return f;
+  }
+  f.fit = fit(without_capture(views, out.capture), camera, opts, tol_n);
+  if (f.fit.failure != Failure::kNone) return f;
+  std::vector<View> alone(views.size());
+  alone[static_cast<std::size_t>(out.capture)] = views[static_cast<std::size_t>(out.capture)];
+  f.held = associate(alone, f.fit.T, tol_n);
+  return f;
+}
+
+View view_of(const CaptureFindings& f, const CameraModel& camera) {
+  View v;
+  for (const Reflector& r : f.reflectors) v.P.push_back(r.centroid);
+  for (const Blob& b : f.blobs) v.px.push_back(b.centroid);
+  v.n = detail::undistort_normalised(camera, v.px);
+  return v;
+}
+
 }  // namespace
+
+detail::PnpFold detail::pnp_fold(const std::vector<CaptureFindings>& findings, const CameraModel& camera,
+                                 const Options& opts, const LeaveOut& out) {
+  PnpFold r;
+  if (camera.K(0, 0) <= 0 || camera.width <= 0) return r;
+  std::vector<View> views;
+  for (const CaptureFindings& f : findings) views.push_back(view_of(f, camera));
+  Fold f = fit_without(views, out, camera, opts, opts.match_tolerance_px / camera.K(0, 0));
+  r.ok = f.fit.failure == Failure::kNone;
+  if (!r.ok) return r;
+  r.kept = std::move(f.fit.m);
+  r.held = std::move(f.held);
+  return r;
+}
 
 Solution calibrate_pnp(const std::vector<Capture>& captures, const CameraModel& camera, const Options& opts) {
   Solution sol;
@@ -303,10 +358,7 @@ Solution calibrate_pnp(const std::vector<Capture>& captures, const CameraModel& 
     f.reflectors = find_reflectors(cap.cloud_arm, opts.reflectors);
     f.virtual_image = render_virtual_image(cap.cloud_arm, opts.virtual_image);
     f.blobs = segment_colour(cap.image, opts.hsv, opts.camera_blobs);
-    View v;
-    for (const Reflector& r : f.reflectors) v.P.push_back(r.centroid);
-    for (const Blob& b : f.blobs) v.px.push_back(b.centroid);
-    v.n = detail::undistort_normalised(camera, v.px);
+    View v = view_of(f, camera);
     nP_total += static_cast<int>(v.P.size());
     nq_total += static_cast<int>(v.px.size());
     views.push_back(std::move(v));
@@ -386,14 +438,11 @@ Solution calibrate_pnp(const std::vector<Capture>& captures, const CameraModel& 
   if (by_capture) {
     for (std::size_t v = 0; v < views.size(); ++v) {
       if (views[v].P.empty() || views[v].n.empty()) continue;
-      const std::vector<View> train = without_capture(views, static_cast<int>(v));
-      const Fit fold = fit(train, camera, opts, tol_n);
-      if (fold.failure != Failure::kNone) continue;
-      const double limit = threshold(train, fold);
-      std::vector<View> alone(views.size());
-      alone[v] = views[v];
-      for (const Match& t : associate(alone, fold.T, tol_n)) {
-        const double e = error_under(views, fold.T, t);
+      const Fold fold = fit_without(views, {static_cast<int>(v), -1, -1}, camera, opts, tol_n);
+      if (fold.fit.failure != Failure::kNone) continue;
+      const double limit = threshold(views, fold.fit);
+      for (const Match& t : fold.held) {
+        const double e = error_under(views, fold.fit.T, t);
         if (e < 0) continue;
         held(e, limit);
         for (std::size_t k = 0; k < m.size(); ++k) {
@@ -403,11 +452,10 @@ Solution calibrate_pnp(const std::vector<Capture>& captures, const CameraModel& 
     }
   } else {
     for (std::size_t k = 0; k < m.size(); ++k) {
-      const std::vector<View> train = without_target(views, m[k]);
-      const Fit fold = fit(train, camera, opts, tol_n);
-      if (fold.failure != Failure::kNone) continue;
-      heldout[k] = error_under(views, fold.T, m[k]);
-      if (heldout[k] >= 0) held(heldout[k], threshold(train, fold));
+      const Fold fold = fit_without(views, {m[k].capture, m[k].i, m[k].j}, camera, opts, tol_n);
+      if (fold.fit.failure != Failure::kNone) continue;
+      heldout[k] = error_under(views, fold.fit.T, m[k]);
+      if (heldout[k] >= 0) held(heldout[k], threshold(views, fold.fit));
     }
   }
   sol.heldout.n = static_cast<int>(herr_all.size());

@@ -174,9 +174,10 @@ struct Solution {
   Calibration calibration;  // valid when failure == kNone
   std::vector<CaptureFindings> captures;
   std::vector<Residual> residuals;
-  // pnp's held-out error (docs/calibration.md): every fold fitted from scratch without its
+  // The held-out error (docs/calibration.md): every fold fitted from scratch without its
   // capture (or target); calibration.heldout_rms_px is over the held-out targets within
-  // their fold's outlier rule, all_rms_px over all n of them, outliers of which lie beyond.
+  // their fold's outlier rule, all_rms_px over all n of them, outliers of which lie beyond
+  // (pnp; the homography has no outlier rule: all n count, outliers is 0).
   struct HeldOut {
     int n = 0;
     int outliers = 0;
