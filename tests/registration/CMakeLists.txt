@@ -6,6 +6,8 @@ lasercam_add_gtest(test_icp_target SOURCES test_icp_target.cpp
 target_include_directories(test_icp_target PRIVATE ${PROJECT_SOURCE_DIR}/workstation/src)
 lasercam_add_gtest(test_mapping SOURCES test_mapping.cpp
                    LIBS lasercam::ws_registration LABELS registration)
+lasercam_add_gtest(test_visibility SOURCES test_visibility.cpp
+                   LIBS lasercam::ws_registration LABELS registration)
 lasercam_add_gtest(test_rig_calibration SOURCES test_rig_calibration.cpp
                    LIBS lasercam::ws_registration LABELS registration)
 

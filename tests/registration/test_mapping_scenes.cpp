@@ -34,6 +34,7 @@ struct Scene {
   std::vector<Cloud> clouds;
   std::vector<std::optional<OdometryPose>> odometry;
   std::vector<Eigen::Isometry3d> truth;  // per sweep, matched by time
+  Eigen::Vector3d viewpoint = Eigen::Vector3d::Zero();
   bool ok = false;
   std::string why;
 };
@@ -50,7 +51,18 @@ Scene load(const std::string& name) {
     s.why = log.error().message;
     return s;
   }
-  auto set = assemble_sweeps(*log);
+  // The sweeps with the true rig (the scenes are recorded with the shipped robot's errors):
+  // what calibrate-rig gives at best, so that these figures are registration's alone.
+  SweepOptions so;
+  if (fs::exists(dir / "truth" / "rig.toml")) {
+    auto rig = load_rig((dir / "truth" / "rig.toml").string());
+    if (!rig) {
+      s.why = rig.error().message;
+      return s;
+    }
+    so.rig = *rig;
+  }
+  auto set = assemble_sweeps(*log, so);
   if (!set) {
     s.why = set.error().message;
     return s;
@@ -72,6 +84,7 @@ Scene load(const std::string& name) {
     s.clouds.push_back(in_base_frame(sw, sw.cloud));
   }
   s.odometry = odometry_at_sweeps(*log, set->sweeps);
+  s.viewpoint = laser_viewpoint(set->rig);
   s.ok = true;
   return s;
 }
@@ -132,7 +145,9 @@ class MappingScene : public ::testing::TestWithParam<const char*> {};
 TEST_P(MappingScene, WithoutOdometryNoSilentFailureAndAteWithin5cm) {
   const Scene s = load(GetParam());
   if (!s.ok) GTEST_SKIP() << s.why;
-  const MapGraph g = build_map_graph(s.clouds, {}, MappingOptions{});
+  MappingOptions opt;
+  opt.viewpoint = s.viewpoint;
+  const MapGraph g = build_map_graph(s.clouds, {}, opt);
   const Check c = check(g, s.truth);
   report(GetParam(), g, c);
   EXPECT_EQ(c.silent, 0) << "pairs wrong beyond 10 cm / 1 deg without a flag";
@@ -154,7 +169,9 @@ TEST_P(MappingSceneWithOdometry, EveryPairRight) {
   const Scene s = load(GetParam());
   if (!s.ok) GTEST_SKIP() << s.why;
   ASSERT_FALSE(s.odometry.empty()) << GetParam() << " has no [odometry]";
-  const MapGraph g = build_map_graph(s.clouds, s.odometry, MappingOptions{});
+  MappingOptions opt;
+  opt.viewpoint = s.viewpoint;
+  const MapGraph g = build_map_graph(s.clouds, s.odometry, opt);
   const Check c = check(g, s.truth);
   report(GetParam(), g, c);
   EXPECT_TRUE(g.odometry);
@@ -174,6 +191,7 @@ TEST(MappingLoop, ClosesWithin2cmAndAFalseClosureIsHarmless) {
   const Scene s = load("loop");
   if (!s.ok) GTEST_SKIP() << s.why;
   MappingOptions opt;
+  opt.viewpoint = s.viewpoint;
   const MapGraph g = build_map_graph(s.clouds, {}, opt);
   const Check c = check(g, s.truth);
   report("loop", g, c);

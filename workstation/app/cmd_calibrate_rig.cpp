@@ -206,6 +206,7 @@ int run(const GlobalOptions& g) {
     std::vector<ws::Cloud> base;
     for (const auto& sw : set->sweeps) base.push_back(ws::in_base_frame(sw, sw.cloud));
     ws::MappingOptions mo;
+    mo.viewpoint = ws::laser_viewpoint(set->rig);
     const auto odometry = ws::odometry_at_sweeps(*log, set->sweeps);
     const ws::MapGraph graph = ws::build_map_graph(base, odometry, mo);
     std::size_t placed = 0;

@@ -149,6 +149,7 @@ int run(const GlobalOptions& g) {
   mo.registration.method = *method;
   mo.window = opts.window;
   mo.loop_closure = !opts.no_loop_closure;
+  mo.viewpoint = ws::laser_viewpoint(set->rig);
   // Odometry (ODOMETRY, docs/odometry.md): the reading at each sweep's middle.
   const std::vector<std::optional<ws::OdometryPose>> odometry =
       opts.no_odometry ? std::vector<std::optional<ws::OdometryPose>>{} : ws::odometry_at_sweeps(*log, set->sweeps);

@@ -603,4 +603,8 @@ std::vector<std::optional<OdometryPose>> odometry_at_sweeps(const Log& log, cons
   return out;
 }
 
+Eigen::Vector3d laser_viewpoint(const Rig& rig) {
+  return rig.T_base_arm(0.5 * (rig.tilt_min_rad + rig.tilt_max_rad)) * rig.T_arm_laser.translation();
+}
+
 }  // namespace lasercam::ws

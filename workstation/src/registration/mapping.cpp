@@ -135,8 +135,38 @@ Prior odometry_between(const OdometryPose& a, const OdometryPose& b) {
   return p;
 }
 
+// The points of a cloud whose normal lies along d (its own frame): what pins a shift along
+// d. At most `max` of them, evenly strided.
+std::vector<std::size_t> points_along(const std::vector<Eigen::Vector3f>& normals, const Eigen::Vector3f& d,
+                                      float min_cos, std::size_t max) {
+  std::vector<std::size_t> idx;
+  for (std::size_t i = 0; i < normals.size(); ++i)
+    if (std::abs(normals[i].dot(d)) >= min_cos) idx.push_back(i);
+  if (idx.size() > max && max > 0) {
+    std::vector<std::size_t> kept;
+    kept.reserve(max);
+    const double stride = static_cast<double>(idx.size()) / static_cast<double>(max);
+    for (std::size_t k = 0; k < max; ++k) kept.push_back(idx[static_cast<std::size_t>(k * stride)]);
+    idx.swap(kept);
+  }
+  return idx;
+}
+
+// Share of the chosen points of `a` with a point of b within gate under T_b_a.
+double share_matched(const Cloud& a, const std::vector<std::size_t>& idx, const IcpTarget& b,
+                     const Eigen::Isometry3d& T_b_a, double gate_m) {
+  if (idx.empty()) return 0.0;
+  const Eigen::Matrix3f R = T_b_a.linear().cast<float>();
+  const Eigen::Vector3f t = T_b_a.translation().cast<float>();
+  std::size_t hit = 0;
+  for (std::size_t i : idx)
+    if (b.nearest(R * a.xyz[i] + t, static_cast<float>(gate_m)) >= 0) ++hit;
+  return static_cast<double>(hit) / static_cast<double>(idx.size());
+}
+
 // Step 1 for one pair: register, gather the hypotheses' evidence, give the verdict.
-GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to, EdgeKind kind,
+GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage& src_view,
+                        const RangeImage& tgt_view, int from, int to, EdgeKind kind,
                         const std::optional<Prior>& prior, const MappingOptions& opt) {
   GraphEdge e;
   e.from = from;
@@ -161,8 +191,11 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to
   // triplet of planes gives the same solution): the points' score over a grid of horizontal
   // shifts around the result (and around the prior), coarse gate; its local maxima far from
   // the centre become starts.
-  const bool prior_elsewhere = prior && !same_basin(prior->T, r.T_target_source, opt);
-  for (const Eigen::Isometry3d& centre : {r.T_target_source, prior_elsewhere ? prior->T : r.T_target_source}) {
+  // Without a prior, no motion is the other centre (the planes from nothing can be far off).
+  const Eigen::Isometry3d other = prior ? prior->T : Eigen::Isometry3d::Identity();
+  if (!prior) starts.push_back(other);
+  const bool prior_elsewhere = !same_basin(other, r.T_target_source, opt);
+  for (const Eigen::Isometry3d& centre : {r.T_target_source, prior_elsewhere ? other : r.T_target_source}) {
     const int half = static_cast<int>(std::lround(opt.alias_search_m / opt.alias_search_step_m));
     const int side = 2 * half + 1;
     std::vector<double> grid(static_cast<std::size_t>(side * side), 0.0);
@@ -202,10 +235,22 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to
   struct Basin {
     Eigen::Isometry3d T;
     double score;
+    VisibilityCheck seen{};
+    bool contradicted = false;
   };
   std::vector<Basin> basins;
+  // A weak direction's hypotheses are told apart by the points along it (1b''); all
+  // points' share would reward no motion.
+  std::vector<std::size_t> weak_src, weak_tgt;
+  bool weak_scores = false;
   const auto score = [&](const Eigen::Isometry3d& T) {
+    if (weak_scores)
+      return 0.5 * (share_matched(src.cloud(), weak_src, tgt.fine(), T, opt.weak_gate_m) +
+                    share_matched(tgt.cloud(), weak_tgt, src.fine(), T.inverse(), opt.weak_gate_m));
     return point_score(src.cloud(), tgt.fine(), T, opt.score_gate_m, opt.score_samples);
+  };
+  const auto seen = [&](const Eigen::Isometry3d& T) {
+    return check_visibility_both(src.cloud(), src_view, tgt.cloud(), tgt_view, T, opt.score_samples);
   };
   basins.push_back({r.T_target_source, score(r.T_target_source)});
   IcpOptions coarse = ro.icp, quick = ro.icp;
@@ -215,29 +260,114 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to
   coarse.min_correspondence_m = std::max(ro.icp.cell_m, ro.icp.min_correspondence_m);
   quick.max_iterations = 12;
   quick.max_source_points = 2500;
-  for (std::size_t i = 1; i < starts.size(); ++i) {
-    bool known = false;
-    for (const auto& b : basins) known = known || same_basin(starts[i], b.T, opt);
-    if (known) continue;
-    Eigen::Isometry3d T = starts[i];
-    const RegistrationResult c = refine_icp(src.cloud(), tgt.coarse(), T, coarse);
-    if (c.icp_inliers >= 12) T = c.T_target_source;
-    const RegistrationResult f = refine_icp(src.cloud(), tgt.fine(), T, quick);
-    if (f.icp_inliers >= 12) T = f.T_target_source;
-    bool merged = false;
-    for (auto& b : basins) {
-      if (!same_basin(T, b.T, opt)) continue;
-      merged = true;
-      break;
+  const auto add_basins = [&](const std::vector<Eigen::Isometry3d>& from, std::size_t first, bool use_coarse) {
+    for (std::size_t i = first; i < from.size(); ++i) {
+      bool known = false;
+      for (const auto& b : basins) known = known || same_basin(from[i], b.T, opt);
+      if (known) continue;
+      Eigen::Isometry3d T = from[i];
+      if (use_coarse) {
+        const RegistrationResult c = refine_icp(src.cloud(), tgt.coarse(), T, coarse);
+        if (c.icp_inliers >= 12) T = c.T_target_source;
+      }
+      const RegistrationResult f = refine_icp(src.cloud(), tgt.fine(), T, quick);
+      if (f.icp_inliers >= 12) T = f.T_target_source;
+      bool merged = false;
+      for (const auto& b : basins) merged = merged || same_basin(T, b.T, opt);
+      if (!merged) basins.push_back({T, score(T)});
     }
-    if (!merged) basins.push_back({T, score(T)});
+  };
+  add_basins(starts, 1, true);
+
+  // 1b'. Free space: a basin that puts either sweep's points where the other saw through
+  // them is contradicted (beyond the least contradicted basin's share, which carries the
+  // sweeps' own noise and edges).
+  const auto judge_free_space = [&] {
+    double least = 1.0;
+    for (auto& b : basins) {
+      if (b.seen.sampled == 0) b.seen = seen(b.T);
+      least = std::min(least, b.seen.violation_fraction());
+    }
+    e.evidence.contradicted = 0;
+    for (auto& b : basins) {
+      b.contradicted = b.seen.violations >= opt.contradiction_min_points &&
+                       b.seen.violation_fraction() > least + opt.contradiction_margin;
+      e.evidence.contradicted += b.contradicted;
+    }
+  };
+  judge_free_space();
+
+  // 1b''. A weakly constrained direction at the best uncontradicted basin (a corridor: the
+  // translation information's weakest eigenvalue below weak_ratio of the strongest): the
+  // shifts along it probed by the points whose normals lie along it, both ways; the probe's
+  // peaks become basins (fine refinement only: the coarse stage slides along a corridor),
+  // and every basin is scored by those points.
+  {
+    // Where to look from: the best uncontradicted basin when it is a real match (scores at
+    // least `ambiguity_ratio` of the best of all); else the prior; else the best of all.
+    std::size_t top = 0, top_any = 0;
+    for (std::size_t i = 1; i < basins.size(); ++i) {
+      if (!basins[i].contradicted && (basins[top].contradicted || basins[i].score > basins[top].score)) top = i;
+      if (basins[i].score > basins[top_any].score) top_any = i;
+    }
+    const bool top_real = !basins[top].contradicted && basins[top].score >= opt.ambiguity_ratio * basins[top_any].score;
+    const Eigen::Isometry3d T0 = top_real ? basins[top].T : prior ? prior->T : basins[top_any].T;
+    const Matrix6d H0 = alignment_information(src.cloud(), tgt.fine(), T0, ro.inlier_distance_m,
+                                              opt.point_sigma_floor_m, opt.information_points);
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> et(0.5 * (H0.block<3, 3>(0, 0) + H0.block<3, 3>(0, 0).transpose()));
+    const Eigen::Vector3d lam = et.eigenvalues();
+    if (lam[2] > 0 && lam[0] < opt.weak_ratio * lam[2]) {
+      const Eigen::Vector3d d = et.eigenvectors().col(0).normalized();
+      e.evidence.weak = true;
+      e.evidence.weak_direction = d;
+      const Eigen::Vector3f d_src = (T0.linear().transpose() * d).cast<float>();
+      weak_src = points_along(src.normals(), d_src, static_cast<float>(opt.weak_min_cos), opt.weak_samples);
+      weak_tgt = points_along(tgt.normals(), d.cast<float>(), static_cast<float>(opt.weak_min_cos), opt.weak_samples);
+      e.evidence.weak_points = std::min(weak_src.size(), weak_tgt.size());
+      if (e.evidence.weak_points >= opt.weak_min_points) {
+        weak_scores = true;
+        // Centred on that basin and on the prior (the coarse stage may have slid it away).
+        std::vector<Eigen::Isometry3d> centres{T0}, peaks;
+        if (prior && !same_basin(prior->T, T0, opt)) {
+          centres.push_back(prior->T);
+          peaks.push_back(prior->T);
+        }
+        const int half = static_cast<int>(std::lround(opt.alias_search_m / opt.weak_step_m));
+        for (const Eigen::Isometry3d& centre : centres) {
+          std::vector<double> f(static_cast<std::size_t>(2 * half + 1), 0.0);
+          for (int a = -half; a <= half; ++a) {
+            Eigen::Isometry3d T = centre;
+            T.pretranslate(a * opt.weak_step_m * d);
+            f[static_cast<std::size_t>(a + half)] = score(T);
+          }
+          const double peak = *std::max_element(f.begin(), f.end());
+          std::vector<std::pair<double, int>> maxima;
+          for (int a = 0; a < static_cast<int>(f.size()); ++a) {
+            const double v = f[static_cast<std::size_t>(a)];
+            const double left = a > 0 ? f[static_cast<std::size_t>(a - 1)] : -1.0;
+            const double right = a + 1 < static_cast<int>(f.size()) ? f[static_cast<std::size_t>(a + 1)] : -1.0;
+            if (v >= 0.5 * peak && v > 0.0 && v > left && v >= right) maxima.emplace_back(v, a - half);
+          }
+          std::sort(maxima.begin(), maxima.end(), [](const auto& x, const auto& y) { return x.first > y.first; });
+          for (std::size_t m = 0; m < maxima.size() && m < 4; ++m) {
+            Eigen::Isometry3d T = centre;
+            T.pretranslate(maxima[m].second * opt.weak_step_m * d);
+            peaks.push_back(T);
+          }
+        }
+        for (auto& b : basins) b.score = score(b.T);
+        add_basins(peaks, 0, false);
+        judge_free_space();
+      }
+    }
   }
   e.evidence.hypotheses = basins.size();
 
   // 1c. The points' choice; the full refinement from it when it is not the registration's.
   const auto refine_from = [&](const Eigen::Isometry3d& T0) {
     IcpOptions io = ro.icp;
-    const RegistrationResult c = refine_icp(src.cloud(), tgt.coarse(), T0, coarse);
+    // Along a weak direction the coarse stage slides: the fine one alone.
+    const RegistrationResult c = weak_scores ? RegistrationResult{} : refine_icp(src.cloud(), tgt.coarse(), T0, coarse);
     const Eigen::Isometry3d T1 = c.icp_inliers >= 12 ? c.T_target_source : T0;
     RegistrationResult f = refine_icp(src.cloud(), tgt.fine(), T1, io);
     RegistrationResult out = r;
@@ -251,9 +381,9 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to
     out.message += "; the points chose another hypothesis";
     return out;
   };
-  std::size_t best = 0;
-  for (std::size_t i = 1; i < basins.size(); ++i)
-    if (basins[i].score > basins[best].score + 1e-9) best = i;
+  std::size_t best = basins.size();
+  for (std::size_t i = 0; i < basins.size(); ++i)
+    if (!basins[i].contradicted && (best == basins.size() || basins[i].score > basins[best].score + 1e-9)) best = i;
   const double best_score = basins[best].score;
 
   // 1d. The choice. Without a prior: the points' best. With odometry: the best of the
@@ -270,22 +400,44 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to
     if (prior->source == "odometry") {
       std::size_t allowed = basins.size();
       for (std::size_t i = 0; i < basins.size(); ++i)
-        if (d[i] <= opt.prior_gate_sigmas && (allowed == basins.size() || basins[i].score > basins[allowed].score))
+        if (!basins[i].contradicted && d[i] <= opt.prior_gate_sigmas &&
+            (allowed == basins.size() || basins[i].score > basins[allowed].score))
           allowed = i;
       if (allowed < basins.size()) chosen = allowed;
       else e.flags.push_back("disagrees_with_odometry");
     } else {
       for (std::size_t i = 0; i < basins.size(); ++i)
-        if (basins[i].score >= opt.ambiguity_ratio * best_score && d[i] < d[chosen]) chosen = i;
+        if (!basins[i].contradicted && basins[i].score >= opt.ambiguity_ratio * best_score && d[i] < d[chosen])
+          chosen = i;
     }
   }
   if (chosen != 0) {
-    r = refine_from(basins[chosen].T);
-    basins[chosen] = {r.T_target_source, score(r.T_target_source)};
+    const Basin before = basins[chosen];
+    r = refine_from(before.T);
+    Basin after{r.T_target_source, score(r.T_target_source), seen(r.T_target_source), false};
+    // The full refinement must not leave the basin the evidence chose (it can slide along a
+    // weak direction into a contradicted one): then the basin's own pose stands.
+    if (!same_basin(after.T, before.T, opt) || after.score < before.score - 0.05 ||
+        after.seen.violation_fraction() > before.seen.violation_fraction() + opt.contradiction_margin) {
+      r.T_target_source = before.T;
+      r.message += "; the refinement left the chosen basin, its start is kept";
+      after = before;
+    }
+    basins[chosen] = after;
   }
+  // Free space can rule out every hypothesis that the points support: what is left is no
+  // evidence for the one chosen.
+  double top_score = 0.0;
+  for (const auto& b : basins) top_score = std::max(top_score, b.score);
+  if (basins[chosen].score < opt.ambiguity_ratio * top_score) e.flags.push_back("no_consistent_hypothesis");
   e.evidence.score = basins[chosen].score;
+  e.evidence.violations = basins[chosen].seen.violation_fraction();
+  e.evidence.visibility_tested = basins[chosen].seen.tested;
   std::size_t alias = basins.size();
   for (std::size_t i = 0; i < basins.size(); ++i) {
+    // A contradicted basin still counts as an alias: free space chooses between
+    // hypotheses, but a pair whose alternatives only free space rules out stays ambiguous
+    // (a periodic hall's other periods can be ruled out at its ends by a handful of points).
     if (i == chosen || same_basin(basins[i].T, basins[chosen].T, opt)) continue;
     if (alias == basins.size() || basins[i].score > basins[alias].score) alias = i;
   }
@@ -328,7 +480,22 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to
                                            patch_normals.empty() ? nullptr : &patch_normals);
   // Directions whose information is below `information_floor_ratio` of the strongest (with
   // rotations scaled by the points' spread) are noise: dropped, so the prior fills them.
-  Matrix6d H_kept = H;
+  // A weak direction that no point of either sweep sees is unobservable: its information
+  // is noise, and the prior (when there is one) says where the sweep is along it.
+  const bool unobservable = e.evidence.weak && e.evidence.weak_points < opt.weak_min_points;
+  Matrix6d H_obs = H;
+  if (unobservable) {
+    Vector6d dd = Vector6d::Zero();
+    dd.head<3>() = e.evidence.weak_direction;
+    const Matrix6d P = Matrix6d::Identity() - dd * dd.transpose();
+    H_obs = P * H * P;
+    if (prior) {
+      const Eigen::Vector3d gap = prior->T.translation() - r.T_target_source.translation();
+      r.T_target_source.pretranslate(e.evidence.weak_direction * e.evidence.weak_direction.dot(gap));
+      r.message += "; the unobservable direction from the prior";
+    }
+  }
+  Matrix6d H_kept = H_obs;
   {
     double spread2 = 0.0;
     std::size_t cnt = 0;
@@ -336,7 +503,7 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to
     const double L = cnt ? std::max(1.0, std::sqrt(spread2 / static_cast<double>(cnt))) : 1.0;
     Vector6d sc;
     sc << 1, 1, 1, 1 / L, 1 / L, 1 / L;
-    const Matrix6d Hs = sc.asDiagonal() * H * sc.asDiagonal();
+    const Matrix6d Hs = sc.asDiagonal() * H_obs * sc.asDiagonal();
     Eigen::SelfAdjointEigenSolver<Matrix6d> es(0.5 * (Hs + Hs.transpose()));
     Vector6d ev = es.eigenvalues();
     const double top = ev.maxCoeff();
@@ -363,10 +530,17 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, int from, int to
     if (worst_t > opt.degenerate_sigma_m || worst_r > opt.degenerate_sigma_deg * kDeg) e.flags.push_back("degenerate");
   }
 
+  if (e.evidence.weak && e.evidence.weak_points < opt.weak_min_points &&
+      std::find(e.flags.begin(), e.flags.end(), "degenerate") == e.flags.end())
+    e.flags.push_back("degenerate");
+
   // 1f. The verdict.
   const bool ambiguous = e.evidence.ambiguity >= opt.ambiguity_ratio;
   if (ambiguous) e.flags.push_back("ambiguous");
   if (r.overlap < opt.min_overlap) e.flags.push_back("low_overlap");
+  if (basins[chosen].seen.violations >= opt.contradiction_min_points &&
+      e.evidence.violations > opt.max_violation_fraction)
+    e.flags.push_back("sees_through");
   if (!r.converged) e.flags.push_back("not_converged");
   e.T_from_to = r.T_target_source;
   e.registration = std::move(r);
@@ -484,6 +658,9 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
   std::vector<PreparedCloud> prepared;
   prepared.reserve(n);
   for (const auto& c : clouds) prepared.emplace_back(c, opt.registration);
+  std::vector<RangeImage> views;
+  views.reserve(n);
+  for (const auto& c : clouds) views.emplace_back(c, opt.viewpoint, opt.visibility);
 
   // 1-2. Sequential and window edges; the chained estimate.
   std::vector<Eigen::Isometry3d>& T = g.T_map_base;
@@ -500,7 +677,7 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
     } else if (k >= 2 && placed[k - 1] && placed[k - 2]) {
       prior = Prior{T[k - 2].inverse() * T[k - 1], motion_covariance(opt), "motion", verified[k - 1]};
     }
-    GraphEdge seq = placed[k - 1] ? register_edge(prepared[k], prepared[k - 1], ki - 1, ki, EdgeKind::kSequential, prior, opt)
+    GraphEdge seq = placed[k - 1] ? register_edge(prepared[k], prepared[k - 1], views[k], views[k - 1], ki - 1, ki, EdgeKind::kSequential, prior, opt)
                                   : GraphEdge{};
     const bool have_seq = placed[k - 1];
     std::optional<Eigen::Isometry3d> T_k;
@@ -514,7 +691,7 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
       if (!placed[ju]) continue;
       std::optional<Prior> wp;
       if (T_k) wp = Prior{T[ju].inverse() * *T_k, motion_covariance(opt, static_cast<double>(k - ju)), "estimate"};
-      window.push_back(register_edge(prepared[k], prepared[ju], j, ki, EdgeKind::kWindow, wp, opt));
+      window.push_back(register_edge(prepared[k], prepared[ju], views[k], views[ju], j, ki, EdgeKind::kWindow, wp, opt));
     }
     // Which edge places sweep k: a good sequential edge; else a good window edge (and the
     // sequential one is registered again from what it says); else a usable flagged one;
@@ -534,7 +711,7 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
           seq.evidence.ranked_by = "window";
         }
       } else {
-        GraphEdge again = register_edge(prepared[k], prepared[k - 1], ki - 1, ki, EdgeKind::kSequential,
+        GraphEdge again = register_edge(prepared[k], prepared[k - 1], views[k], views[k - 1], ki - 1, ki, EdgeKind::kSequential,
                                         Prior{implied, motion_covariance(opt), "estimate"}, opt);
         if (usable(again, opt) && same_basin(again.T_from_to, implied, opt)) {
           if (again.flags.size() == 1 && again.flags[0] == "ambiguous") {
@@ -632,7 +809,7 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
         lc.estimate_distance_m = cands[p].dist;
         const double path = path_length(T, static_cast<int>(i), static_cast<int>(k));
         Prior lp{T[i].inverse() * T[k], motion_covariance(opt, static_cast<double>(k - i)), "estimate"};
-        GraphEdge e = register_edge(prepared[k], prepared[i], static_cast<int>(i), static_cast<int>(k), EdgeKind::kLoop, lp, opt);
+        GraphEdge e = register_edge(prepared[k], prepared[i], views[k], views[i], static_cast<int>(i), static_cast<int>(k), EdgeKind::kLoop, lp, opt);
         const Vector6d err = edge_error(T[i], T[k], e.T_from_to);
         const double gate_m = opt.loop_gate_m + opt.loop_gate_fraction * path;
         const auto within_gate = [&](const Eigen::Isometry3d& Z) {

@@ -82,7 +82,8 @@ void write_graph_json(JsonWriter& j, const MapGraph& g, const std::vector<int>& 
       j.key("evidence").begin_object();
       j.field("overlap", v.overlap).field("inlier_rmse_m", v.inlier_rmse_m);
       j.field("score", v.score).field("alias_score", v.alias_score).field("ambiguity", v.ambiguity);
-      j.field("hypotheses", v.hypotheses);
+      j.field("hypotheses", v.hypotheses).field("contradicted_by_free_space", v.contradicted);
+      j.field("free_space_violations", v.violations).field("free_space_tested", v.visibility_tested);
       j.key("T_alias");
       pose_array(j, v.T_alias);
       j.key("sigma_along_eigen");

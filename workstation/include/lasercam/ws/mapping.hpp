@@ -31,6 +31,7 @@
 #include "lasercam/ws/json.hpp"
 #include "lasercam/ws/odometry.hpp"
 #include "lasercam/ws/registration.hpp"
+#include "lasercam/ws/visibility.hpp"
 
 namespace lasercam::ws {
 
@@ -52,6 +53,33 @@ struct MappingOptions {
   std::size_t alias_search_samples = 400;
   double information_floor_ratio = 2e-3;  // information below this share of the strongest: none
   double score_gate_m = 0.08;        // their distance gate
+  // Free space (ws/visibility.hpp): each sweep's range image from the laser, at
+  // `viewpoint` in the sweep's base frame (the callers set it from the rig: the laser at the
+  // middle of the nod). A hypothesis under which one sweep's points lie in the other's free
+  // space is contradicted when it has at least `contradiction_min_points` such points and
+  // their share exceeds the least contradicted hypothesis' by `contradiction_margin`: it is
+  // neither chosen nor counted as an alias. The chosen one beyond `max_violation_fraction`
+  // is flagged "sees_through".
+  // A weakly constrained direction (a corridor: walls, floor and ceiling say nothing about
+  // the step along it): when the weakest translation's information at the registration is
+  // below `weak_ratio` of the strongest, the shifts along it within +- alias_search_m are
+  // probed every `weak_step_m` by the points whose normals lie along it (door recesses, end
+  // walls, pillars: |n . d| >= weak_min_cos), matched within `weak_gate_m` both ways; the
+  // probe's peaks become hypotheses, and every hypothesis is scored by those points instead
+  // of all points (whose score rewards the two sweeps' coinciding range limits, i.e. no
+  // motion). Fewer than `weak_min_points` such points in either sweep: the direction is
+  // unobservable and the pair is flagged degenerate.
+  double weak_ratio = 0.05;
+  double weak_step_m = 0.1;
+  double weak_min_cos = 0.7;
+  double weak_gate_m = 0.15;
+  std::size_t weak_min_points = 30;
+  std::size_t weak_samples = 1500;
+  Eigen::Vector3d viewpoint = Eigen::Vector3d::Zero();
+  VisibilityOptions visibility;
+  std::size_t contradiction_min_points = 20;
+  double contradiction_margin = 0.005;
+  double max_violation_fraction = 0.03;
   // A direction is degenerate when the pair's standard deviation along it (from the
   // alignment's information plus the motion prior) exceeds these.
   double degenerate_sigma_m = 0.08;
@@ -120,6 +148,14 @@ struct PairEvidence {
   double prior_sigmas = -1.0;       // Mahalanobis distance of the choice from the prior
   double alias_prior_sigmas = -1.0;  // ... of the alias (when ambiguous)
   std::string ranked_by;            // "odometry", "motion" or "" (no prior)
+  // Free space, both ways (ws/visibility.hpp): the chosen hypothesis' points in the other
+  // sweep's free space (share of the points tested), and how many hypotheses that test ruled out.
+  bool weak = false;                // the weak-direction probe ran (scores are its points')
+  Eigen::Vector3d weak_direction = Eigen::Vector3d::Zero();  // target frame
+  std::size_t weak_points = 0;      // the fewer of the two sweeps' points along it
+  double violations = 0.0;
+  std::size_t visibility_tested = 0;
+  std::size_t contradicted = 0;
 };
 
 struct GraphEdge {
@@ -127,7 +163,8 @@ struct GraphEdge {
   int to = 0;
   EdgeKind kind = EdgeKind::kSequential;
   Verdict verdict = Verdict::kOk;
-  std::vector<std::string> flags;  // "ambiguous", "degenerate", "low_overlap", "not_converged"
+  std::vector<std::string> flags;  // "ambiguous", "degenerate", "low_overlap", "not_converged",
+                                   // "sees_through", "disagrees_with_odometry"
   Eigen::Isometry3d T_from_to = Eigen::Isometry3d::Identity();
   Matrix6d information = Matrix6d::Zero();  // of the graph's residual (left perturbation in `from`)
   PairEvidence evidence;

@@ -176,4 +176,8 @@ Result<SweepSet> assemble_sweeps(const Log& log, const SweepOptions& options = {
 // frame at the sweep's reference tilt into the robot's base frame: T_base_arm(tilt).
 [[nodiscard]] Cloud in_base_frame(const Sweep& sweep, Cloud cloud_arm);
 
+// Where the laser sees from in the base frame: its origin at the middle of the nod (the
+// viewpoint of a sweep's range image, MappingOptions::viewpoint).
+[[nodiscard]] Eigen::Vector3d laser_viewpoint(const Rig& rig);
+
 }  // namespace lasercam::ws
