@@ -10,6 +10,7 @@
 // Figures are recorded as test properties (docs/registration.md, "Maps of new buildings").
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 
@@ -134,6 +135,20 @@ void report(const char* name, const MapGraph& g, const Check& c) {
               100 * c.worst_m, c.worst_deg, c.wrong, c.silent);
   for (std::size_t k = 0; k < g.poses.size(); ++k)
     for (const auto& r : g.poses[k].reasons) std::printf("    pose %zu: %s\n", k, r.c_str());
+  // Every edge, for tracing a failure (LASERCAM_EVAL_EDGES=1).
+  if (std::getenv("LASERCAM_EVAL_EDGES"))
+    for (const auto& e : g.edges) {
+      std::string flags;
+      for (const auto& f : e.flags) flags += " " + f;
+      std::printf("    edge %s %d->%d %s%s%s%s x%.2f y%.2f score %.2f amb %.2f weak %d/%zu contradicted %zu fs %.4f %s\n",
+                  edge_kind_name(e.kind), e.from, e.to, verdict_name(e.verdict), flags.c_str(),
+                  e.in_graph ? " [graph]" : "", e.rejected ? " [rejected]" : "", e.T_from_to.translation().x(),
+                  e.T_from_to.translation().y(), e.evidence.score, e.evidence.ambiguity, e.evidence.weak ? 1 : 0,
+                  e.evidence.weak_points, e.evidence.contradicted, e.evidence.violations, e.rejected_reason.c_str());
+    }
+  for (const auto& lc : g.loop_candidates)
+    std::printf("    loop candidate %d->%d descriptor %.2f estimate %.1f m: %s\n", lc.from, lc.to, lc.descriptor_distance,
+                lc.estimate_distance_m, lc.outcome.c_str());
   ::testing::Test::RecordProperty("ate_aligned_cm", std::to_string(100 * c.ate_aligned_m));
   ::testing::Test::RecordProperty("worst_pair_cm", std::to_string(100 * c.worst_m));
   ::testing::Test::RecordProperty("flagged_poses", std::to_string(g.flagged_poses()));

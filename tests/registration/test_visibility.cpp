@@ -1,10 +1,13 @@
-// Free space (ws/visibility.hpp) on a hand-made corridor wall with a door recess, seen from
+// Free space (ws/visibility.hpp) and ICP's frozen directions (IcpOptions::freeze_ratio).
+// Free space on a hand-made corridor wall with a door recess, seen from
 // two places 2 m apart along it: the true shift leaves no point in the other's free space,
 // no shift (which matches walls just as well) puts the recess behind the other's wall.
 #include <cmath>
+#include <vector>
 
 #include <gtest/gtest.h>
 
+#include "lasercam/ws/registration.hpp"
 #include "lasercam/ws/visibility.hpp"
 
 namespace lasercam::ws {
@@ -53,6 +56,58 @@ TEST(Visibility, PointsBehindWhatWasSeenOrOutsideItAreNoEvidence) {
   EXPECT_EQ(c.sampled, 3u);
   EXPECT_EQ(c.tested, 1u);
   EXPECT_EQ(c.violations, 1u);
+}
+
+}  // namespace
+}  // namespace lasercam::ws
+
+namespace lasercam::ws {
+namespace {
+
+// A corridor 20 m long and 2.5 m wide, floor and walls only: nothing pins x. Every 5 cm,
+// with its plane's normal.
+void corridor(Cloud& c, std::vector<Eigen::Vector3f>& normals) {
+  for (double x = 0.0; x <= 20.0; x += 0.05)
+    for (double s = -1.2; s <= 1.2; s += 0.05) {
+      c.xyz.emplace_back(static_cast<float>(x), static_cast<float>(s), 0.0f);  // floor
+      normals.emplace_back(0.0f, 0.0f, 1.0f);
+    }
+  for (double x = 0.0; x <= 20.0; x += 0.05)
+    for (double z = 0.05; z <= 2.5; z += 0.05)
+      for (const float y : {-1.25f, 1.25f}) {
+        c.xyz.emplace_back(static_cast<float>(x), y, static_cast<float>(z));
+        normals.emplace_back(0.0f, y > 0 ? -1.0f : 1.0f, 0.0f);
+      }
+}
+
+TEST(IcpFreeze, AFreeDirectionKeepsItsStartAndTheOthersConverge) {
+  Cloud c;
+  std::vector<Eigen::Vector3f> n;
+  corridor(c, n);
+  const IcpTarget target(c, n, 0.3, 0.0);
+  Eigen::Isometry3d start = Eigen::Isometry3d::Identity();
+  start.translation() = Eigen::Vector3d(0.5, 0.08, 0.05);
+  IcpOptions frozen;
+  frozen.freeze_ratio = 0.05;
+  frozen.max_iterations = 20;
+  const RegistrationResult r = refine_icp(c, target, start, frozen);
+  // Across the corridor and vertically the walls and the floor pull it back to the truth;
+  // along it nothing may move it.
+  EXPECT_NEAR(r.T_target_source.translation().y(), 0.0, 0.005);
+  EXPECT_NEAR(r.T_target_source.translation().z(), 0.0, 0.005);
+  EXPECT_NEAR(r.T_target_source.translation().x(), 0.5, 1e-6);
+  // An end wall pins x: then nothing is frozen, and x converges as well.
+  for (double y = -1.2; y <= 1.2; y += 0.05)
+    for (double z = 0.05; z <= 2.5; z += 0.05) {
+      c.xyz.emplace_back(20.0f, static_cast<float>(y), static_cast<float>(z));
+      n.emplace_back(-1.0f, 0.0f, 0.0f);
+    }
+  const IcpTarget closed(c, n, 0.3, 0.0);
+  Eigen::Isometry3d near = start;
+  near.translation().x() = 0.05;  // within the shrinking correspondence gate of the end wall
+  const RegistrationResult e = refine_icp(c, closed, near, frozen);
+  EXPECT_NEAR(e.T_target_source.translation().x(), 0.0, 0.005);
+  EXPECT_NEAR(e.T_target_source.translation().y(), 0.0, 0.005);
 }
 
 }  // namespace

@@ -4,8 +4,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <vector>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 
 #include "colour/parallel.hpp"  // the colour stage's parallel loop, shared
 #include "lasercam/ws/registration.hpp"
@@ -294,7 +296,33 @@ RegistrationResult refine_icp(const std::vector<Eigen::Vector3f>& src, const Icp
     // Levenberg damping keeps directions the geometry leaves free (a corridor) in place.
     Eigen::Matrix<double, 6, 6> H = sum.H;
     H.diagonal().array() += 1e-6 * std::max(1.0, H.diagonal().maxCoeff());
-    const Eigen::Matrix<double, 6, 1> dx = -H.ldlt().solve(sum.g);
+    Eigen::Matrix<double, 6, 1> dx = -H.ldlt().solve(sum.g);
+    if (opt.freeze_ratio > 0.0) {
+      // The update within the directions the geometry constrains: the translation block's
+      // weak eigen-directions removed from the parameters, the rest solved (rotation first
+      // in dx, translation last).
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> et(H.block<3, 3>(3, 3));
+      const Eigen::Vector3d lam = et.eigenvalues();
+      std::vector<Eigen::Matrix<double, 6, 1>> keep;
+      for (int a = 0; a < 3; ++a) {
+        Eigen::Matrix<double, 6, 1> u = Eigen::Matrix<double, 6, 1>::Zero();
+        u(a) = 1.0;
+        keep.push_back(u);
+      }
+      for (int a = 0; a < 3; ++a)
+        if (lam[a] >= opt.freeze_ratio * lam[2]) {
+          Eigen::Matrix<double, 6, 1> u = Eigen::Matrix<double, 6, 1>::Zero();
+          u.tail<3>() = et.eigenvectors().col(a);
+          keep.push_back(u);
+        }
+      if (keep.size() < 6) {
+        Eigen::MatrixXd P(6, static_cast<Eigen::Index>(keep.size()));
+        for (std::size_t c = 0; c < keep.size(); ++c) P.col(static_cast<Eigen::Index>(c)) = keep[c];
+        const Eigen::MatrixXd Hr = P.transpose() * H * P;
+        const Eigen::VectorXd y = -Hr.ldlt().solve(P.transpose() * sum.g);
+        dx = P * y;
+      }
+    }
     Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
     D.linear() = exp_so3(dx.head<3>());
     D.translation() = dx.tail<3>();

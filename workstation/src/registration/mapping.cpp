@@ -164,6 +164,34 @@ double share_matched(const Cloud& a, const std::vector<std::size_t>& idx, const 
   return static_cast<double>(hit) / static_cast<double>(idx.size());
 }
 
+// Along d only: point-to-plane Gauss-Newton steps of the chosen source points onto the
+// target (neighbours within gate_m), a few rounds.
+Eigen::Isometry3d refine_along(const Cloud& a, const std::vector<std::size_t>& idx, const IcpTarget& b,
+                               Eigen::Isometry3d T, const Eigen::Vector3d& d, double gate_m) {
+  for (int round = 0; round < 5; ++round) {
+    const Eigen::Matrix3f R = T.linear().cast<float>();
+    const Eigen::Vector3f t = T.translation().cast<float>();
+    double hh = 0.0, hg = 0.0;
+    std::size_t used = 0;
+    for (std::size_t i : idx) {
+      const Eigen::Vector3f q = R * a.xyz[i] + t;
+      const int j = b.nearest(q, static_cast<float>(gate_m));
+      if (j < 0) continue;
+      const Eigen::Vector3d n = b.normal(j).cast<double>();
+      if (n.squaredNorm() < 0.5) continue;
+      const double nd = n.dot(d), res = n.dot((q - b.point(j)).cast<double>());
+      hh += nd * nd;
+      hg += nd * res;
+      ++used;
+    }
+    if (used < 10 || hh <= 0.0) break;
+    const double step = std::clamp(-hg / hh, -gate_m, gate_m);
+    T.pretranslate(step * d);
+    if (std::abs(step) < 1e-4) break;
+  }
+  return T;
+}
+
 // Step 1 for one pair: register, gather the hypotheses' evidence, give the verdict.
 GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage& src_view,
                         const RangeImage& tgt_view, int from, int to, EdgeKind kind,
@@ -237,6 +265,8 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
     double score;
     VisibilityCheck seen{};
     bool contradicted = false;
+    bool implausible = false;   // the sweeps see little of each other under it (1b'')
+    [[nodiscard]] bool excluded() const { return contradicted || implausible; }
   };
   std::vector<Basin> basins;
   // A weak direction's hypotheses are told apart by the points along it (1b''); all
@@ -260,6 +290,7 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
   coarse.min_correspondence_m = std::max(ro.icp.cell_m, ro.icp.min_correspondence_m);
   quick.max_iterations = 12;
   quick.max_source_points = 2500;
+
   const auto add_basins = [&](const std::vector<Eigen::Isometry3d>& from, std::size_t first, bool use_coarse) {
     for (std::size_t i = first; i < from.size(); ++i) {
       bool known = false;
@@ -278,12 +309,16 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
     }
   };
   add_basins(starts, 1, true);
+  // The prior refined without the coarse stage as well: along a corridor the coarse stage
+  // slides it away from where the motion says the sweep is.
+  if (prior) add_basins({prior->T}, 0, false);
 
   // 1b'. Free space: a basin that puts either sweep's points where the other saw through
   // them is contradicted (beyond the least contradicted basin's share, which carries the
   // sweeps' own noise and edges).
+  double least = 1.0;  // the least contradicted basin's share
   const auto judge_free_space = [&] {
-    double least = 1.0;
+    least = 1.0;
     for (auto& b : basins) {
       if (b.seen.sampled == 0) b.seen = seen(b.T);
       least = std::min(least, b.seen.violation_fraction());
@@ -296,6 +331,11 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
     }
   };
   judge_free_space();
+  const auto ruled_out = [&](const Basin& b) {
+    return b.contradicted &&
+           b.seen.violations >= static_cast<std::size_t>(opt.alias_ruled_out_factor * opt.contradiction_min_points) &&
+           b.seen.violation_fraction() > least + opt.alias_ruled_out_factor * opt.contradiction_margin;
+  };
 
   // 1b''. A weakly constrained direction at the best uncontradicted basin (a corridor: the
   // translation information's weakest eigenvalue below weak_ratio of the strongest): the
@@ -311,7 +351,9 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
       if (basins[i].score > basins[top_any].score) top_any = i;
     }
     const bool top_real = !basins[top].contradicted && basins[top].score >= opt.ambiguity_ratio * basins[top_any].score;
-    const Eigen::Isometry3d T0 = top_real ? basins[top].T : prior ? prior->T : basins[top_any].T;
+    // With a prior, a basin far from it (beyond the odometry gate) is no place to look from.
+    const bool top_near_prior = !prior || mahalanobis(basins[top].T, *prior) <= opt.prior_gate_sigmas;
+    const Eigen::Isometry3d T0 = top_real && top_near_prior ? basins[top].T : prior ? prior->T : basins[top_any].T;
     const Matrix6d H0 = alignment_information(src.cloud(), tgt.fine(), T0, ro.inlier_distance_m,
                                               opt.point_sigma_floor_m, opt.information_points);
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> et(0.5 * (H0.block<3, 3>(0, 0) + H0.block<3, 3>(0, 0).transpose()));
@@ -356,8 +398,17 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
           }
         }
         for (auto& b : basins) b.score = score(b.T);
+        quick.freeze_ratio = opt.weak_ratio;  // the peaks refined across the direction only
         add_basins(peaks, 0, false);
         judge_free_space();
+        // The points along the direction choose only among hypotheses under which the two
+        // sweeps see much of each other: one that matches a handful of them and leaves the
+        // rest out of each other's view (a sweep shifted sideways out of the corridor) is
+        // not a candidate.
+        std::size_t most_seen = 0;
+        for (const auto& b : basins) most_seen = std::max(most_seen, b.seen.tested);
+        for (auto& b : basins)
+          b.implausible = static_cast<double>(b.seen.tested) < opt.min_covisible_share * static_cast<double>(most_seen);
       }
     }
   }
@@ -366,10 +417,14 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
   // 1c. The points' choice; the full refinement from it when it is not the registration's.
   const auto refine_from = [&](const Eigen::Isometry3d& T0) {
     IcpOptions io = ro.icp;
-    // Along a weak direction the coarse stage slides: the fine one alone.
+    // Along a weak direction the coarse stage slides: the fine one alone, across the
+    // direction, then along it by the points that see it.
+    if (weak_scores) io.freeze_ratio = opt.weak_ratio;
     const RegistrationResult c = weak_scores ? RegistrationResult{} : refine_icp(src.cloud(), tgt.coarse(), T0, coarse);
     const Eigen::Isometry3d T1 = c.icp_inliers >= 12 ? c.T_target_source : T0;
     RegistrationResult f = refine_icp(src.cloud(), tgt.fine(), T1, io);
+    if (weak_scores) f.T_target_source = refine_along(src.cloud(), weak_src, tgt.fine(), f.T_target_source,
+                                                      e.evidence.weak_direction, opt.weak_gate_m);
     RegistrationResult out = r;
     out.T_target_source = f.T_target_source;
     out.iterations = c.iterations + f.iterations;
@@ -383,7 +438,8 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
   };
   std::size_t best = basins.size();
   for (std::size_t i = 0; i < basins.size(); ++i)
-    if (!basins[i].contradicted && (best == basins.size() || basins[i].score > basins[best].score + 1e-9)) best = i;
+    if (!basins[i].excluded() && (best == basins.size() || basins[i].score > basins[best].score + 1e-9)) best = i;
+  if (best == basins.size()) best = 0;  // every basin excluded: the registration's own
   const double best_score = basins[best].score;
 
   // 1d. The choice. Without a prior: the points' best. With odometry: the best of the
@@ -400,14 +456,14 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
     if (prior->source == "odometry") {
       std::size_t allowed = basins.size();
       for (std::size_t i = 0; i < basins.size(); ++i)
-        if (!basins[i].contradicted && d[i] <= opt.prior_gate_sigmas &&
+        if (!basins[i].excluded() && d[i] <= opt.prior_gate_sigmas &&
             (allowed == basins.size() || basins[i].score > basins[allowed].score))
           allowed = i;
       if (allowed < basins.size()) chosen = allowed;
       else e.flags.push_back("disagrees_with_odometry");
     } else {
       for (std::size_t i = 0; i < basins.size(); ++i)
-        if (!basins[i].contradicted && basins[i].score >= opt.ambiguity_ratio * best_score && d[i] < d[chosen])
+        if (!basins[i].excluded() && basins[i].score >= opt.ambiguity_ratio * best_score && d[i] < d[chosen])
           chosen = i;
     }
   }
@@ -428,17 +484,20 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
   // Free space can rule out every hypothesis that the points support: what is left is no
   // evidence for the one chosen.
   double top_score = 0.0;
-  for (const auto& b : basins) top_score = std::max(top_score, b.score);
+  for (const auto& b : basins)
+    if (!b.implausible) top_score = std::max(top_score, b.score);
   if (basins[chosen].score < opt.ambiguity_ratio * top_score) e.flags.push_back("no_consistent_hypothesis");
   e.evidence.score = basins[chosen].score;
   e.evidence.violations = basins[chosen].seen.violation_fraction();
   e.evidence.visibility_tested = basins[chosen].seen.tested;
   std::size_t alias = basins.size();
   for (std::size_t i = 0; i < basins.size(); ++i) {
-    // A contradicted basin still counts as an alias: free space chooses between
-    // hypotheses, but a pair whose alternatives only free space rules out stays ambiguous
-    // (a periodic hall's other periods can be ruled out at its ends by a handful of points).
-    if (i == chosen || same_basin(basins[i].T, basins[chosen].T, opt)) continue;
+    // A weakly contradicted basin still counts as an alias: free space chooses between
+    // hypotheses, but a pair whose alternatives a handful of points rule out stays
+    // ambiguous (a periodic hall's other periods, ruled out at its ends).
+    if (i == chosen || same_basin(basins[i].T, basins[chosen].T, opt) || ruled_out(basins[i]) ||
+        basins[i].implausible)
+      continue;
     if (alias == basins.size() || basins[i].score > basins[alias].score) alias = i;
   }
   bool resolved = false;
@@ -520,6 +579,14 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
   const Matrix6d C = C_geom + floor;
   e.information = C.inverse();
   e.information = 0.5 * (e.information + e.information.transpose());
+  if (unobservable && opt.smooth_motion && !(prior && prior->source == "odometry")) {
+    // Along the unobservable direction the edge says nothing (the prior's guess is the
+    // graph's smooth-motion term), bar a 10 m deviation that keeps the graph regular.
+    Vector6d dd = Vector6d::Zero();
+    dd.head<3>() = e.evidence.weak_direction;
+    const Matrix6d P = Matrix6d::Identity() - dd * dd.transpose();
+    e.information = P * e.information * P + dd * dd.transpose() / (10.0 * 10.0);
+  }
   {
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> et(C.block<3, 3>(0, 0)), er(C.block<3, 3>(3, 3));
     Eigen::SelfAdjointEigenSolver<Matrix6d> ea(C);
@@ -543,6 +610,17 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
     e.flags.push_back("sees_through");
   if (!r.converged) e.flags.push_back("not_converged");
   e.T_from_to = r.T_target_source;
+  // No hypothesis that free space allows is supported by the points: the prior (when there
+  // is one) is a better guess than a registration that free space contradicts, with the
+  // prior's own uncertainty.
+  const bool inconsistent = std::find(e.flags.begin(), e.flags.end(), "no_consistent_hypothesis") != e.flags.end();
+  if (inconsistent && prior) {
+    e.T_from_to = prior->T;
+    const Matrix6d Cp = prior->covariance + floor;
+    e.information = Cp.inverse();
+    e.information = 0.5 * (e.information + e.information.transpose());
+    r.message += "; no consistent hypothesis: the prior (" + prior->source + ") stands";
+  }
   e.registration = std::move(r);
   const bool only_ambiguous = e.flags.size() == 1 && ambiguous;
   if (e.flags.empty()) e.verdict = Verdict::kOk;
@@ -902,8 +980,11 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
 
   if (progress) progress(user, "graph", 0, 1);
   PoseGraphResult pg;
+  const Matrix6d smooth_info = motion_covariance(opt).inverse();
+  // With odometry, the odometry is the motion model.
+  const Matrix6d* smooth = opt.smooth_motion && !g.odometry ? &smooth_info : nullptr;
   for (int round = 0; round <= opt.max_rejection_rounds; ++round) {
-    pg = optimise_pose_graph(T, g.edges, opt.robust_scale, false);
+    pg = optimise_pose_graph(T, g.edges, opt.robust_scale, false, smooth);
     if (!pg.converged) break;
     // The worst disagreeing edge goes (one at a time: a single wrong edge strains its
     // neighbours too), unless it is the only one that holds a sweep.
@@ -926,7 +1007,7 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
                   worst->residual_m, worst->residual_deg);
     worst->rejected_reason = buf;
   }
-  pg = optimise_pose_graph(T, g.edges, opt.robust_scale, true);
+  pg = optimise_pose_graph(T, g.edges, opt.robust_scale, true, smooth);
   g.optimised = pg.converged;
   g.solver_summary = pg.summary;
   g.solver_iterations = pg.iterations;
@@ -990,6 +1071,29 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
       p.reasons.push_back("degenerate: the geometry leaves a direction free (along the weakest direction the pose is the motion prior's)");
     }
   }
+  // A consecutive pair that no chain of good edges links (the sweeps after k are held
+  // together, but their link to those before rests on flagged edges only): the first pose
+  // after the break is flagged, so that the pair is.
+  {
+    std::vector<std::size_t> root(n);
+    std::iota(root.begin(), root.end(), 0);
+    const auto find = [&](std::size_t a) {
+      while (root[a] != a) a = root[a] = root[root[a]];
+      return a;
+    };
+    for (const auto& e : g.edges) {
+      if (!e.in_graph || e.rejected || e.from < 0 || e.to < 0) continue;
+      const bool is_good = e.kind == EdgeKind::kOdometry || (good(e) && e.evidence.ranked_by != "loop gate");
+      if (is_good) root[find(static_cast<std::size_t>(e.from))] = find(static_cast<std::size_t>(e.to));
+    }
+    for (std::size_t k = 1; k < n; ++k) {
+      PoseStatus& p = g.poses[k];
+      if (!p.placed || !g.poses[k - 1].placed || p.flagged || find(k) == find(k - 1)) continue;
+      p.flagged = true;
+      p.reasons.push_back("no verified chain of edges links it to the sweep before it (the edges between them are flagged)");
+    }
+  }
+
   // A short-range edge (sequential or window) that the graph rejected means the constraints
   // between its two sweeps disagree, and the graph cannot know which of them is wrong: every
   // pose between them is in doubt. A rejected loop closure is more likely false itself

@@ -48,6 +48,33 @@ class RelativePoseCost {
   Matrix6d L_t_;  // L^T
 };
 
+// Smooth motion over three consecutive poses: the step b -> c against the step a -> b,
+// E = (T_a^-1 T_b)^-1 (T_b^-1 T_c) as [t_E, 2 vec(q_E)], whitened.
+class SmoothMotionCost {
+ public:
+  explicit SmoothMotionCost(const Matrix6d& sqrt_info_t) : L_t_(sqrt_info_t) {}
+
+  template <typename T>
+  bool operator()(const T* ta, const T* qa, const T* tb, const T* qb, const T* tc, const T* qc, T* out) const {
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> p_a(ta), p_b(tb), p_c(tc);
+    const Eigen::Map<const Eigen::Quaternion<T>> q_a(qa), q_b(qb), q_c(qc);
+    const Eigen::Quaternion<T> q_ab = q_a.conjugate() * q_b, q_bc = q_b.conjugate() * q_c;
+    const Eigen::Matrix<T, 3, 1> t_ab = q_a.conjugate() * (p_b - p_a), t_bc = q_b.conjugate() * (p_c - p_b);
+    // E = D1^-1 D2: rotation q_ab^-1 q_bc, translation q_ab^-1 (t_bc - t_ab).
+    const Eigen::Quaternion<T> q_e = q_ab.conjugate() * q_bc;
+    Eigen::Matrix<T, 6, 1> e;
+    e.template head<3>() = q_ab.conjugate() * (t_bc - t_ab);
+    const T s = q_e.w() < T(0) ? T(-2) : T(2);
+    e.template tail<3>() = s * q_e.vec();
+    Eigen::Map<Eigen::Matrix<T, 6, 1>> r(out);
+    r = L_t_.template cast<T>() * e;
+    return true;
+  }
+
+ private:
+  Matrix6d L_t_;
+};
+
 Matrix6d sqrt_information_t(const Matrix6d& info) {
   // info = L L^T; the residual is L^T e. Symmetrise and clamp tiny negative eigenvalues.
   const Matrix6d S = 0.5 * (info + info.transpose());
@@ -73,7 +100,7 @@ Vector6d edge_error(const Eigen::Isometry3d& T_from, const Eigen::Isometry3d& T_
 
 PoseGraphResult optimise_pose_graph(const std::vector<Eigen::Isometry3d>& T_init,
                                     std::vector<GraphEdge>& edges, double robust_scale,
-                                    bool covariance) {
+                                    bool covariance, const Matrix6d* smooth_information) {
   PoseGraphResult out;
   const std::size_t n = T_init.size();
   out.T = T_init;
@@ -99,6 +126,15 @@ PoseGraphResult optimise_pose_graph(const std::vector<Eigen::Isometry3d>& T_init
     problem.AddResidualBlock(cost, new ceres::CauchyLoss(robust_scale), t[a].data(), q[a].coeffs().data(),
                              t[b].data(), q[b].coeffs().data());
     used[a] = used[b] = true;
+  }
+  if (smooth_information) {
+    const Matrix6d L = sqrt_information_t(*smooth_information);
+    for (std::size_t k = 2; k < n; ++k) {
+      if (!used[k] || !used[k - 1] || !used[k - 2]) continue;
+      auto* cost = new ceres::AutoDiffCostFunction<SmoothMotionCost, 6, 3, 4, 3, 4, 3, 4>(new SmoothMotionCost(L));
+      problem.AddResidualBlock(cost, new ceres::CauchyLoss(robust_scale), t[k - 2].data(), q[k - 2].coeffs().data(),
+                               t[k - 1].data(), q[k - 1].coeffs().data(), t[k].data(), q[k].coeffs().data());
+    }
   }
   for (std::size_t k = 0; k < n; ++k) {
     if (!used[k]) continue;

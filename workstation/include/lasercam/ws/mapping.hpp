@@ -75,10 +75,15 @@ struct MappingOptions {
   double weak_gate_m = 0.15;
   std::size_t weak_min_points = 30;
   std::size_t weak_samples = 1500;
+  double min_covisible_share = 0.25;  // a basin whose points tested in free space are fewer
+                                      // than this share of the most tested one's: implausible
   Eigen::Vector3d viewpoint = Eigen::Vector3d::Zero();
   VisibilityOptions visibility;
   std::size_t contradiction_min_points = 20;
   double contradiction_margin = 0.005;
+  // A contradicted basin is still an alias (the pair stays ambiguous) unless free space
+  // rules it out strongly: at least this many times the points and the margin.
+  double alias_ruled_out_factor = 5.0;
   double max_violation_fraction = 0.03;
   // A direction is degenerate when the pair's standard deviation along it (from the
   // alignment's information plus the motion prior) exceeds these.
@@ -90,6 +95,12 @@ struct MappingOptions {
   double motion_sigma_m = 0.5;
   double motion_sigma_deg = 10.0;
   double resolve_sigmas = 3.0;
+  // The same prediction in the pose graph: a smooth-motion term on every three consecutive
+  // sweeps with those deviations, so that a direction no edge observes (a corridor's axis
+  // between door recesses) takes the steps observed around it. An edge whose weak direction
+  // is unobservable carries no information along it. Not with odometry (the odometry
+  // edges are the motion model).
+  bool smooth_motion = true;
   double prior_gate_sigmas = 4.0;  // odometry allows the hypotheses within this distance
 
   // Edges in the graph: the alignment's information (sigma = max(inlier RMSE, floor)) is
@@ -255,9 +266,13 @@ struct PoseGraphResult {
   double cost_final = 0.0;
   std::string summary;
 };
+// smooth_information (optional): a smooth-motion term on every three consecutive poses
+// (the step k-1 -> k against the step k-2 -> k-1) with that information, under the same loss:
+// what holds a direction that no edge observes.
 [[nodiscard]] PoseGraphResult optimise_pose_graph(const std::vector<Eigen::Isometry3d>& T_init,
                                                   std::vector<GraphEdge>& edges,
-                                                  double robust_scale, bool covariance);
+                                                  double robust_scale, bool covariance,
+                                                  const Matrix6d* smooth_information = nullptr);
 
 // The edge's error against poses: E = (T_from^-1 T_to) T_from_to^-1 as [dt, dw] (metres,
 // radians; left perturbation in `from`).

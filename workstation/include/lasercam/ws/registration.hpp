@@ -60,6 +60,10 @@ struct IcpOptions {
   double converge_translation_m = 2e-5;
   std::size_t max_source_points = 8000;
   int threads = 0;                     // 0 = all cores
+  // Degeneracy: translation directions whose information is below this share of the
+  // strongest are not updated (solution remapping, Zhang, Kaess and Singh, ICRA 2016): in a
+  // corridor, noise and the sweeps' edges otherwise slide the result along it. 0: off.
+  double freeze_ratio = 0.0;
 };
 
 struct RegistrationOptions {
