@@ -222,8 +222,8 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
   // Without a prior, no motion is the other centre (the planes from nothing can be far off).
   const Eigen::Isometry3d other = prior ? prior->T : Eigen::Isometry3d::Identity();
   if (!prior) starts.push_back(other);
-  const bool prior_elsewhere = !same_basin(other, r.T_target_source, opt);
-  for (const Eigen::Isometry3d& centre : {r.T_target_source, prior_elsewhere ? other : r.T_target_source}) {
+  const bool other_elsewhere = !same_basin(other, r.T_target_source, opt);
+  for (const Eigen::Isometry3d& centre : {r.T_target_source, other_elsewhere ? other : r.T_target_source}) {
     const int half = static_cast<int>(std::lround(opt.alias_search_m / opt.alias_search_step_m));
     const int side = 2 * half + 1;
     std::vector<double> grid(static_cast<std::size_t>(side * side), 0.0);
@@ -256,7 +256,7 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
       }
     std::sort(maxima.begin(), maxima.end(), [](const auto& x, const auto& y) { return x.first > y.first; });
     for (std::size_t m = 0; m < maxima.size() && m < 4; ++m) starts.push_back(maxima[m].second);
-    if (!prior_elsewhere) break;
+    if (!other_elsewhere) break;
   }
 
   // 1b. Each start refined (coarse then fine, briefly) into a basin, scored by the points.
@@ -486,7 +486,8 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
   double top_score = 0.0;
   for (const auto& b : basins)
     if (!b.implausible) top_score = std::max(top_score, b.score);
-  if (basins[chosen].score < opt.ambiguity_ratio * top_score) e.flags.push_back("no_consistent_hypothesis");
+  const bool no_consistent = basins[chosen].score < opt.ambiguity_ratio * top_score;
+  if (no_consistent) e.flags.push_back("no_consistent_hypothesis");
   e.evidence.score = basins[chosen].score;
   e.evidence.violations = basins[chosen].seen.violation_fraction();
   e.evidence.visibility_tested = basins[chosen].seen.tested;
@@ -542,12 +543,12 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
   // A weak direction that no point of either sweep sees is unobservable: its information
   // is noise, and the prior (when there is one) says where the sweep is along it.
   const bool unobservable = e.evidence.weak && e.evidence.weak_points < opt.weak_min_points;
+  Vector6d weak_dir = Vector6d::Zero();  // the unobservable direction, and the projection off it
+  weak_dir.head<3>() = e.evidence.weak_direction;
+  const Matrix6d off_weak = Matrix6d::Identity() - weak_dir * weak_dir.transpose();
   Matrix6d H_obs = H;
   if (unobservable) {
-    Vector6d dd = Vector6d::Zero();
-    dd.head<3>() = e.evidence.weak_direction;
-    const Matrix6d P = Matrix6d::Identity() - dd * dd.transpose();
-    H_obs = P * H * P;
+    H_obs = off_weak * H * off_weak;
     if (prior) {
       const Eigen::Vector3d gap = prior->T.translation() - r.T_target_source.translation();
       r.T_target_source.pretranslate(e.evidence.weak_direction * e.evidence.weak_direction.dot(gap));
@@ -582,10 +583,7 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
   if (unobservable && opt.smooth_motion && !(prior && prior->source == "odometry")) {
     // Along the unobservable direction the edge says nothing (the prior's guess is the
     // graph's smooth-motion term), bar a 10 m deviation that keeps the graph regular.
-    Vector6d dd = Vector6d::Zero();
-    dd.head<3>() = e.evidence.weak_direction;
-    const Matrix6d P = Matrix6d::Identity() - dd * dd.transpose();
-    e.information = P * e.information * P + dd * dd.transpose() / (10.0 * 10.0);
+    e.information = off_weak * e.information * off_weak + weak_dir * weak_dir.transpose() / (10.0 * 10.0);
   }
   {
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> et(C.block<3, 3>(0, 0)), er(C.block<3, 3>(3, 3));
@@ -597,8 +595,7 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
     if (worst_t > opt.degenerate_sigma_m || worst_r > opt.degenerate_sigma_deg * kDeg) e.flags.push_back("degenerate");
   }
 
-  if (e.evidence.weak && e.evidence.weak_points < opt.weak_min_points &&
-      std::find(e.flags.begin(), e.flags.end(), "degenerate") == e.flags.end())
+  if (unobservable && std::find(e.flags.begin(), e.flags.end(), "degenerate") == e.flags.end())
     e.flags.push_back("degenerate");
 
   // 1f. The verdict.
@@ -613,8 +610,7 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
   // No hypothesis that free space allows is supported by the points: the prior (when there
   // is one) is a better guess than a registration that free space contradicts, with the
   // prior's own uncertainty.
-  const bool inconsistent = std::find(e.flags.begin(), e.flags.end(), "no_consistent_hypothesis") != e.flags.end();
-  if (inconsistent && prior) {
+  if (no_consistent && prior) {
     e.T_from_to = prior->T;
     const Matrix6d Cp = prior->covariance + floor;
     e.information = Cp.inverse();

@@ -16,8 +16,30 @@
 namespace lasercam::ws {
 namespace {
 
-// Residual of edge (a -> b) measured as Z = T_a_b: E = (T_a^-1 T_b) Z^-1, as
-// [t_E, 2 vec(q_E)] (small-angle rotation vector), whitened: r = L^T e with info = L L^T.
+// The pose b relative to a (T_a^-1 T_b) from the parameter blocks.
+template <typename T>
+void relative(const T* ta, const T* qa, const T* tb, const T* qb, Eigen::Quaternion<T>& q_ab,
+              Eigen::Matrix<T, 3, 1>& t_ab) {
+  const Eigen::Map<const Eigen::Matrix<T, 3, 1>> p_a(ta), p_b(tb);
+  const Eigen::Map<const Eigen::Quaternion<T>> q_a(qa), q_b(qb);
+  q_ab = q_a.conjugate() * q_b;
+  t_ab = q_a.conjugate() * (p_b - p_a);
+}
+
+// An error pose as [t_E, 2 vec(q_E)] (small-angle rotation vector), whitened: r = L^T e.
+template <typename T>
+void whitened(const Eigen::Quaternion<T>& q_e, const Eigen::Matrix<T, 3, 1>& t_e, const Matrix6d& L_t, T* out) {
+  Eigen::Matrix<T, 6, 1> e;
+  e.template head<3>() = t_e;
+  // The quaternion's sign is free: keep the error on the short side.
+  const T s = q_e.w() < T(0) ? T(-2) : T(2);
+  e.template tail<3>() = s * q_e.vec();
+  Eigen::Map<Eigen::Matrix<T, 6, 1>> r(out);
+  r = L_t.template cast<T>() * e;
+}
+
+// Residual of edge (a -> b) measured as Z = T_a_b: E = (T_a^-1 T_b) Z^-1, whitened with
+// info = L L^T.
 class RelativePoseCost {
  public:
   RelativePoseCost(const Eigen::Isometry3d& Z, const Matrix6d& sqrt_info_t)
@@ -25,20 +47,11 @@ class RelativePoseCost {
 
   template <typename T>
   bool operator()(const T* ta, const T* qa, const T* tb, const T* qb, T* out) const {
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> p_a(ta), p_b(tb);
-    const Eigen::Map<const Eigen::Quaternion<T>> q_a(qa), q_b(qb);
-    const Eigen::Quaternion<T> q_a_inv = q_a.conjugate();
-    const Eigen::Quaternion<T> q_ab = q_a_inv * q_b;
-    const Eigen::Matrix<T, 3, 1> t_ab = q_a_inv * (p_b - p_a);
+    Eigen::Quaternion<T> q_ab;
+    Eigen::Matrix<T, 3, 1> t_ab;
+    relative(ta, qa, tb, qb, q_ab, t_ab);
     const Eigen::Quaternion<T> q_e = q_ab * q_z_.conjugate().template cast<T>();
-    const Eigen::Matrix<T, 3, 1> t_e = t_ab - (q_e * t_z_.template cast<T>());
-    Eigen::Matrix<T, 6, 1> e;
-    e.template head<3>() = t_e;
-    // The quaternion's sign is free: keep the error on the short side.
-    const T s = q_e.w() < T(0) ? T(-2) : T(2);
-    e.template tail<3>() = s * q_e.vec();
-    Eigen::Map<Eigen::Matrix<T, 6, 1>> r(out);
-    r = L_t_.template cast<T>() * e;
+    whitened(q_e, Eigen::Matrix<T, 3, 1>(t_ab - (q_e * t_z_.template cast<T>())), L_t_, out);
     return true;
   }
 
@@ -49,30 +62,25 @@ class RelativePoseCost {
 };
 
 // Smooth motion over three consecutive poses: the step b -> c against the step a -> b,
-// E = (T_a^-1 T_b)^-1 (T_b^-1 T_c) as [t_E, 2 vec(q_E)], whitened.
+// E = (T_a^-1 T_b)^-1 (T_b^-1 T_c), whitened.
 class SmoothMotionCost {
  public:
   explicit SmoothMotionCost(const Matrix6d& sqrt_info_t) : L_t_(sqrt_info_t) {}
 
   template <typename T>
   bool operator()(const T* ta, const T* qa, const T* tb, const T* qb, const T* tc, const T* qc, T* out) const {
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> p_a(ta), p_b(tb), p_c(tc);
-    const Eigen::Map<const Eigen::Quaternion<T>> q_a(qa), q_b(qb), q_c(qc);
-    const Eigen::Quaternion<T> q_ab = q_a.conjugate() * q_b, q_bc = q_b.conjugate() * q_c;
-    const Eigen::Matrix<T, 3, 1> t_ab = q_a.conjugate() * (p_b - p_a), t_bc = q_b.conjugate() * (p_c - p_b);
+    Eigen::Quaternion<T> q_ab, q_bc;
+    Eigen::Matrix<T, 3, 1> t_ab, t_bc;
+    relative(ta, qa, tb, qb, q_ab, t_ab);
+    relative(tb, qb, tc, qc, q_bc, t_bc);
     // E = D1^-1 D2: rotation q_ab^-1 q_bc, translation q_ab^-1 (t_bc - t_ab).
-    const Eigen::Quaternion<T> q_e = q_ab.conjugate() * q_bc;
-    Eigen::Matrix<T, 6, 1> e;
-    e.template head<3>() = q_ab.conjugate() * (t_bc - t_ab);
-    const T s = q_e.w() < T(0) ? T(-2) : T(2);
-    e.template tail<3>() = s * q_e.vec();
-    Eigen::Map<Eigen::Matrix<T, 6, 1>> r(out);
-    r = L_t_.template cast<T>() * e;
+    whitened(Eigen::Quaternion<T>(q_ab.conjugate() * q_bc), Eigen::Matrix<T, 3, 1>(q_ab.conjugate() * (t_bc - t_ab)),
+             L_t_, out);
     return true;
   }
 
  private:
-  Matrix6d L_t_;
+  Matrix6d L_t_;  // L^T
 };
 
 Matrix6d sqrt_information_t(const Matrix6d& info) {

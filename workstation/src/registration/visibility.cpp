@@ -69,11 +69,10 @@ VisibilityCheck check_visibility(const Cloud& source, const RangeImage& target, 
     const RangeImage::Lookup l = target.lookup(R * source.xyz[i] + t);
     if (l.nearest == 0.0f) continue;
     const float margin = static_cast<float>(o.margin_m + o.margin_fraction * l.range);
-    const float match = static_cast<float>(o.match_m + o.margin_fraction * l.range);
-    if (l.range > l.farthest + match) continue;  // behind what the target saw: hidden from it
+    const float hidden = static_cast<float>(o.hidden_m + o.margin_fraction * l.range);
+    if (l.range > l.farthest + hidden) continue;  // behind what the target saw: hidden from it
     ++c.tested;
     if (l.range < l.nearest - margin) ++c.violations;
-    else ++c.consistent;
   }
   return c;
 }
@@ -86,7 +85,6 @@ VisibilityCheck check_visibility_both(const Cloud& source, const RangeImage& sou
   VisibilityCheck c;
   c.sampled = a.sampled + b.sampled;
   c.tested = a.tested + b.tested;
-  c.consistent = a.consistent + b.consistent;
   c.violations = a.violations + b.violations;
   return c;
 }

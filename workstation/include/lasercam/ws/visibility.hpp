@@ -24,7 +24,8 @@ struct VisibilityOptions {
   double bin_deg = 0.5;          // azimuth and elevation bins of the range image
   double margin_m = 0.15;        // a point is in front of a return by more than
   double margin_fraction = 0.03;  //   margin_m + margin_fraction * range: a violation
-  double match_m = 0.15;         // within this (plus the fraction) of a return: consistent
+  double hidden_m = 0.15;        // beyond the farthest return by more than this (plus the
+                                 //   fraction): hidden behind what was seen, no evidence
 };
 
 // A cloud seen from `viewpoint` (the sensor in the cloud's frame): per bin, the nearest and
@@ -58,7 +59,6 @@ class RangeImage {
 struct VisibilityCheck {
   std::size_t sampled = 0;
   std::size_t tested = 0;      // with evidence in the other image, not behind what it saw
-  std::size_t consistent = 0;  // at a return of the other
   std::size_t violations = 0;  // in the other's free space
   [[nodiscard]] double violation_fraction() const {
     return tested ? static_cast<double>(violations) / static_cast<double>(tested) : 0.0;
