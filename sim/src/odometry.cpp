@@ -84,15 +84,21 @@ OdometryPose OdometrySimulator::sample(int k) {
   Eigen::Vector3d dp, dw;
   for (int i = 0; i < 3; ++i) dp[i] = model_.noise_m * unit(noise_rng_);
   for (int i = 0; i < 3; ++i) dw[i] = model_.noise_rad * unit(noise_rng_);
-  // A left perturbation in the odometry frame (to first order Exp([dp; dw]) T).
+  // In the base frame (a right perturbation, T Exp([dp; dw])): a reading jitters about the
+  // robot, by the same few millimetres wherever it is. (Applied on the left, in the
+  // odometry frame, a tenth of a degree would move a reading 26 m from the origin by 4.5 cm.)
+  // Its covariance, carried on the left in the odometry frame: Ad(T) diag(noise) Ad(T)^T.
   Isometry N = Isometry::Identity();
   N.linear() = exp_so3(dw);
   N.translation() = dp;
-  p.T_odom_base = N * p.T_odom_base;
+  Matrix6 noise = Matrix6::Zero();
   for (int i = 0; i < 3; ++i) {
-    p.covariance(i, i) += model_.noise_m * model_.noise_m;
-    p.covariance(i + 3, i + 3) += model_.noise_rad * model_.noise_rad;
+    noise(i, i) = model_.noise_m * model_.noise_m;
+    noise(i + 3, i + 3) = model_.noise_rad * model_.noise_rad;
   }
+  const Matrix6 A = adjoint(p.T_odom_base);
+  p.covariance += A * noise * A.transpose();
+  p.T_odom_base = p.T_odom_base * N;
   return p;
 }
 

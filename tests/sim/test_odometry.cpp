@@ -125,18 +125,39 @@ TEST(Odometry, CovarianceMatchesTheDrift) {
   EXPECT_GT(std::sqrt(predicted(2, 2)), lasercam::deg_to_rad(1.0));
 }
 
-TEST(Odometry, MessagesAddWhiteNoiseAndItsVariance) {
+// A message's white noise is the robot's jitter: in the base frame, the same few millimetres
+// far from the odometry's origin as near it (it used to be applied in the odometry frame,
+// where 0.1 degree moved a reading 26 m out by 4.5 cm), and the covariance it adds is that
+// noise moved into the odometry frame.
+TEST(Odometry, MessagesAddWhiteNoiseInTheBaseFrameAndItsCovariance) {
   auto s = sim::load_scene(kScenes + "/loop.toml");
   ASSERT_TRUE(s) << s.error().message;
   sim::OdometrySimulator odo(*s, *s->odometry);
-  const auto& base = odo.drifted(5);
-  double sum = 0.0;
+  const int far = static_cast<int>(s->poses.size()) / 2;  // the far side of the loop
+  const auto& base = odo.drifted(far);
+  ASSERT_GT(base.T_odom_base.translation().norm(), 10.0);
+  const Eigen::Matrix<double, 6, 6> A = sim::adjoint(base.T_odom_base);
+  double sum_body = 0.0, sum_position = 0.0, sum_d2 = 0.0;
   constexpr int kN = 2000;
   for (int i = 0; i < kN; ++i) {
-    const auto p = odo.sample(5);
+    const auto p = odo.sample(far);
+    // Right error: base^-1 p, the jitter in the base frame.
+    const lasercam::Isometry R = base.T_odom_base.inverse() * p.T_odom_base;
+    sum_body += R.translation().x() * R.translation().x();
+    sum_position += (p.T_odom_base.translation() - base.T_odom_base.translation()).squaredNorm();
+    // The covariance added is the noise seen from the odometry frame; the error is consistent with it.
+    const Eigen::Matrix<double, 6, 6> added = p.covariance - base.covariance;
+    Eigen::Matrix<double, 6, 6> noise = Eigen::Matrix<double, 6, 6>::Zero();
+    noise.diagonal() << Eigen::Vector3d::Constant(std::pow(s->odometry->noise_m, 2)),
+        Eigen::Vector3d::Constant(std::pow(s->odometry->noise_rad, 2));
+    EXPECT_LT((added - A * noise * A.transpose()).norm(), 1e-12);
     const auto e = left_error(p.T_odom_base, base.T_odom_base);
-    sum += e[0] * e[0];
-    EXPECT_NEAR(p.covariance(0, 0) - base.covariance(0, 0), s->odometry->noise_m * s->odometry->noise_m, 1e-15);
+    sum_d2 += e.dot(added.ldlt().solve(e));
   }
-  EXPECT_NEAR(std::sqrt(sum / kN), s->odometry->noise_m, 0.1 * s->odometry->noise_m);
+  EXPECT_NEAR(std::sqrt(sum_body / kN), s->odometry->noise_m, 0.1 * s->odometry->noise_m);
+  // The position jitters by the noise, not by the rotation noise times the distance out
+  // (3 x noise_m^2 expected; 0.1 degree at 10 m alone would be 17 mm).
+  EXPECT_LT(std::sqrt(sum_position / kN), 2.0 * std::sqrt(3.0) * s->odometry->noise_m);
+  // Squared Mahalanobis over 6 dimensions averages 6.
+  EXPECT_NEAR(sum_d2 / kN, 6.0, 0.6);
 }

@@ -31,6 +31,7 @@
 #include "lasercam/sweep_t.hpp"
 #include "lasercam/tilt_state_t.hpp"
 #include "lasercam/ws/log.hpp"
+#include "lasercam/ws/odometry.hpp"
 #include "lasercam/ws/sweeps.hpp"
 
 namespace {
@@ -356,18 +357,27 @@ TEST(Record, SameSeedSameLog) {
 
 // A scene with [odometry]: ODOMETRY at its rate, what odometry.tum says was published, the
 // drift model's poses (within the white noise) and covariances; no images with --no-images.
-TEST(Record, OdometryWhenTheSceneHasIt) {
-  auto s = sim::load_scene(kScenes + "/loop.toml");
-  ASSERT_TRUE(s) << s.error().message;
-  const std::string dir = scratch("record-loop");
+namespace {
+// The loop scene (it has [odometry]) recorded without images: its first `sweeps` sweeps.
+sim::RecordOptions record_loop(const sim::Scene& scene, const std::string& name, int sweeps) {
+  const std::string dir = scratch(name);
   sim::RecordOptions o;
   o.log_path = dir + "/loop.lcmlog";
   o.truth_dir = dir + "/truth";
-  o.sweeps = 2;
+  o.sweeps = sweeps;
   o.images = false;
   o.start_utime = kStart;
-  auto sum = sim::record_offline(*s, o);
-  ASSERT_TRUE(sum) << sum.error().message;
+  auto sum = sim::record_offline(scene, o);
+  EXPECT_TRUE(sum) << sum.error().message;
+  return o;
+}
+}  // namespace
+
+TEST(Record, OdometryWhenTheSceneHasIt) {
+  auto s = sim::load_scene(kScenes + "/loop.toml");
+  ASSERT_TRUE(s) << s.error().message;
+  const sim::RecordOptions o = record_loop(*s, "record-loop", 2);
+  ASSERT_FALSE(::testing::Test::HasFailure());
   const auto events = read_events(o.log_path);
   const auto odo = decode_all<lasercam::odometry_t>(events, lasercam::channel::kOdometry);
   EXPECT_TRUE(decode_all<lasercam::image_t>(events, lasercam::channel::kCameraImage).empty());
@@ -392,19 +402,80 @@ TEST(Record, OdometryWhenTheSceneHasIt) {
     int k = 0;
     for (const auto& sw : sweeps) k += m.utime >= sw.end_utime ? 1 : 0;
     const auto& p = model.drifted(k);
-    // The message is the drifted pose with white noise applied on the left, in the odometry
-    // frame: T_msg * T_drift^-1 is that noise alone.
+    // The message is the drifted pose with white noise applied in the base frame:
+    // T_drift^-1 * T_msg is that noise alone.
     Isometry T_msg = Isometry::Identity();
     T_msg.translation() = Eigen::Vector3d(m.position[0], m.position[1], m.position[2]);
     T_msg.linear() = Eigen::Quaterniond(m.orientation[0], m.orientation[1], m.orientation[2], m.orientation[3])
                          .normalized().toRotationMatrix();
-    const Isometry N = T_msg * p.T_odom_base.inverse();
+    const Isometry N = p.T_odom_base.inverse() * T_msg;
     for (int c = 0; c < 3; ++c) EXPECT_LT(std::abs(N.translation()[c]), 6.0 * noise) << i;
     EXPECT_LT(Eigen::AngleAxisd(N.linear()).angle(), 6.0 * std::sqrt(3.0) * s->odometry->noise_rad) << i;
-    for (int a = 0; a < 6; ++a) {
-      EXPECT_NEAR(m.covariance[a * 6 + a],
-                  p.covariance(a, a) + (a < 3 ? noise * noise : s->odometry->noise_rad * s->odometry->noise_rad), 1e-12);
-    }
+    // Its covariance: the drift's, plus the noise moved into the odometry frame.
+    sim::Matrix6 white = sim::Matrix6::Zero();
+    white.diagonal() << Eigen::Vector3d::Constant(noise * noise),
+        Eigen::Vector3d::Constant(s->odometry->noise_rad * s->odometry->noise_rad);
+    const sim::Matrix6 A = sim::adjoint(p.T_odom_base);
+    const sim::Matrix6 want = p.covariance + A * white * A.transpose();
+    for (int a = 0; a < 36; ++a) EXPECT_NEAR(m.covariance[a], want(a / 6, a % 6), 1e-12) << i << " " << a;
   }
   EXPECT_GT(odo.back().covariance[0], odo.front().covariance[0]) << "uncertainty grows after the first step";
+}
+
+// The workstation's odometry at each sweep (ws/odometry.hpp) on a recorded log: the mean of
+// the readings taken while the robot stood, nearer the drifted pose than one reading is,
+// with their jitter measured as reading_noise; and the relative motion's covariance holds
+// both sweeps' noise, so the error between two sweeps is consistent with it.
+TEST(Record, TheWorkstationAveragesTheOdometryOfEachSweep) {
+  auto s = sim::load_scene(kScenes + "/loop.toml");
+  ASSERT_TRUE(s) << s.error().message;
+  const sim::RecordOptions o = record_loop(*s, "record-loop-odometry", 8);
+  ASSERT_FALSE(::testing::Test::HasFailure());
+  auto log = lasercam::ws::read_log(o.log_path);
+  ASSERT_TRUE(log) << log.error().message;
+  auto set = lasercam::ws::assemble_sweeps(*log, {});
+  ASSERT_TRUE(set) << set.error().message;
+  ASSERT_EQ(set->sweeps.size(), 8u);
+  const auto at = lasercam::ws::odometry_at_sweeps(*log, set->sweeps);
+  ASSERT_EQ(at.size(), 8u);
+  const sim::OdometrySimulator model(*s, *s->odometry);
+  const double noise_m = s->odometry->noise_m, noise_rad = s->odometry->noise_rad;
+  double d2 = 0.0;
+  for (std::size_t k = 0; k < at.size(); ++k) {
+    ASSERT_TRUE(at[k]) << k;
+    const auto& p = *at[k];
+    EXPECT_GE(p.readings, 10) << k << ": a sweep lasts seconds at 10 Hz";
+    // In the base frame: the mean is off by the noise over the square root of the readings.
+    const Isometry E = model.drifted(static_cast<int>(k)).T_odom_base.inverse() * p.T_odom_base;
+    const double sigma_mean = noise_m / std::sqrt(static_cast<double>(p.readings));
+    EXPECT_LT(E.translation().norm(), 4.0 * std::sqrt(3.0) * sigma_mean) << k;
+    EXPECT_LT(Eigen::AngleAxisd(E.linear()).angle(),
+              4.0 * std::sqrt(3.0) * noise_rad / std::sqrt(static_cast<double>(p.readings))) << k;
+    // reading_noise: the jitter's variance over the readings (a sample variance of 10-20
+    // readings: within a factor of 3), its trace invariant under the frame change of rotation.
+    const double var_t = p.reading_noise.topLeftCorner<3, 3>().trace() / 3.0;
+    const double var_r = p.reading_noise.bottomRightCorner<3, 3>().trace() / 3.0;
+    EXPECT_GT(var_r, noise_rad * noise_rad / p.readings / 3.0) << k;
+    EXPECT_LT(var_r, 3.0 * noise_rad * noise_rad / p.readings) << k;
+    EXPECT_GT(var_t, noise_m * noise_m / p.readings / 3.0) << k;
+    if (k == 0) continue;
+    // Sweep k in sweep k-1's frame against the drift alone: its error under the covariance.
+    const auto rel = lasercam::ws::odometry_between(*at[k - 1], p);
+    const Isometry drift = model.drifted(static_cast<int>(k) - 1).T_odom_base.inverse() *
+                           model.drifted(static_cast<int>(k)).T_odom_base;
+    const Isometry Er = rel.T_odom_base * drift.inverse();
+    Eigen::Matrix<double, 6, 1> e;
+    e.head<3>() = Er.translation();
+    const Eigen::AngleAxisd aa(Er.linear());
+    e.tail<3>() = aa.angle() * aa.axis();
+    // The drift part of the covariance is zero in z, roll and pitch: only the readings' noise
+    // is there, and without it this error would be hundreds of sigmas.
+    Eigen::Matrix<double, 6, 6> C = rel.covariance;
+    C.diagonal().array() += 1e-12;
+    d2 += e.dot(C.ldlt().solve(e));
+  }
+  // Seven relative motions, six dimensions each, off by the readings' noise alone (the drift
+  // is the reference here): at most a chi-square of 42 degrees of freedom, well under 100
+  // (11.8 when this was written; over 2 million without the readings' noise).
+  EXPECT_LT(d2, 100.0);
 }

@@ -8,6 +8,8 @@
 #include <map>
 #include <numeric>
 
+#include <Eigen/Eigenvalues>
+
 namespace lasercam::ws {
 namespace {
 
@@ -578,29 +580,112 @@ Cloud in_base_frame(const Sweep& sweep, Cloud cloud) {
   return cloud;
 }
 
+namespace {
+
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+
+Eigen::Isometry3d pose_of(const lasercam::odometry_t& o) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::Quaterniond(o.orientation[0], o.orientation[1], o.orientation[2], o.orientation[3])
+                   .normalized()
+                   .toRotationMatrix();
+  T.translation() = Eigen::Vector3d(o.position[0], o.position[1], o.position[2]);
+  return T;
+}
+
+// Adjoint of T for a left perturbation [rho; phi]: [R, [t]x R; 0, R].
+Matrix6d adjoint(const Eigen::Isometry3d& T) {
+  const Eigen::Vector3d t = T.translation();
+  Eigen::Matrix3d tx;
+  tx << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
+  Matrix6d A = Matrix6d::Zero();
+  A.block<3, 3>(0, 0) = T.linear();
+  A.block<3, 3>(0, 3) = tx * T.linear();
+  A.block<3, 3>(3, 3) = T.linear();
+  return A;
+}
+
+// [translation; rotation vector] of a small transform, and back (first order in the
+// coupling, which for a reading's jitter of millimetres and tenths of a degree is exact
+// enough).
+Vector6d small_log(const Eigen::Isometry3d& T) {
+  const Eigen::AngleAxisd aa(T.linear());
+  Vector6d v;
+  v.head<3>() = T.translation();
+  v.tail<3>() = aa.angle() * aa.axis();
+  return v;
+}
+
+Eigen::Isometry3d small_exp(const Vector6d& v) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  const double a = v.tail<3>().norm();
+  if (a > 0.0) T.linear() = Eigen::AngleAxisd(a, v.tail<3>() / a).toRotationMatrix();
+  T.translation() = v.head<3>();
+  return T;
+}
+
+}  // namespace
+
 std::vector<std::optional<OdometryPose>> odometry_at_sweeps(const Log& log, const std::vector<Sweep>& sweeps,
-                                                            std::int64_t max_age_us) {
+                                                            std::int64_t max_age_us, int min_readings) {
   std::vector<std::optional<OdometryPose>> out;
   if (log.odometry.empty()) return out;
   for (const auto& sw : sweeps) {
     const std::int64_t mid = sw.start_utime + (sw.end_utime - sw.start_utime) / 2;
     const lasercam::odometry_t* at = nullptr;
-    for (const auto& o : log.odometry)
+    std::vector<const lasercam::odometry_t*> during;
+    for (const auto& o : log.odometry) {
       if (o.utime <= mid && (!at || o.utime > at->utime)) at = &o;
+      if (o.utime >= sw.start_utime && o.utime < sw.end_utime) during.push_back(&o);
+    }
     if (!at || mid - at->utime > max_age_us) {
       out.emplace_back();
       continue;
     }
     OdometryPose p;
-    p.T_odom_base.linear() =
-        Eigen::Quaterniond(at->orientation[0], at->orientation[1], at->orientation[2], at->orientation[3])
-            .normalized()
-            .toRotationMatrix();
-    p.T_odom_base.translation() = Eigen::Vector3d(at->position[0], at->position[1], at->position[2]);
+    p.T_odom_base = pose_of(*at);
     for (int i = 0; i < 36; ++i) p.covariance(i / 6, i % 6) = at->covariance[i];
+    if (static_cast<int>(during.size()) >= std::max(2, min_readings)) {
+      // The robot stands for a sweep: the readings taken meanwhile differ by their jitter
+      // alone. Their mean in the middle reading's base frame, and their scatter.
+      const Eigen::Isometry3d Ti = p.T_odom_base.inverse();
+      std::vector<Vector6d> xi;
+      xi.reserve(during.size());
+      Vector6d mean = Vector6d::Zero();
+      for (const auto* o : during) {
+        xi.push_back(small_log(Ti * pose_of(*o)));
+        mean += xi.back();
+      }
+      const double n = static_cast<double>(xi.size());
+      mean /= n;
+      Matrix6d scatter = Matrix6d::Zero();
+      for (const auto& v : xi) scatter += (v - mean) * (v - mean).transpose();
+      scatter /= n - 1.0;
+      p.T_odom_base = p.T_odom_base * small_exp(mean);
+      const Matrix6d A = adjoint(p.T_odom_base);
+      p.reading_noise = A * (scatter / n) * A.transpose();
+      p.readings = static_cast<int>(xi.size());
+    }
     out.push_back(p);
   }
   return out;
+}
+
+OdometryPose odometry_between(const OdometryPose& a, const OdometryPose& b) {
+  OdometryPose r;
+  r.T_odom_base = a.T_odom_base.inverse() * b.T_odom_base;
+  const Matrix6d Ad = adjoint(a.T_odom_base.inverse());
+  // The growth, made the nearest positive semi-definite matrix (C_b - C_a need not be one:
+  // a publisher's per-reading noise inside C is no random walk), then the readings' own
+  // noise on top, so that no direction claims less than what was measured.
+  const Matrix6d G = Ad * (b.covariance - a.covariance) * Ad.transpose();
+  Eigen::SelfAdjointEigenSolver<Matrix6d> es(0.5 * (G + G.transpose()));
+  const Vector6d ev = es.eigenvalues().cwiseMax(0.0);
+  const Matrix6d N = Ad * (a.reading_noise + b.reading_noise) * Ad.transpose();
+  r.covariance = es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose() + 0.5 * (N + N.transpose());
+  r.readings = a.readings + b.readings;
+  return r;
 }
 
 Eigen::Vector3d laser_viewpoint(const Rig& rig) {

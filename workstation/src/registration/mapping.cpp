@@ -106,26 +106,15 @@ double mahalanobis(const Eigen::Isometry3d& T, const Prior& p) {
   return std::sqrt(std::max(0.0, e.dot(C.ldlt().solve(e))));
 }
 
-// Relative odometry between two readings: the measurement and its covariance (left
-// perturbation in a's base frame), from the growth of the readings' covariances.
-Prior odometry_between(const OdometryPose& a, const OdometryPose& b) {
+// Relative odometry between two readings (ws/odometry.hpp) as a prior, with floors under
+// what the odometry may claim to know exactly (a planar odometry's z, roll and pitch).
+Prior odometry_prior(const OdometryPose& a, const OdometryPose& b) {
+  const OdometryPose rel = odometry_between(a, b);
   Prior p;
   p.source = "odometry";
   p.trusted = true;
-  p.T = a.T_odom_base.inverse() * b.T_odom_base;
-  Matrix6d C = b.covariance - a.covariance;
-  // Into a's frame: Ad(T_a^-1) for a left perturbation [rho; phi], Ad(T) = [R, [t]x R; 0, R];
-  // then the nearest positive definite matrix.
-  const Eigen::Isometry3d Ti = a.T_odom_base.inverse();
-  const Eigen::Vector3d t = Ti.translation();
-  Eigen::Matrix3d tx;
-  tx << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
-  Matrix6d Ad = Matrix6d::Zero();
-  Ad.block<3, 3>(0, 0) = Ti.linear();
-  Ad.block<3, 3>(0, 3) = tx * Ti.linear();
-  Ad.block<3, 3>(3, 3) = Ti.linear();
-  C = Ad * C * Ad.transpose();
-  Eigen::SelfAdjointEigenSolver<Matrix6d> es(0.5 * (C + C.transpose()));
+  p.T = rel.T_odom_base;
+  Eigen::SelfAdjointEigenSolver<Matrix6d> es(rel.covariance);
   Vector6d ev = es.eigenvalues();
   const double floor_t = 1e-3 * 1e-3, floor_r = std::pow(0.05 * kDeg, 2);
   for (int i = 0; i < 6; ++i) ev[i] = std::max(ev[i], std::min(floor_t, floor_r));
@@ -732,6 +721,7 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
   std::vector<PreparedCloud> prepared;
   prepared.reserve(n);
   for (const auto& c : clouds) prepared.emplace_back(c, opt.registration);
+  if (progress) progress(user, "register", 0, n);  // the range images are this stage's too
   std::vector<RangeImage> views;
   views.reserve(n);
   for (const auto& c : clouds) views.emplace_back(c, opt.viewpoint, opt.visibility);
@@ -747,7 +737,7 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
     const int ki = static_cast<int>(k);
     std::optional<Prior> prior;
     if (odo(k - 1) && odo(k)) {
-      prior = odometry_between(*odo(k - 1), *odo(k));
+      prior = odometry_prior(*odo(k - 1), *odo(k));
     } else if (k >= 2 && placed[k - 1] && placed[k - 2]) {
       prior = Prior{T[k - 2].inverse() * T[k - 1], motion_covariance(opt), "motion", verified[k - 1]};
     }
@@ -809,7 +799,7 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
           break;
         }
       if (any) T_k = T[static_cast<std::size_t>(any->from)] * any->T_from_to;
-      else if (odo(k) && odo(k - 1) && placed[k - 1]) T_k = T[k - 1] * odometry_between(*odo(k - 1), *odo(k)).T;
+      else if (odo(k) && odo(k - 1) && placed[k - 1]) T_k = T[k - 1] * odometry_prior(*odo(k - 1), *odo(k)).T;
       else T_k.reset();
     }
     verified[k] = (have_seq && usable(seq, opt) && good(seq)) || good_window != nullptr;
@@ -826,7 +816,7 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
       oe.from = ki - 1;
       oe.to = ki;
       oe.kind = EdgeKind::kOdometry;
-      const Prior p = odometry_between(*odo(k - 1), *odo(k));
+      const Prior p = odometry_prior(*odo(k - 1), *odo(k));
       oe.T_from_to = p.T;
       oe.information = p.covariance.inverse();
       oe.information = 0.5 * (oe.information + oe.information.transpose());
@@ -837,6 +827,7 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
 
   // 3. Loop closures: descriptor matches and sweeps near in the estimate, outside the window.
   if (opt.loop_closure && n > static_cast<std::size_t>(opt.window) + 1) {
+    if (progress) progress(user, "loops", 0, n);
     std::vector<PlaceDescriptor> desc;
     desc.reserve(n);
     for (const auto& c : clouds) desc.push_back(place_descriptor(c));

@@ -11,8 +11,8 @@
 // [x y z rx ry rz] in the odometry frame: each increment's error E = D_odo D^-1 (a left
 // perturbation in frame k-1) has covariance J diag(s, l, psi) J^T to first order, moved
 // into the odometry frame by the adjoint of T_odom_base(k-1) and added (a random walk).
-// A published message adds white noise (noise_m, noise_rad per axis) to the pose and its
-// variance to the covariance.
+// A published message adds white noise (noise_m, noise_rad per axis) in the base frame,
+// T_odom_base Exp([dp; dw]), and its covariance moved to the left, Ad(T) diag Ad(T)^T.
 #pragma once
 
 #include <cstdint>
