@@ -113,6 +113,8 @@ int run(const GlobalOptions& g) {
   std::vector<std::string> map_files;  // map.EXT per --format
   for (const auto& f : opts.formats) map_files.push_back(std::string("map.") + ws::cloud_extension(cloud_format_option(f)));
   const std::string unfused_file = "map_unfused.pcd";
+  StageClock clock;
+  clock.start("read");
   auto cal = ws::read_calibration(opts.calib);
   if (!cal) throw CommandError(exit_code::kBadInput, cal.error().message);
   ws::SweepOptions so;
@@ -123,6 +125,7 @@ int run(const GlobalOptions& g) {
   }
   auto log = ws::read_log(opts.log);
   if (!log) throw CommandError(exit_code::kBadInput, log.error().message);
+  clock.start("assembly");
   auto set = ws::assemble_sweeps(*log, so);
   if (!set) throw CommandError(exit_code::kBadInput, set.error().message);
   if (set->sweeps.empty()) throw CommandError(exit_code::kBadInput, opts.log + ": no sweeps");
@@ -133,6 +136,7 @@ int run(const GlobalOptions& g) {
   // Colour, then into the base frame at the sweep's reference tilt.
   std::vector<ws::Cloud> base;
   std::vector<SweepInfo> info(set->sweeps.size());
+  clock.start("colour");
   {
     Progress p("colour", set->sweeps.size(), g);
     for (std::size_t k = 0; k < set->sweeps.size(); ++k) {
@@ -155,9 +159,10 @@ int run(const GlobalOptions& g) {
       opts.no_odometry ? std::vector<std::optional<ws::OdometryPose>>{} : ws::odometry_at_sweeps(*log, set->sweeps);
   struct ProgressState {
     const GlobalOptions* g;
+    StageClock* clock;
     std::unique_ptr<Progress> bar;
     std::string stage;
-  } ps{&g, nullptr, ""};
+  } ps{&g, &clock, nullptr, ""};
   const ws::MapGraph graph = ws::build_map_graph(
       base, odometry, mo,
       [](void* u, const char* stage, std::size_t done, std::size_t total) {
@@ -165,12 +170,14 @@ int run(const GlobalOptions& g) {
         if (s->stage != stage) {
           s->bar = std::make_unique<Progress>(stage, total, *s->g);
           s->stage = stage;
+          s->clock->start(stage);  // register, loops, graph
         }
         s->bar->update(done);
       },
       &ps);
   ps.bar.reset();
 
+  clock.start("merge");
   ws::Trajectory traj;
   ws::Cloud map;
   std::vector<int> ids;
@@ -189,6 +196,7 @@ int run(const GlobalOptions& g) {
     if (!r) throw CommandError(exit_code::kFailure, r.error().message);
   };
   // The merged map before any colour processing, for comparison (the report shows both).
+  clock.start("write");
   write_or_throw(ws::write_pcd(dir + "/" + unfused_file, map));
 
   // Lighting changes between captures (the paper's colour bands): one gain per capture,
@@ -196,6 +204,7 @@ int run(const GlobalOptions& g) {
   ws::CaptureGains gains;
   const bool gain_compensated = !opts.no_gain_compensation && map.has_colour() && map.has_capture();
   if (gain_compensated) {
+    clock.start("gains");
     ws::GainOptions go;
     go.radius_m = opts.fusion_radius;
     gains = ws::estimate_gains(map, go);
@@ -205,12 +214,21 @@ int run(const GlobalOptions& g) {
   ws::FusionStats fs;
   const bool fused = !opts.no_fusion && map.has_colour();
   if (fused) {
+    clock.start("fusion");
     ws::FusionOptions fo;
     fo.radius_m = opts.fusion_radius;
     map = ws::fuse(map, fo, &fs);
   }
 
+  clock.start("write");
+  std::string written;  // for the summary: "map.pcd,map.ply,map_unfused.pcd"
+  for (const auto& f : map_files) {
+    write_or_throw(ws::write_cloud(dir + "/" + f, map));
+    written += f + ",";
+  }
+  written += unfused_file;
   write_or_throw(ws::write_tum(dir + "/trajectory.tum", traj));
+  clock.stop();  // left out: map.json, pairs.jsonl and graph.tsv, small and written last
   {
     std::ofstream js(dir + "/map.json");
     if (!js) throw CommandError(exit_code::kFailure, dir + "/map.json: cannot write");
@@ -242,6 +260,15 @@ int run(const GlobalOptions& g) {
       j.key("mean_neighbours").value(fs.mean_neighbours);
       j.end_object();
     }
+    j.key("stage_seconds").begin_object();
+    for (const auto& st : clock.stages()) j.key(st.name).value(st.seconds);
+    j.end_object();
+    j.key("stage_cpu_seconds").begin_object();
+    for (const auto& st : clock.stages()) j.key(st.name).value(st.cpu_seconds);
+    j.end_object();
+    j.key("total_seconds").value(clock.total_seconds());
+    j.key("total_cpu_seconds").value(clock.total_cpu_seconds());
+    j.key("peak_rss_bytes").value(peak_rss_bytes());
     j.key("sweeps").begin_array();
     for (const auto& s : info) {
       j.begin_object();
@@ -274,12 +301,6 @@ int run(const GlobalOptions& g) {
     gt << ws::graph_tsv(graph, ids);
     if (!gt) throw CommandError(exit_code::kFailure, dir + "/graph.tsv: cannot write");
   }
-  std::string written;  // for the summary: "map.pcd,map.ply,map_unfused.pcd"
-  for (const auto& f : map_files) {
-    write_or_throw(ws::write_cloud(dir + "/" + f, map));
-    written += f + ",";
-  }
-  written += unfused_file;
 
   const std::size_t flagged = graph.flagged_poses();
   if (!g.quiet) {
@@ -297,6 +318,7 @@ int run(const GlobalOptions& g) {
     for (std::size_t k = 0; k < graph.poses.size(); ++k)
       for (const auto& r : graph.poses[k].reasons)
         std::fprintf(stderr, "sweep %d FLAGGED: %s\n", ids[k], r.c_str());
+    std::fprintf(stderr, "stages: %s; peak memory %.0f MB\n", clock.summary().c_str(), peak_rss_bytes() / 1e6);
     std::printf("%zu sweeps (%zu placed, %zu flagged), %zu map points%s; graph: %zu sequential, %zu window, "
                 "%zu loop closures, %zu odometry edges, %zu rejected: wrote %s/{%s,"
                 "trajectory.tum,map.json,pairs.jsonl,graph.tsv}\n",

@@ -10,6 +10,7 @@
 // prints as one line. Exit codes are documented in the README.
 #pragma once
 
+#include <chrono>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -72,5 +73,38 @@ class Progress {
   int last_percent_ = -1;
   bool finished_ = false;
 };
+
+// Wall-clock and CPU time (the process's user + system, every thread) per stage of a
+// command, measured by the command (the stages themselves keep no clock): start("colour")
+// ends the stage before it; stop() ends the last. A stage started twice adds up. For the
+// command's JSON and its summary line; CPU over wall is how many cores a stage kept busy,
+// and on a loaded machine the CPU time is the steadier figure.
+class StageClock {
+ public:
+  StageClock();
+  void start(const std::string& stage);
+  void stop();
+  struct Stage {
+    std::string name;
+    double seconds = 0.0;
+    double cpu_seconds = 0.0;
+  };
+  [[nodiscard]] const std::vector<Stage>& stages() const { return stages_; }
+  [[nodiscard]] double total_seconds() const;
+  [[nodiscard]] double total_cpu_seconds() const;
+  // "read 1.2 s, assembly 3.4 s, ..., total 9.9 s (CPU 15.2 s)"
+  [[nodiscard]] std::string summary() const;
+
+ private:
+  std::vector<Stage> stages_;
+  int current_ = -1;
+  std::chrono::steady_clock::time_point since_;
+  double cpu_since_ = 0.0;
+};
+
+// The process's peak resident set so far, in bytes, and its CPU time so far (user +
+// system, every thread), in seconds (getrusage).
+[[nodiscard]] double peak_rss_bytes();
+[[nodiscard]] double cpu_seconds();
 
 }  // namespace lasercam::app

@@ -1,4 +1,5 @@
 // lasercam: the workstation tool. Commands register themselves (commands.hpp).
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -36,6 +37,70 @@ void Progress::finish() {
   if (!enabled_ || finished_) return;
   finished_ = true;
   if (last_percent_ >= 0) std::fprintf(stderr, "\n");
+}
+
+StageClock::StageClock() : since_(std::chrono::steady_clock::now()), cpu_since_(cpu_seconds()) {}
+
+void StageClock::start(const std::string& stage) {
+  stop();
+  int found = -1;
+  for (std::size_t i = 0; i < stages_.size(); ++i)
+    if (stages_[i].name == stage) found = static_cast<int>(i);
+  if (found < 0) {
+    stages_.push_back({stage, 0.0});
+    found = static_cast<int>(stages_.size()) - 1;
+  }
+  current_ = found;
+  since_ = std::chrono::steady_clock::now();
+  cpu_since_ = cpu_seconds();
+}
+
+void StageClock::stop() {
+  if (current_ < 0) return;
+  const auto now = std::chrono::steady_clock::now();
+  const double cpu = cpu_seconds();
+  Stage& s = stages_[static_cast<std::size_t>(current_)];
+  s.seconds += std::chrono::duration<double>(now - since_).count();
+  s.cpu_seconds += cpu - cpu_since_;
+  current_ = -1;
+  since_ = now;
+  cpu_since_ = cpu;
+}
+
+double StageClock::total_seconds() const {
+  double t = 0.0;
+  for (const auto& s : stages_) t += s.seconds;
+  return t;
+}
+
+double StageClock::total_cpu_seconds() const {
+  double t = 0.0;
+  for (const auto& s : stages_) t += s.cpu_seconds;
+  return t;
+}
+
+std::string StageClock::summary() const {
+  std::string out;
+  char buf[96];
+  for (const auto& s : stages_) {
+    std::snprintf(buf, sizeof buf, "%s %.1f s, ", s.name.c_str(), s.seconds);
+    out += buf;
+  }
+  std::snprintf(buf, sizeof buf, "total %.1f s (CPU %.1f s)", total_seconds(), total_cpu_seconds());
+  return out + buf;
+}
+
+double peak_rss_bytes() {
+  rusage ru{};
+  if (getrusage(RUSAGE_SELF, &ru) != 0) return 0.0;
+  return static_cast<double>(ru.ru_maxrss) * 1024.0;  // Linux reports kilobytes
+}
+
+double cpu_seconds() {
+  rusage ru{};
+  if (getrusage(RUSAGE_SELF, &ru) != 0) return 0.0;
+  auto sec = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); };
+  return sec(ru.ru_utime) + sec(ru.ru_stime);
 }
 
 }  // namespace lasercam::app

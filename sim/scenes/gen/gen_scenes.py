@@ -394,14 +394,14 @@ round it counter-clockwise and end within 0.5 m of the start pose; odometry drif
     return s
 
 
-def floor_plan():
-    s = Scene("floor",
+def floor_plan(name="floor", sweeps=62, purpose="", more_waypoints=()):
+    s = Scene(name,
               """A floor of six 10 x 7 m rooms, three each side of a 30 m corridor 2.5 m wide (y = 7 to 9.5).
 Each room has a door (1.2 m) to the corridor; rooms side by side share a door half way
-along their common wall. 62 sweeps: along the corridor, through the three south rooms
+along their common wall. %d sweeps: along the corridor, through the three south rooms
 from door to door, up the corridor's east end into the three north rooms, back down into
 the corridor and along it again to where the path began (a loop), lighting changing from
-room to room. Odometry drifts 2 %.""", 53, 2.8)
+room to room. Odometry drifts 2 %%.%s""" % (sweeps, purpose), 53, 2.8)
     floor_and_ceiling(s, 0, 0, 30, 16.5, (0.47, 0.45, 0.41), (0.88, 0.88, 0.86))
     room_colours = [(0.72, 0.60, 0.48), (0.55, 0.63, 0.72), (0.68, 0.70, 0.52),
                     (0.70, 0.55, 0.60), (0.58, 0.70, 0.64), (0.74, 0.68, 0.58)]
@@ -447,14 +447,14 @@ room to room. Odometry drifts 2 %.""", 53, 2.8)
            (21.8, 13.0), (17.5, 13.0), (15.0, 14.0), (12.5, 13.0), (7.5, 13.0), (5.0, 11.3),
            (5.0, 8.25), (5.0, 5.4), (2.3, 4.8), (2.3, 1.4), (7.5, 1.4), (8.7, 3.5), (12.5, 3.5),
            (15.0, 2.4), (17.5, 3.5), (22.5, 3.5), (27.6, 1.6), (27.6, 5.4), (25.0, 5.6),
-           (25.0, 8.25), (9.0, 8.25)]
+           (25.0, 8.25), (9.0, 8.25)] + list(more_waypoints)
     def lights(i, x, y):
         room = (0 if x < 10 else 1 if x < 20 else 2) + (3 if y > 9.5 else 0)
         gain = [0.82, 1.05, 1.2, 0.9, 1.12, 0.78][room] if (y < 7 or y > 9.5) else 1.0
         wb = [(1.05, 1.0, 0.92), (0.95, 1.0, 1.08), (1.02, 1.0, 0.95), (1.08, 1.0, 0.9),
               (0.93, 1.0, 1.1), (1.0, 0.98, 0.95)][room] if (y < 7 or y > 9.5) else (1.0, 1.0, 1.0)
         return gain * (1.0 + 0.03 * math.sin(i)), wb
-    s.path(wps, lights=lights, steps=61)
+    s.path(wps, lights=lights, steps=sweeps - 1)
     s.odometry = [("rate_hz", "10.0"), ("drift_translation", "0.02"),
                   ("drift_yaw_deg_per_m", "0.25"), ("noise_m", "0.003"), ("noise_deg", "0.1"),
                   ("seed", "5301")]
@@ -464,7 +464,15 @@ room to room. Odometry drifts 2 %.""", 53, 2.8)
 def main(argv):
     check_only = "--check" in argv
     bad = False
-    for make in (repeated_hall, long_corridor, loop, floor_plan):
+    # The floor's walk, then on through the south-west rooms, up the corridor's middle door
+    # into the north rooms and back to the corridor's west end.
+    building = lambda: floor_plan("building", 100, """
+The map benchmark's building (bench/map): the floor's walk, then a second round through
+the west rooms (a round in the north-west one), in 100 sweeps.""", [(5.0, 8.25), (5.0, 5.4), (7.5, 3.5), (12.5, 3.5), (15.0, 5.0),
+                                    (15.0, 8.25), (15.0, 11.3), (12.5, 13.0), (7.5, 13.0),
+                                    (7.5, 14.6), (2.5, 14.6), (2.5, 11.4), (5.0, 11.3),
+                                    (5.0, 8.25), (2.0, 8.25)])
+    for make in (repeated_hall, long_corridor, loop, floor_plan, building):
         s = make()
         problems = s.check()
         if problems:

@@ -227,7 +227,9 @@ struct MapGraph {
   [[nodiscard]] std::size_t count(EdgeKind kind, bool in_graph_only) const;
 };
 
-// Progress callback: (stage, done, total).
+// Progress callback: (stage, done, total). The stages come in order, "register" (called
+// with done = 0 before any work), "loops" (when loop closure runs) and "graph"; a caller
+// times each stage from its first call to the next stage's.
 using MappingProgress = void (*)(void* user, const char* stage, std::size_t done, std::size_t total);
 
 // clouds: each sweep in its own base frame (the robot at the sweep's reference tilt).
