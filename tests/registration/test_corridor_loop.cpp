@@ -11,6 +11,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
 
 #include "lasercam/sim/raycast.hpp"
 #include "lasercam/sim/scene.hpp"
@@ -181,6 +184,31 @@ TEST(CorridorLoopMap, MapCommandWritesAFusedColouredMap) {
   ASSERT_TRUE(err);
   EXPECT_LT(err->rpe_trans_rmse_m, 0.02);
   EXPECT_LT(err->rpe_trans_max_m, 0.05);
+
+  // map.json's stage times (issue 19): every stage of the chain, none negative, adding up to
+  // the total, registration the largest; and the peak memory.
+  std::ifstream jf(out + "/map.json");
+  const std::string json((std::istreambuf_iterator<char>(jf)), std::istreambuf_iterator<char>());
+  const auto number_after = [&](const std::string& key, std::size_t from) {
+    const std::size_t at = json.find("\"" + key + "\"", from);
+    const std::size_t colon = at == std::string::npos ? at : json.find(':', at);
+    if (colon == std::string::npos) return std::numeric_limits<double>::quiet_NaN();
+    return std::strtod(json.c_str() + colon + 1, nullptr);  // strtod skips the spaces
+  };
+  for (const char* object : {"stage_seconds", "stage_cpu_seconds"}) {
+    const std::size_t obj = json.find(std::string("\"") + object + "\"");
+    ASSERT_NE(obj, std::string::npos) << object;
+    double sum = 0.0;
+    for (const char* stage : {"read", "assembly", "colour", "register", "loops", "graph", "merge", "write", "gains", "fusion"}) {
+      const double v = number_after(stage, obj);
+      EXPECT_GE(v, 0.0) << object << "." << stage;
+      sum += v;
+    }
+    EXPECT_GT(number_after("register", obj), number_after("colour", obj)) << object;
+    const double total = number_after(std::string("total_") + (object == std::string("stage_seconds") ? "seconds" : "cpu_seconds"), 0);
+    EXPECT_NEAR(sum, total, 1e-6 + 1e-9 * total) << object;
+  }
+  EXPECT_GT(number_after("peak_rss_bytes", 0), 1e7);
 }
 
 }  // namespace
