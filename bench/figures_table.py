@@ -18,7 +18,6 @@ import os
 import platform
 import re
 import statistics
-import subprocess
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -84,7 +83,7 @@ def search(pattern: str, text: str):
 # ---- the groups' parsers: each adds one value per figure per run ----------------------------
 
 README_DEMO = "README, demo paragraph"
-RIG_DOC = "docs/rig-calibration.md, the demo"
+RIG_DOC = "summary.txt only (not quoted in the docs)"
 
 
 def parse_demo(g: Group, work: Path):
@@ -146,7 +145,7 @@ def parse_demo(g: Group, work: Path):
             g.notes.append(f"run {i}: exit {status} after its summary ({work}/run{i}.out)")
 
 
-FUSION_DOC = "docs/figures.md, Colour fusion; docs/colour.md, Benchmark"
+FUSION_DOC = "docs/colour.md, Benchmark"
 
 
 def parse_fusion(g: Group, work: Path):
@@ -260,7 +259,7 @@ def parse_sweeps(g: Group, work: Path):
                            f"({work}/run{i}.out)")
 
 
-DAEMON_DOC = "docs/figures.md, Daemon; docs/daemon.md"
+DAEMON_DOC = "docs/daemon.md, Testing and figures"
 
 
 def parse_daemon(g: Group, work: Path):
@@ -342,14 +341,6 @@ def machine() -> str:
     return f"{model}, {os.cpu_count()} cores, {ram} RAM, {platform.system()} {platform.release()}"
 
 
-def commit(src: Path) -> str:
-    try:
-        return subprocess.run(["git", "-C", str(src), "describe", "--always", "--dirty"],
-                              capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown (not a git tree)"
-
-
 def fmt(values: list, pick) -> str:
     decimals = max(d for _, d in values)
     return f"{pick([v for v, _ in values]):.{decimals}f}"
@@ -359,12 +350,12 @@ def section(g: Group, args, src: Path) -> str:
     out = [f"<!-- bench/figures group {g.name} -->", f"### {TITLES[g.name]}", ""]
     when = g.meta.get("started", "?").replace("T", " ").replace("Z", " UTC")
     if "not_run" in g.meta:
-        out += [f"{when}, commit {commit(src)}: **not run: {g.meta['not_run']}**.", ""]
+        out += [f"{when}, commit {g.meta.get('commit', '?')}: **not run: {g.meta['not_run']}**.", ""]
         out.append(f"<!-- bench/figures group {g.name} end -->")
         return "\n".join(out)
     statuses = ", ".join(f"run {i}: exit {s}, {w:.0f} s, load after {l}" for i, s, w, l in g.runs)
     out += [f"{when} to {g.meta.get('finished', '?').replace('T', ' ').replace('Z', ' UTC')}, commit "
-            f"{commit(src)}, binaries from `{args.build}`; {machine()}.",
+            f"{g.meta.get('commit', '?')}, binaries from `{args.build}`; {machine()}.",
             f"Load average {g.meta.get('load_before', '?')} before, {g.meta.get('load_after', '?')} "
             f"after; {statuses}.", "", "```sh", g.meta.get("command", "?"), "```", ""]
     skipped = [i for i, s, _, _ in g.runs if s == 77]
