@@ -145,7 +145,7 @@ def parse_demo(g: Group, work: Path):
             g.notes.append(f"run {i}: exit {status} after its summary ({work}/run{i}.out)")
 
 
-FUSION_DOC = "docs/colour.md, Benchmark"
+FUSION_DOC = "README, Benchmarks; docs/colour.md, Benchmark"
 
 
 def parse_fusion(g: Group, work: Path):
@@ -186,7 +186,7 @@ def parse_fusion(g: Group, work: Path):
                        f"of {len(agree)} runs.")
 
 
-REG_DOC = "docs/figures.md, Registration"
+REG_DOC = "docs/registration.md, Benchmark"
 
 
 def parse_registration(g: Group, work: Path, src: Path):
@@ -237,7 +237,7 @@ def parse_registration(g: Group, work: Path, src: Path):
                    "\n\n</details>")
 
 
-SWEEP_DOC = "docs/sweeps.md; README, Benchmarks"
+SWEEP_DOC = "README, Benchmarks; docs/sweeps.md, Speed"
 
 
 def parse_sweeps(g: Group, work: Path):
