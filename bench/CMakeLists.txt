@@ -7,3 +7,11 @@ foreach(dir ${bench_dirs})
     add_subdirectory("${dir}")
   endif()
 endforeach()
+
+# bench/figures' parser and table on captured benchmark output (runs no benchmark; seconds).
+find_program(LASERCAM_PYTHON3 python3)
+if(LASERCAM_PYTHON3)
+  add_test(NAME bench_figures_table
+           COMMAND ${LASERCAM_PYTHON3} -m unittest -v test_figures_table
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+endif()

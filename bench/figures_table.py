@@ -369,6 +369,8 @@ def section(g: Group, args, src: Path) -> str:
                     reason = p.read_text().strip().splitlines()[-1]
                     break
         out += [f"**not run: {reason or 'the tool exited 77 (skipped)'}**.", ""]
+    elif not any(f.values for f in g.figures.values()):
+        out += ["**No figures: no run printed one (the notes say why).**", ""]
     else:
         out += ["| figure | unit | N | min | median | max | backs |",
                 "| --- | --- | ---: | ---: | ---: | ---: | --- |"]
