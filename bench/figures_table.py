@@ -381,6 +381,11 @@ def section(g: Group, args, src: Path) -> str:
             else:
                 out.append(f"| {f.name} | {f.unit} | 0 | - | - | - | {f.claim} (no run printed it) |")
         out.append("")
+    for i, status, _, _ in g.runs:
+        err = args.work / g.name / f"run{i}.err"
+        if status not in (0, 77) and err.is_file() and err.read_text(errors="replace").strip():
+            g.notes.append(f"run {i} (exit {status}), the last line on stderr: "
+                           f"`{err.read_text(errors='replace').strip().splitlines()[-1].strip()}`")
     for n in g.notes:
         out += [f"- {n}"]
     if g.notes:

@@ -86,6 +86,8 @@ class Table(unittest.TestCase):
             lines = ["started=2026-12-17T12:00:00Z", "commit=abc1234", f"not_run={not_run}"]
         for i, text in enumerate(outputs, 1):
             (d / f"run{i}.out").write_text(text)
+            if (statuses or [0] * len(outputs))[i - 1] != 0:
+                (d / f"run{i}.err").write_text("progress\nneeds root (ip netns)\n")
             lines.append(f"run={i} {(statuses or [0] * len(outputs))[i - 1]} 10.0 1.0 1.0 1.0")
         lines += ["load_after=2.0 2.0 2.0", "finished=2026-12-17T12:01:00Z"]
         (d / "meta").write_text("\n".join(lines) + "\n")
@@ -143,6 +145,7 @@ class Table(unittest.TestCase):
         t = self.write(["daemon"], runs=3)
         self.assertEqual(self.row(t, "full: CPU")[2:6], ["2", "1.100", "1.220", "1.340"])
         self.assertIn("run 3: exit 1, no result lines", t)
+        self.assertIn("run 3 (exit 1), the last line on stderr: `needs root (ip netns)`", t)
 
     def test_daemon(self):
         self.group("daemon", [DAEMON])
