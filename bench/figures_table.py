@@ -314,6 +314,14 @@ def parse_map(g: Group, work: Path):
         g.add("peak memory (GNU time)", "MB", MAP_DOC, m.group(7))
         g.add("poses flagged", "poses", MAP_DOC, m.group(9))
         g.add("ATE, first-pose frame", "cm", MAP_DOC, m.group(10))
+    for m in re.finditer(r"CPU " + NUM + r" s in all, " + NUM + " cores busy on average", text):
+        g.add("lasercam map, CPU in all", "s", MAP_DOC, m.group(1))
+        g.add("cores busy on average", "cores", MAP_DOC, m.group(2))
+    aims = re.findall(r"aims: within the recording time (met|NOT MET); within 2 GB (met|NOT MET)", text)
+    if aims:
+        g.notes.append(f"Aims (issue 19): the map within the recording time met in "
+                       f"{sum(a == 'met' for a, _ in aims)} of {len(aims)} runs, within 2 GB in "
+                       f"{sum(b == 'met' for _, b in aims)} of {len(aims)}.")
     g.notes.append(f"{n} map run(s) parsed of the {g.meta.get('runs_wanted', '?')} asked for.")
     for i, status, _, _ in g.runs:
         if status != 0:

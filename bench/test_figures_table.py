@@ -63,6 +63,17 @@ synth80k_0.3m_3deg   full/1t small_gicp     80503    199.5    204.3    231.7    
 synth80k_0.3m_3deg   full/1t pcl_gicp       80503    676.0    676.0    676.0    672.5   0.0008   0.0082   0.996  0.0244
 """
 
+MAP = """\
+recorded in 41 s (offline: faster than the robot)
+run 1: 100 sweeps, recording 412.3 s, map 201.5 s (0.49 of the recording), peak memory 812 MB (GNU time 830 MB), exit 0 (0 poses flagged), ATE 12.3 cm over 100 poses (first-pose frame, no alignment)
+  stages, wall (CPU) s: read 1.0 (1.0)
+  CPU 350.2 s in all, 1.74 cores busy on average; load average before 2.1, after 3.0
+  aims: within the recording time met; within 2 GB met
+run 2: 100 sweeps, recording 412.3 s, map 430.5 s (1.04 of the recording), peak memory 812 MB (GNU time 829 MB), exit 6 (2 poses flagged), ATE 14.1 cm over 100 poses (first-pose frame, no alignment)
+  CPU 360.0 s in all, 0.84 cores busy on average; load average before 2.1, after 3.0
+  aims: within the recording time NOT MET; within 2 GB met
+"""
+
 DOC = "# Figures\n\nThe intro,\nin two lines.\n\n## Fuzzing\n\nhand-written\n"
 
 
@@ -146,6 +157,15 @@ class Table(unittest.TestCase):
         self.assertEqual(self.row(t, "full: CPU")[2:6], ["2", "1.100", "1.220", "1.340"])
         self.assertIn("run 3: exit 1, no result lines", t)
         self.assertIn("run 3 (exit 1), the last line on stderr: `needs root (ip netns)`", t)
+
+    def test_map_runs_inside_one_call(self):
+        self.group("map", [MAP])
+        t = self.write(["map"], runs=2)
+        self.assertEqual(self.row(t, "lasercam map, wall")[2:6], ["2", "201.5", "316.0", "430.5"])
+        self.assertEqual(self.row(t, "ATE, first-pose frame")[5], "14.1")
+        self.assertEqual(self.row(t, "poses flagged")[5], "2")
+        self.assertIn("within the recording time met in 1 of 2 runs, within 2 GB in 2 of 2", t)
+        self.assertIn("2 map run(s) parsed of the 2 asked for", t)
 
     def test_daemon(self):
         self.group("daemon", [DAEMON])
