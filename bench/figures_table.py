@@ -295,7 +295,7 @@ def parse_daemon(g: Group, work: Path):
             g.notes.append(f"run {i}: exit {status}{'' if got else ', no result lines'} ({work}/run{i}.out)")
 
 
-MAP_DOC = "bench/map (issue 19's aims)"
+MAP_DOC = 'docs/figures.md, "`lasercam map` on a building"'
 
 
 def parse_map(g: Group, work: Path):
