@@ -275,6 +275,37 @@ TEST(MapGraph, FeaturelessCorridorIsFlaggedDegenerate) {
     }
 }
 
+// A sweep that shares nothing with the one before it, but registers well with the one after:
+// the odometry alone links the first pair. That pair's step is the odometry's, drift
+// included, so the pose after the break is flagged, and says why; the next pair, verified
+// by registration, is not.
+TEST(MapGraph, APairLinkedOnlyByTheOdometryIsFlagged) {
+  const test::Scene s = test::room();
+  Cloud a;  // scattered returns (foliage, say): nothing of the room
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-10.0f, 10.0f);
+  for (int i = 0; i < 20000; ++i) a.xyz.emplace_back(u(rng), u(rng), u(rng) + 12.0f);
+  const std::vector<Eigen::Isometry3d> truth = {pose(0, 0, 1, 0, 0, 0), pose(0.6, 0.1, 1, 0, 0, 0),
+                                                pose(1.1, 0.3, 1, 0, 0, 6)};
+  const std::vector<Cloud> clouds = {a, test::sweep(s, truth[1], scanner(2)), test::sweep(s, truth[2], scanner(3))};
+  std::vector<std::optional<OdometryPose>> odo;
+  for (std::size_t k = 0; k < truth.size(); ++k) {
+    Matrix6d C = Matrix6d::Identity() * (1e-6 + 4e-4 * static_cast<double>(k));
+    odo.push_back(OdometryPose{truth[0].inverse() * truth[k], C});
+  }
+  const MapGraph g = build_map_graph(clouds, odo, MappingOptions{});
+  print_edges(g);
+  ASSERT_EQ(g.poses.size(), 3u);
+  ASSERT_TRUE(g.poses[1].placed);
+  ASSERT_TRUE(g.poses[2].placed);
+  EXPECT_TRUE(g.poses[1].flagged);
+  bool says_odometry = false;
+  for (const auto& r : g.poses[1].reasons) says_odometry = says_odometry || r.find("odometry alone") != std::string::npos;
+  EXPECT_TRUE(says_odometry);
+  EXPECT_TRUE(g.pair_flagged(1));
+  EXPECT_FALSE(g.poses[2].flagged) << (g.poses[2].reasons.empty() ? "" : g.poses[2].reasons[0]);
+}
+
 TEST(MapGraph, OneSweepAndSweepsWithNoOverlapGiveAMessageAndWhatCanBePlaced) {
   const test::Scene s = test::room();
   const Cloud a = test::sweep(s, pose(0, 0, 1, 0, 0, 0), scanner(1));

@@ -1060,24 +1060,42 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
   }
   // A consecutive pair that no chain of good edges links (the sweeps after k are held
   // together, but their link to those before rests on flagged edges only): the first pose
-  // after the break is flagged, so that the pair is.
+  // after the break is flagged, so that the pair is. Likewise when the only chain is
+  // through the odometry: no registration between them could be verified, and the pair's
+  // step is the odometry's, drift included (on the periodic hall with odometry, a pair 7.8 cm
+  // and 1.5 degrees off was held by its odometry edge alone and not flagged).
   {
-    std::vector<std::size_t> root(n);
-    std::iota(root.begin(), root.end(), 0);
-    const auto find = [&](std::size_t a) {
-      while (root[a] != a) a = root[a] = root[root[a]];
-      return a;
+    struct Roots {
+      std::vector<std::size_t> root;
+      explicit Roots(std::size_t n) : root(n) { std::iota(root.begin(), root.end(), 0); }
+      std::size_t find(std::size_t a) {
+        while (root[a] != a) a = root[a] = root[root[a]];
+        return a;
+      }
+      void join(std::size_t a, std::size_t b) { root[find(a)] = find(b); }
     };
+    Roots any(n), registered(n);
     for (const auto& e : g.edges) {
       if (!e.in_graph || e.rejected || e.from < 0 || e.to < 0) continue;
-      const bool is_good = e.kind == EdgeKind::kOdometry || (good(e) && e.evidence.ranked_by != "loop gate");
-      if (is_good) root[find(static_cast<std::size_t>(e.from))] = find(static_cast<std::size_t>(e.to));
+      const auto a = static_cast<std::size_t>(e.from), b = static_cast<std::size_t>(e.to);
+      if (e.kind == EdgeKind::kOdometry) {
+        any.join(a, b);
+      } else if (good(e) && e.evidence.ranked_by != "loop gate") {
+        any.join(a, b);
+        registered.join(a, b);
+      }
     }
     for (std::size_t k = 1; k < n; ++k) {
       PoseStatus& p = g.poses[k];
-      if (!p.placed || !g.poses[k - 1].placed || p.flagged || find(k) == find(k - 1)) continue;
-      p.flagged = true;
-      p.reasons.push_back("no verified chain of edges links it to the sweep before it (the edges between them are flagged)");
+      if (!p.placed || !g.poses[k - 1].placed || p.flagged) continue;
+      if (any.find(k) != any.find(k - 1)) {
+        p.flagged = true;
+        p.reasons.push_back("no verified chain of edges links it to the sweep before it (the edges between them are flagged)");
+      } else if (registered.find(k) != registered.find(k - 1)) {
+        p.flagged = true;
+        p.reasons.push_back("linked to the sweep before it through the odometry alone (no registration between "
+                            "them could be verified): that step is the odometry's, drift included");
+      }
     }
   }
 
