@@ -66,27 +66,18 @@ for r in $(seq 1 "$runs"); do
     status=1
     continue
   fi
-  "$python" - "$log" "$out/map.json" "$out/trajectory.tum" "$truth/poses.tum" "$work/time$r.txt" "$r" "$rc" "$load_before" <<'EOF' || status=1
-import json, math, struct, sys
-log, map_json, est_file, truth_file, time_file, run, rc, load_before = sys.argv[1:]
+  "$lasercam" inspect --json "$log" > "$work/inspect.json" || { echo "run $r: lasercam inspect failed" >&2; status=1; continue; }
+  "$python" - "$work/inspect.json" "$out/map.json" "$out/trajectory.tum" "$truth/poses.tum" "$work/time$r.txt" "$r" "$rc" "$load_before" <<'EOF' || status=1
+import json, math, sys
+inspect_json, map_json, est_file, truth_file, time_file, run, rc, load_before = sys.argv[1:]
 
-def log_span(path):
-    """First and last event timestamps of an LCM log, seconds (the recording's length)."""
-    first = last = None
-    with open(path, "rb") as f:
-        while True:
-            head = f.read(28)
-            if len(head) < 28:
-                break
-            sync, _, ts, clen, dlen = struct.unpack(">IqqII", head)
-            if sync != 0xEDA1DA01:
-                raise SystemExit("%s: bad sync word at byte %d" % (path, f.tell() - 28))
-            f.seek(clen + dlen, 1)
-            first = ts if first is None else first
-            last = ts
-    if first is None:
-        raise SystemExit("%s: no events" % path)
-    return (last - first) * 1e-6
+def log_span(inspect_json):
+    """The recording's length, seconds: first to last message over every channel, as
+    `lasercam inspect --json` counts them."""
+    channels = json.load(open(inspect_json))["channels"].values()
+    if not channels:
+        raise SystemExit("%s: no channels" % inspect_json)
+    return max(c["last_s"] for c in channels) - min(c["first_s"] for c in channels)
 
 def tum(path):
     rows = []
@@ -115,7 +106,7 @@ def relative(a, b):
     return [sum(Ra[i][j] * d[i] for i in range(3)) for j in range(3)]
 
 m = json.load(open(map_json))
-span = log_span(log)
+span = log_span(inspect_json)
 est, ref = tum(est_file), tum(truth_file)
 # Each estimated pose against the truth's nearest in time; both in their first pose's frame.
 pairs = []
