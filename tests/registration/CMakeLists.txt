@@ -24,6 +24,18 @@ if(TARGET lasercam_sim AND TARGET lasercam)
                        PROPERTIES FIXTURES_REQUIRED log_corridor_loop LABELS "registration;e2e")
 endif()
 
+# The corridor-loop scene under eight noise seeds, recorded offline by each case (seconds):
+# planes and planes+icp against the truth on every one (docs/registration.md).
+if(TARGET lasercam-sim)
+  add_executable(test_corridor_seeds test_corridor_seeds.cpp)
+  target_link_libraries(test_corridor_seeds PRIVATE lasercam::ws_registration GTest::gtest_main
+                        lasercam::warnings)
+  target_compile_definitions(test_corridor_seeds PRIVATE
+    LASERCAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" LASERCAM_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    LASERCAM_SIM="$<TARGET_FILE:lasercam-sim>")
+  gtest_discover_tests(test_corridor_seeds DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "registration")
+endif()
+
 # The mapping scenes (repeated hall, long corridor, loop, floor): the map graph against their
 # truth, on logs from the simulator's offline recorder. Issue 15's aims on them are not met
 # yet (docs/registration.md, "Maps of new buildings"), so this is an evaluation run by hand,

@@ -22,6 +22,7 @@
 #include "lasercam/ws/registration.hpp"
 #include "lasercam/ws/sweeps.hpp"
 #include "lasercam/ws/trajectory.hpp"
+#include "sweeps_in_base.hpp"
 
 namespace lasercam {
 namespace {
@@ -29,11 +30,7 @@ namespace {
 const std::string kDir = std::string(LASERCAM_BINARY_DIR) + "/e2e/corridor-loop";
 const std::string kScene = std::string(LASERCAM_SOURCE_DIR) + "/sim/scenes/corridor-loop.toml";
 
-struct Loaded {
-  std::vector<ws::Cloud> base;  // sweeps in the robot base frame
-  std::vector<std::int64_t> start_utime;
-  ws::Trajectory truth;
-};
+using Loaded = test::SweepsInBase;
 
 // Loaded once for all tests (the log is a few MB; assembling it takes a moment).
 const Loaded* load() {
@@ -42,31 +39,12 @@ const Loaded* load() {
   if (tried) return cache ? &*cache : nullptr;
   tried = true;
   if (!std::filesystem::exists(kDir + "/lasercam.lcmlog")) return nullptr;
-  auto log = ws::read_log(kDir + "/lasercam.lcmlog");
-  if (!log) return nullptr;
-  auto set = ws::assemble_sweeps(*log);
-  if (!set) return nullptr;
-  auto truth = ws::read_tum(kDir + "/truth/poses.tum");
-  if (!truth) return nullptr;
-  Loaded l;
-  l.truth = *truth;
-  for (const ws::Sweep& sw : set->sweeps) {
-    ws::Cloud c = sw.cloud;
-    const Eigen::Matrix4f T = sw.rig.T_base_arm(sw.reference_tilt_rad).matrix().cast<float>();
-    for (auto& p : c.xyz) p = (T * p.homogeneous()).head<3>();
-    l.base.push_back(std::move(c));
-    l.start_utime.push_back(sw.start_utime);
-  }
-  cache = std::move(l);
-  return &*cache;
+  std::string why;
+  cache = test::load_sweeps_in_base(kDir, &why);
+  return cache ? &*cache : nullptr;
 }
 
-ws::Trajectory trajectory(const Loaded& l, const ws::SequenceResult& s) {
-  ws::Trajectory t;
-  for (std::size_t k = 0; k < s.T_first_k.size(); ++k)
-    t.push_back({static_cast<double>(l.start_utime[k]) * 1e-6, s.T_first_k[k]});
-  return t;
-}
+using test::trajectory;
 
 class CorridorLoop : public ::testing::TestWithParam<ws::RegistrationMethod> {};
 
@@ -103,15 +81,14 @@ TEST_P(CorridorLoop, PosesAgainstTheTruth) {
     EXPECT_LT(err->rpe_rot_max_deg, 0.6);
     EXPECT_LT(err->ate_rmse_m, 0.05);
   } else {
-    // Planes alone (no point refinement): the rotation bound is back at 1 degree. It had
-    // been widened to 2 degrees for a pair that came out 1-2.1 degrees and 10 cm off on
-    // some logs: the plane matches kept the search's wide gates (8 degrees, 25 cm) while
-    // refining, so a plane matched a parallel neighbour; the gates now shrink each round.
-    // Without points the offsets' small errors add up along the corridor, so the ATE
-    // (2.5-5.3 cm) is not bounded here.
-    EXPECT_LT(err->rpe_trans_rmse_m, 0.06);
-    EXPECT_LT(err->rpe_trans_max_m, 0.20);
-    EXPECT_LT(err->rpe_rot_max_deg, 1.0);
+    // Planes alone (no point refinement): docs/registration.md, "Corridor loop": the worst
+    // pair 1.6 cm and 0.18 degree on the real chain's log, 2.0 cm and 0.14 degree over 17
+    // offline seeds (test_corridor_seeds); bounds with a margin of 3 for the log's variety.
+    // Without points the offsets' small errors add up along the corridor, so the ATE is not
+    // bounded here.
+    EXPECT_LT(err->rpe_trans_rmse_m, 0.03);
+    EXPECT_LT(err->rpe_trans_max_m, 0.06);
+    EXPECT_LT(err->rpe_rot_max_deg, 0.5);
   }
 }
 

@@ -127,7 +127,7 @@ Check check(const MapGraph& g, const std::vector<Eigen::Isometry3d>& truth) {
   return c;
 }
 
-void report(const char* name, const MapGraph& g, const Check& c) {
+void report(const char* name, const MapGraph& g, const Check& c, const std::vector<Eigen::Isometry3d>& truth) {
   std::printf("%s: %zu sweeps, %zu placed, %zu flagged; %zu window, %zu loop, %zu odometry edges; ATE (aligned) "
               "%.2f cm; worst pair %.2f cm %.3f deg; %d pairs beyond 10 cm / 1 deg, %d of them silent\n",
               name, g.poses.size(), g.placed_poses(), g.flagged_poses(), g.count(EdgeKind::kWindow, true),
@@ -140,11 +140,21 @@ void report(const char* name, const MapGraph& g, const Check& c) {
     for (const auto& e : g.edges) {
       std::string flags;
       for (const auto& f : e.flags) flags += " " + f;
-      std::printf("    edge %s %d->%d %s%s%s%s x%.2f y%.2f score %.2f amb %.2f weak %d/%zu contradicted %zu fs %.4f %s\n",
+      // The edge's measurement against the truth, and the optimised poses' against it.
+      const auto off = [&](const Eigen::Isometry3d& T) {
+        const Eigen::Isometry3d t = truth[static_cast<std::size_t>(e.from)].inverse() * truth[static_cast<std::size_t>(e.to)];
+        return std::pair{(T.translation() - t.translation()).norm(),
+                         Eigen::AngleAxisd(T.linear().transpose() * t.linear()).angle() * 180.0 / M_PI};
+      };
+      const auto [em, ed] = off(e.T_from_to);
+      const auto [pm, pd] = off(g.T_map_base[static_cast<std::size_t>(e.from)].inverse() * g.T_map_base[static_cast<std::size_t>(e.to)]);
+      std::printf("    edge %s %d->%d %s%s%s%s x%.2f y%.2f score %.2f amb %.2f weak %d/%zu contradicted %zu fs %.4f "
+                  "truth: edge %.3f m %.2f deg, poses %.3f m %.2f deg %s\n",
                   edge_kind_name(e.kind), e.from, e.to, verdict_name(e.verdict), flags.c_str(),
                   e.in_graph ? " [graph]" : "", e.rejected ? " [rejected]" : "", e.T_from_to.translation().x(),
                   e.T_from_to.translation().y(), e.evidence.score, e.evidence.ambiguity, e.evidence.weak ? 1 : 0,
-                  e.evidence.weak_points, e.evidence.contradicted, e.evidence.violations, e.rejected_reason.c_str());
+                  e.evidence.weak_points, e.evidence.contradicted, e.evidence.violations, em, ed, pm, pd,
+                  e.rejected_reason.c_str());
     }
   for (const auto& lc : g.loop_candidates)
     std::printf("    loop candidate %d->%d descriptor %.2f estimate %.1f m: %s\n", lc.from, lc.to, lc.descriptor_distance,
@@ -164,7 +174,7 @@ TEST_P(MappingScene, WithoutOdometryNoSilentFailureAndAteWithin5cm) {
   opt.viewpoint = s.viewpoint;
   const MapGraph g = build_map_graph(s.clouds, {}, opt);
   const Check c = check(g, s.truth);
-  report(GetParam(), g, c);
+  report(GetParam(), g, c, s.truth);
   EXPECT_EQ(c.silent, 0) << "pairs wrong beyond 10 cm / 1 deg without a flag";
   EXPECT_LE(c.ate_aligned_m, kAteBoundM);
 }
@@ -188,7 +198,7 @@ TEST_P(MappingSceneWithOdometry, EveryPairRight) {
   opt.viewpoint = s.viewpoint;
   const MapGraph g = build_map_graph(s.clouds, s.odometry, opt);
   const Check c = check(g, s.truth);
-  report(GetParam(), g, c);
+  report(GetParam(), g, c, s.truth);
   EXPECT_TRUE(g.odometry);
   EXPECT_EQ(c.wrong, 0) << "worst pair " << c.worst_m << " m, " << c.worst_deg << " deg";
   EXPECT_EQ(c.silent, 0);
@@ -209,7 +219,7 @@ TEST(MappingLoop, ClosesWithin2cmAndAFalseClosureIsHarmless) {
   opt.viewpoint = s.viewpoint;
   const MapGraph g = build_map_graph(s.clouds, {}, opt);
   const Check c = check(g, s.truth);
-  report("loop", g, c);
+  report("loop", g, c, s.truth);
   EXPECT_GE(g.count(EdgeKind::kLoop, true), 1u);
   const auto end_error = [&](const MapGraph& m) {
     return ((m.T_map_base.front().inverse() * m.T_map_base.back()).translation() -
@@ -229,7 +239,7 @@ TEST(MappingLoop, ClosesWithin2cmAndAFalseClosureIsHarmless) {
   opt.inject_loop_closures.push_back({mid, last, wrong});
   const MapGraph h = build_map_graph(s.clouds, {}, opt);
   const Check ch = check(h, s.truth);
-  report("loop + false closure", h, ch);
+  report("loop + false closure", h, ch, s.truth);
   bool rejected = false;
   for (const auto& e : h.edges)
     if (e.kind == EdgeKind::kInjected) rejected = e.rejected || !e.in_graph;

@@ -71,20 +71,27 @@ std::vector<PlanePatch> moved(const std::vector<PlanePatch>& src, const Eigen::I
   return out;
 }
 
-// Best target for each source plane under T; score = matched area.
+// Best target for each source plane under T; score = matched area. fit (optional): the area
+// that agrees, each compatible target's area discounted by how far it is from agreeing
+// exactly, area * (1 - (cost / 2)^2) with match_cost's cost, summed over all the compatible
+// targets of a source plane (a wall seen in fragments, a door between them) up to the source
+// plane's own area. It tells a precise alignment from a rough one that matches the same
+// planes, and does not depend on which of two coplanar fragments a plane's best match is.
 std::vector<PlaneMatch> match_all(const std::vector<PlanePatch>& src,
                                   const std::vector<PlanePatch>& tgt, const Eigen::Isometry3d& T,
-                                  const PlaneMatchOptions& opt, double* score) {
+                                  const PlaneMatchOptions& opt, double* score, double* fit = nullptr) {
   const Gates g{std::cos(deg(opt.max_normal_angle_deg)), opt.max_offset_m, opt.overlap_margin_m};
   const std::vector<PlanePatch> s = moved(src, T);
   std::vector<PlaneMatch> out;
-  double total = 0.0;
+  double total = 0.0, fitted = 0.0;
   for (std::size_t i = 0; i < s.size(); ++i) {
     int best = -1;
-    double best_cost = 1e9;
+    double best_cost = 1e9, agreeing = 0.0;
     for (std::size_t j = 0; j < tgt.size(); ++j) {
       const double c = match_cost(s[i], tgt[j], g, deg(opt.max_normal_angle_deg), opt.max_offset_m);
-      if (c >= 0.0 && c < best_cost) {
+      if (c < 0.0) continue;
+      agreeing += tgt[j].area_m2() * (1.0 - 0.25 * c * c);
+      if (c < best_cost) {
         best_cost = c;
         best = static_cast<int>(j);
       }
@@ -92,8 +99,10 @@ std::vector<PlaneMatch> match_all(const std::vector<PlanePatch>& src,
     if (best < 0) continue;
     out.push_back({static_cast<int>(i), best, pair_weight(src[i], tgt[best])});
     total += score_area(src[i], tgt[best]);
+    fitted += std::min(src[i].area_m2(), agreeing);
   }
   if (score != nullptr) *score = total;
+  if (fit != nullptr) *fit = fitted;
   return out;
 }
 
@@ -401,24 +410,32 @@ RegistrationResult register_planes(const std::vector<PlanePatch>& source,
     return res;
   }
 
+  // Floors of the trimming gates (below).
+  constexpr double kTrimOffsetM = 0.03, kTrimAngleDeg = 0.5;
   // 4. Refine: re-match every plane under the estimate and solve with all matches, trimming
   // matches whose offsets disagree with the solution (a plane that is nearly parallel to a
   // weakly constrained direction would otherwise drag the solution along it). A refinement
   // is kept only when it matches at least as much as the estimate it started from.
   auto trimmed_solve = [&](const std::vector<PlaneMatch>& m, const Eigen::Isometry3d& from) {
     PlaneMotion sol = solve_plane_motion(source, target, m, from.translation(), opt.degenerate_ratio);
-    std::vector<double> res_off(m.size());
+    std::vector<double> res_off(m.size()), res_ang(m.size());
     for (std::size_t k = 0; k < m.size(); ++k) {
       const PlanePatch sp = transform_patch(source[m[k].source], sol.T_target_source.linear(),
                                             sol.T_target_source.translation());
       res_off[k] = std::abs(sp.offset - target[m[k].target].offset);
+      res_ang[k] = angle_between(sp.normal, target[m[k].target].normal);
     }
-    std::vector<double> sorted = res_off;
-    std::sort(sorted.begin(), sorted.end());
-    const double gate = std::max(0.03, 3.0 * sorted[sorted.size() / 2]);
+    // Three times the median residual, with floors for what a correct match can show (plane
+    // fits of a few mm and a few hundredths of a degree, a little curvature).
+    const auto trim_gate = [](std::vector<double> v, double floor) {
+      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+      return std::max(floor, 3.0 * v[v.size() / 2]);
+    };
+    const double gate_off = trim_gate(res_off, kTrimOffsetM);
+    const double gate_ang = trim_gate(res_ang, deg(kTrimAngleDeg));
     std::vector<PlaneMatch> kept;
     for (std::size_t k = 0; k < m.size(); ++k)
-      if (res_off[k] <= gate) kept.push_back(m[k]);
+      if (res_off[k] <= gate_off && res_ang[k] <= gate_ang) kept.push_back(m[k]);
     if (kept.size() >= 3 && kept.size() < m.size())
       sol = solve_plane_motion(source, target, kept, from.translation(), opt.degenerate_ratio);
     return sol;
@@ -438,12 +455,15 @@ RegistrationResult register_planes(const std::vector<PlanePatch>& source,
     const PlaneMotion cand = trimmed_solve(matches, T);
     gates.max_normal_angle_deg = std::max(std::min(kRefineAngleDeg, opt.max_normal_angle_deg), 0.5 * gates.max_normal_angle_deg);
     gates.max_offset_m = std::max(std::min(kRefineOffsetM, opt.max_offset_m), 0.5 * gates.max_offset_m);
-    double sc = 0.0;
-    std::vector<PlaneMatch> m2 = match_all(source, target, cand.T_target_source, gates, &sc);
-    std::vector<PlaneMatch> m_here = match_all(source, target, T, gates, &score_T);
-    if (m2.size() < 3 || sc + 1e-9 < score_T) {
-      if (m_here.size() >= 3) matches = std::move(m_here);
-      break;
+    double sc = 0.0, fit_cand = 0.0, fit_T = 0.0;
+    std::vector<PlaneMatch> m2 = match_all(source, target, cand.T_target_source, gates, &sc, &fit_cand);
+    std::vector<PlaneMatch> m_here = match_all(source, target, T, gates, &score_T, &fit_T);
+    if (m2.size() < 3 || fit_cand + 1e-9 < fit_T) {
+      // The estimate stands. Its refinement was solved from matches under the wider gates,
+      // some of which can be wrong; the next round solves from its own matches under these.
+      if (m_here.size() < 3) break;
+      matches = std::move(m_here);
+      continue;
     }
     T = cand.T_target_source;
     pm = cand;
