@@ -50,6 +50,11 @@ if(TARGET lasercam-sim)
   target_compile_definitions(eval_mapping_scenes PRIVATE LASERCAM_BINARY_DIR="${PROJECT_BINARY_DIR}")
 endif()
 
+# One pair of a simulated log against the truth, by each method (run by hand, for tracing):
+#   build/release/tests/registration/eval_pair DIR FROM TO [--prior] [--cell M] ...
+add_executable(eval_pair eval_pair.cpp)
+target_link_libraries(eval_pair PRIVATE lasercam::ws_registration lasercam::warnings)
+
 # calibrate-rig on a simulated log with the shipped robot's errors, against the truth.
 if(TARGET lasercam-sim AND TARGET lasercam)
   add_executable(test_rig_calibration_sim test_rig_calibration_sim.cpp)

@@ -66,25 +66,30 @@ TEST_P(CorridorSeeds, EveryPairAgainstTheTruth) {
   const auto l = test::load_sweeps_in_base(dir, &why);
   ASSERT_TRUE(l) << dir << ": " << why;
   ASSERT_GE(l->base.size(), 10u);
-  for (const ws::RegistrationMethod method : {ws::RegistrationMethod::kPlanes, ws::RegistrationMethod::kPlanesIcp}) {
-    SCOPED_TRACE(ws::method_name(method));
+  // planes, planes+icp, and planes+icp with the planes as ICP terms (plane_terms).
+  for (int variant = 0; variant < 3; ++variant) {
+    const ws::RegistrationMethod method = variant == 0 ? ws::RegistrationMethod::kPlanes : ws::RegistrationMethod::kPlanesIcp;
+    const std::string name = variant == 2 ? "planes+icp+terms" : ws::method_name(method);
+    SCOPED_TRACE(name);
     ws::RegistrationOptions opt;
     opt.method = method;
+    opt.plane_terms = variant == 2;
     const ws::SequenceResult s = ws::register_sequence(l->base, opt);
     const auto err = ws::compare_trajectories(test::trajectory(*l, s), l->truth);
     ASSERT_TRUE(err) << err.error().message;
-    std::printf("seed %2d %-10s: RPE rmse %.4f m %.4f deg, max %.4f m %.4f deg; ATE rmse %.4f m\n", GetParam(),
-                ws::method_name(method), err->rpe_trans_rmse_m, err->rpe_rot_rmse_deg, err->rpe_trans_max_m,
+    std::printf("seed %2d %-16s: RPE rmse %.4f m %.4f deg, max %.4f m %.4f deg; ATE rmse %.4f m\n", GetParam(),
+                name.c_str(), err->rpe_trans_rmse_m, err->rpe_rot_rmse_deg, err->rpe_trans_max_m,
                 err->rpe_rot_max_deg, err->ate_rmse_m);
-    const std::string key = std::string(method == ws::RegistrationMethod::kPlanes ? "planes" : "planes_icp");
+    const std::string key = variant == 0 ? "planes" : variant == 1 ? "planes_icp" : "planes_icp_terms";
     RecordProperty(key + "_rpe_max_deg", std::to_string(err->rpe_rot_max_deg));
     RecordProperty(key + "_rpe_max_m", std::to_string(err->rpe_trans_max_m));
     RecordProperty(key + "_ate_m", std::to_string(err->ate_rmse_m));
     EXPECT_EQ(err->matched, static_cast<int>(l->base.size()));
-    // docs/registration.md, "Corridor loop under 17 seeds": worst pair over the seeds 2.0 cm
-    // and 0.14 degree with planes, 1.0 cm and 0.13 degree with planes+icp; ATE at most 3.5 cm
-    // and 2.9 cm. Bounds: the aim of 2 cm / 0.3 degree per pair for planes+icp, twice the
-    // measured worst for planes, and the 5 cm ATE aim.
+    // docs/registration.md, "Corridor loop": worst pair over the seeds 2.0 cm and 0.14
+    // degree with planes, 1.0 cm and 0.13 degree with planes+icp (0.9 cm and 0.10 degree
+    // with the plane terms); ATE at most 3.5 cm, 2.0 cm (1.6 cm). Bounds: the aim of 2 cm /
+    // 0.3 degree per pair for planes+icp, twice the measured worst for planes, and the 5 cm
+    // ATE aim.
     if (method == ws::RegistrationMethod::kPlanes) {
       EXPECT_LT(err->rpe_trans_max_m, 0.04);
       EXPECT_LT(err->rpe_rot_max_deg, 0.3);

@@ -90,6 +90,14 @@ Scene load(const std::string& name) {
   return s;
 }
 
+// LASERCAM_EVAL_PLANE_TERMS=1: the pairs with the planes as ICP terms
+// (RegistrationOptions::plane_terms; docs/registration.md, "Planes in the ICP").
+MappingOptions options() {
+  MappingOptions opt;
+  opt.registration.plane_terms = std::getenv("LASERCAM_EVAL_PLANE_TERMS") != nullptr;
+  return opt;
+}
+
 struct Check {
   int wrong = 0, silent = 0;
   double worst_m = 0, worst_deg = 0;
@@ -170,7 +178,7 @@ class MappingScene : public ::testing::TestWithParam<const char*> {};
 TEST_P(MappingScene, WithoutOdometryNoSilentFailureAndAteWithin5cm) {
   const Scene s = load(GetParam());
   if (!s.ok) GTEST_SKIP() << s.why;
-  MappingOptions opt;
+  MappingOptions opt = options();
   opt.viewpoint = s.viewpoint;
   const MapGraph g = build_map_graph(s.clouds, {}, opt);
   const Check c = check(g, s.truth);
@@ -194,7 +202,7 @@ TEST_P(MappingSceneWithOdometry, EveryPairRight) {
   const Scene s = load(GetParam());
   if (!s.ok) GTEST_SKIP() << s.why;
   ASSERT_FALSE(s.odometry.empty()) << GetParam() << " has no [odometry]";
-  MappingOptions opt;
+  MappingOptions opt = options();
   opt.viewpoint = s.viewpoint;
   const MapGraph g = build_map_graph(s.clouds, s.odometry, opt);
   const Check c = check(g, s.truth);
@@ -215,7 +223,7 @@ INSTANTIATE_TEST_SUITE_P(Scenes, MappingSceneWithOdometry, ::testing::Values("re
 TEST(MappingLoop, ClosesWithin2cmAndAFalseClosureIsHarmless) {
   const Scene s = load("loop");
   if (!s.ok) GTEST_SKIP() << s.why;
-  MappingOptions opt;
+  MappingOptions opt = options();
   opt.viewpoint = s.viewpoint;
   const MapGraph g = build_map_graph(s.clouds, {}, opt);
   const Check c = check(g, s.truth);

@@ -232,7 +232,8 @@ RegistrationResult refine_icp(const Cloud& source, const IcpTarget& target,
 }
 
 RegistrationResult refine_icp(const std::vector<Eigen::Vector3f>& src, const IcpTarget& target,
-                              const Eigen::Isometry3d& T_init, const IcpOptions& opt) {
+                              const Eigen::Isometry3d& T_init, const IcpOptions& opt,
+                              const IcpPlaneTerms* planes) {
   const auto t0 = std::chrono::steady_clock::now();
   RegistrationResult res;
   res.method = "icp";
@@ -293,6 +294,36 @@ RegistrationResult refine_icp(const std::vector<Eigen::Vector3f>& src, const Icp
       return res;
     }
     res.icp_rmse_m = std::sqrt(sum.sq / static_cast<double>(sum.n));
+    if (planes != nullptr && planes->source != nullptr && planes->target != nullptr) {
+      // Each matched patch's points on the target plane, summed in closed form: with q = p - c
+      // (c the moved centroid, C the moved covariance, N points), sum J J^T and sum r J of
+      // J = [p x n; n], r = n . p - d, are N [(c x n)(c x n)^T + [n]x C [n]x^T, (c x n) n^T;
+      // n (c x n)^T, n n^T] and N [r_c (c x n) + (C n) x n; r_c n]. Weighted sigma_icp^2 /
+      // sigma_k^2 against the points' unit weights.
+      const Eigen::Matrix3d Rd = T.linear();
+      const Eigen::Vector3d td = T.translation();
+      const double sigma_icp2 = std::pow(std::max(0.01, res.icp_rmse_m), 2.0);
+      const double floor2 = planes->sigma_floor_m * planes->sigma_floor_m;
+      for (const PlaneMatch& m : planes->matches) {
+        const PlanePatch& ps = (*planes->source)[static_cast<std::size_t>(m.source)];
+        const PlanePatch& pt = (*planes->target)[static_cast<std::size_t>(m.target)];
+        const Eigen::Vector3d& n = pt.normal;
+        const Eigen::Vector3d c = Rd * ps.centroid + td;
+        const Eigen::Matrix3d C = Rd * ps.covariance * Rd.transpose();
+        const double w = static_cast<double>(ps.point_count) * sigma_icp2 /
+                         (std::max(ps.rms_m * ps.rms_m, floor2) + std::max(pt.rms_m * pt.rms_m, floor2));
+        const double rc = n.dot(c) - pt.offset;
+        const Eigen::Vector3d a = c.cross(n);
+        Eigen::Matrix3d K;
+        K << 0, -n.z(), n.y(), n.z(), 0, -n.x(), -n.y(), n.x(), 0;
+        sum.H.block<3, 3>(0, 0) += w * (a * a.transpose() + K * C * K.transpose());
+        sum.H.block<3, 3>(0, 3) += w * a * n.transpose();
+        sum.H.block<3, 3>(3, 0) += w * n * a.transpose();
+        sum.H.block<3, 3>(3, 3) += w * n * n.transpose();
+        sum.g.head<3>() += w * (rc * a + (C * n).cross(n));
+        sum.g.tail<3>() += w * rc * n;
+      }
+    }
     // Levenberg damping keeps directions the geometry leaves free (a corridor) in place.
     Eigen::Matrix<double, 6, 6> H = sum.H;
     H.diagonal().array() += 1e-6 * std::max(1.0, H.diagonal().maxCoeff());

@@ -72,6 +72,11 @@ struct RegistrationOptions {
   PlaneMatchOptions match;
   IcpOptions icp;              // the fine stage (after planes, or after the coarse stage)
   double coarse_cell_m = 1.0;  // icp alone, or planes left a direction free: a coarse stage
+  // planes+icp: the planes' matches as terms of the fine ICP (IcpPlaneTerms), so that the
+  // points refine what the planes leave free without pulling what the planes hold (the
+  // points alone tilt some pairs by 0.2-0.8 degree). Off until the map graph's silent
+  // failure with it is traced (docs/registration.md, "Planes in the ICP").
+  bool plane_terms = false;
   double inlier_distance_m = 0.1;  // for the reported inlier RMSE and overlap
   bool measure = true;             // compute them (a full nearest-neighbour pass)
 };
@@ -176,9 +181,21 @@ class IcpTarget {
 // finite point when 0), then an even stride down to opt.max_source_points (0: no cap).
 [[nodiscard]] std::vector<Eigen::Vector3f> icp_source_points(const Cloud& source, const IcpOptions& opt);
 // The same ICP on source points already chosen (icp_source_points; opt's downsampling unused).
+// Planes matched between the source and the target (the planes stage's result) as terms of
+// the fine ICP: every point of each matched source patch as a point-to-plane residual on its
+// target plane, in closed form from the patch's count, centroid and covariance, weighted by
+// the two fits' RMS (at least sigma_floor_m) against the points' own residuals.
+struct IcpPlaneTerms {
+  const std::vector<PlanePatch>* source = nullptr;
+  const std::vector<PlanePatch>* target = nullptr;
+  std::vector<PlaneMatch> matches;
+  double sigma_floor_m = 0.005;
+};
+
 [[nodiscard]] RegistrationResult refine_icp(const std::vector<Eigen::Vector3f>& source_points,
                                             const IcpTarget& target, const Eigen::Isometry3d& T_init,
-                                            const IcpOptions& opt = {});
+                                            const IcpOptions& opt = {},
+                                            const IcpPlaneTerms* planes = nullptr);
 
 // Inlier RMSE and overlap of source under T against target (nearest neighbours, point to
 // point; build the target with spacing 0 and cell >= inlier_distance_m).
