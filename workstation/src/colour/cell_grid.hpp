@@ -18,7 +18,7 @@
 
 #include <Eigen/Core>
 
-#include "colour/parallel.hpp"
+#include "core/parallel.hpp"
 
 namespace lasercam::ws::detail {
 

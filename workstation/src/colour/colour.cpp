@@ -8,7 +8,7 @@
 #include <limits>
 #include <numbers>
 
-#include "colour/parallel.hpp"
+#include "core/parallel.hpp"
 
 namespace lasercam::ws {
 

@@ -13,7 +13,7 @@
 #endif
 
 #include "colour/cell_grid.hpp"
-#include "colour/parallel.hpp"
+#include "core/parallel.hpp"
 
 namespace lasercam::ws {
 namespace {

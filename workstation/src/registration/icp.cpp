@@ -9,7 +9,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
-#include "colour/parallel.hpp"  // the colour stage's parallel loop, shared
+#include "core/parallel.hpp"
 #include "lasercam/ws/registration.hpp"
 #include "registration/voxel_key.hpp"
 

@@ -11,7 +11,7 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "colour/parallel.hpp"  // the colour stage's parallel loop, shared
+#include "core/parallel.hpp"
 #include "registration/voxel_key.hpp"
 
 namespace lasercam::ws {

@@ -8,7 +8,7 @@
 #include <memory>
 #include <sstream>
 
-#include "colour/parallel.hpp"  // thread_count
+#include "core/parallel.hpp"  // thread_count
 
 namespace lasercam::ws {
 

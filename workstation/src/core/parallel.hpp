@@ -1,4 +1,5 @@
-// A minimal parallel-for over an index range with dynamic chunks, on std::thread.
+// A minimal parallel-for over an index range with dynamic chunks, on std::thread: the one
+// parallel loop of the workstation's stages (colouring, fusion, registration).
 #pragma once
 
 #include <algorithm>
