@@ -1,14 +1,16 @@
 # lasercam, the workstation tool. One folder, one public target (lasercam::workstation),
 # built from one static library per stage so that a stage's heavy headers (PCL, OpenCV)
 # stay in its own few translation units:
-#   src/core          logs, sweeps, clouds and their files, calibration files
+#   src/core          logs, sweeps, clouds and their files, calibration files, the parallel loop
 #   src/calib         calibration (paper's homography, 6-DoF PnP), intrinsics
 #   src/colour        occlusion-aware colouring, colour fusion
 #   src/registration  planar patches, plane-based egomotion, ICP, mapping
 #   src/report        renders and the HTML report
+#   src/session       what the commands share: a log with its rig and sweeps, decoded images,
+#                     colour with a calibration, a log's summary (lasercam/ws/session.hpp)
 set(ws_stage_deps_core "")
 set(ws_stages "")
-foreach(stage core calib colour registration report)
+foreach(stage core calib colour registration report session)
   file(GLOB_RECURSE stage_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/${stage}/*.cpp")
   if(NOT stage_sources)
     continue()
@@ -42,6 +44,11 @@ if(TARGET lasercam_ws_report)
       target_link_libraries(lasercam_ws_report PUBLIC lasercam_ws_${dep})
     endif()
   endforeach()
+endif()
+
+# The session layer sits on the stages it opens logs and colours with.
+if(TARGET lasercam_ws_session)
+  target_link_libraries(lasercam_ws_session PUBLIC lasercam_ws_calib lasercam_ws_colour)
 endif()
 
 add_library(lasercam_workstation INTERFACE)

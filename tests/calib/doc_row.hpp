@@ -25,7 +25,7 @@ inline DocRow print_row(const char* data, const Calibration& c, const Isometry& 
   const DocRow r{c.n_correspondences, 100 * translation_between(c.T_camera_arm, T_camera_arm_true),
                  rad_to_deg(rotation_angle_between(c.T_camera_arm, T_camera_arm_true)), c.rms_px,
                  c.heldout_rms_px};
-  std::printf("| %s | %s | %d | %.2f cm | %.3f deg | %.3f px | %.3f px |\n", data, c.method.c_str(), r.pairs,
+  std::printf("| %s | %s | %d | %.2f cm | %.3f deg | %.3f px | %.3f px |\n", data, calibration_method_name(c.method), r.pairs,
               r.transl_cm, r.rot_deg, r.rms_px, r.heldout_px);
   return r;
 }

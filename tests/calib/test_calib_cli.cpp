@@ -144,7 +144,7 @@ TEST(CalibrateCli, PnpFromALog) {
   ASSERT_EQ(r.code, 0) << r.output;
   auto cal = read_calibration((dir / "calib.yaml").string());
   ASSERT_TRUE(cal) << cal.error().message;
-  EXPECT_EQ(cal->method, "pnp");
+  EXPECT_EQ(cal->method, ws::CalibrationMethod::kPnp);
   const double t_err = translation_between(cal->T_camera_arm, cam.T_camera_arm);
   const double r_err = rad_to_deg(rotation_angle_between(cal->T_camera_arm, cam.T_camera_arm));
   const char* row = "synthetic log (ws_core room + 8 stickers, 2.5 and 5 m), 3 captures";

@@ -23,7 +23,7 @@ Calibration sample() {
   c.camera.width = 640;
   c.camera.height = 480;
   c.T_camera_arm = make_transform_rpy(0.1, -0.2, 0.3, Eigen::Vector3d(0.01, -0.1, 0.02));
-  c.method = "pnp";
+  c.method = CalibrationMethod::kPnp;
   c.rms_px = 0.31;
   c.heldout_rms_px = 0.42;
   c.n_correspondences = 24;
@@ -46,7 +46,7 @@ TEST(CalibrationIo, RoundTripsPnp) {
   EXPECT_EQ(r->camera.width, 640);
   EXPECT_EQ(r->camera.height, 480);
   EXPECT_TRUE(r->T_camera_arm.matrix().isApprox(c.T_camera_arm.matrix(), 1e-12));
-  EXPECT_EQ(r->method, "pnp");
+  EXPECT_EQ(r->method, CalibrationMethod::kPnp);
   EXPECT_DOUBLE_EQ(r->rms_px, 0.31);
   EXPECT_DOUBLE_EQ(r->heldout_rms_px, 0.42);
   EXPECT_EQ(r->n_correspondences, 24);
@@ -57,7 +57,7 @@ TEST(CalibrationIo, RoundTripsPnp) {
 TEST(CalibrationIo, RoundTripsHomographyAndLaser) {
   const std::string path = temp_path("homography.yaml");
   Calibration c = sample();
-  c.method = "homography";
+  c.method = CalibrationMethod::kHomography;
   HomographyModel h;
   h.H << 1.1, 0.01, 5, -0.02, 0.98, -3, 1e-5, 2e-5, 1;
   h.focal_px = 114.6;
@@ -98,7 +98,7 @@ TEST(CalibrationIo, ReadsTruthRig) {
              "tilt_axis: [ 0., 1., 0. ]\n");
   auto r = read_calibration(path);
   ASSERT_TRUE(r) << r.error().message;
-  EXPECT_EQ(r->method, "truth");
+  EXPECT_EQ(r->method, CalibrationMethod::kTruth);
   EXPECT_NEAR(r->T_camera_arm.translation().y(), 0.1, 1e-12);
   ASSERT_TRUE(r->T_arm_laser);
   EXPECT_NEAR(r->T_arm_laser->translation().z(), 0.05, 1e-12);

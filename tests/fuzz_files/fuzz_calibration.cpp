@@ -36,8 +36,8 @@ void check_calibration(const ws::Calibration& c) {
   for (double d : cam.distortion) check(std::isfinite(d));
   check(rigid(c.T_camera_arm));
   if (c.T_arm_laser) check(rigid(*c.T_arm_laser));
-  check(c.method == "pnp" || c.method == "homography" || c.method == "truth");
-  check(c.homography.has_value() == (c.method == "homography"));
+  check(ws::parse_calibration_method(ws::calibration_method_name(c.method)) == c.method);
+  check(c.homography.has_value() == (c.method == ws::CalibrationMethod::kHomography));
   if (c.homography) check(c.homography->focal_px > 0 && c.homography->H.allFinite());
 }
 

@@ -54,9 +54,9 @@ class ReportTest : public ::testing::Test {
     truth_cal.camera.width = 640;
     truth_cal.camera.height = 480;
     truth_cal.T_camera_arm = make_transform_rpy(0.01, 0.02, 0.03, Eigen::Vector3d(0.1, 0, 0.05));
-    truth_cal.method = "truth";
+    truth_cal.method = CalibrationMethod::kTruth;
     Calibration est_cal = truth_cal;
-    est_cal.method = "pnp";
+    est_cal.method = CalibrationMethod::kPnp;
     est_cal.rms_px = 0.4;
     est_cal.heldout_rms_px = 0.6;
     est_cal.n_correspondences = 18;

@@ -10,7 +10,7 @@
 #include "lasercam/config.hpp"
 #include "lasercam/rig.hpp"
 #include "lasercam/ws/calib.hpp"
-#include "lasercam/ws/log.hpp"
+#include "lasercam/ws/session.hpp"
 #include "lasercam/ws/sweeps.hpp"
 
 namespace lasercam::app {
@@ -142,19 +142,18 @@ int run(const GlobalOptions& g) {
                        "width, height, distortion)");
   }
 
-  ws::LogReadOptions lro;
-  auto log = ws::read_log(opts.log, lro);
-  if (!log) throw CommandError(exit_code::kBadInput, log.error().message);
-  ws::SweepOptions so;
-  if (rig_file) so.rig = rig_file->rig;
-  auto set = ws::assemble_sweeps(*log, so);
-  if (!set) throw CommandError(exit_code::kBadInput, set.error().message);
+  ws::SessionOptions so;
+  if (rig_file) so.sweeps.rig = rig_file->rig;
+  auto session = ws::open_session(opts.log, so);
+  if (!session) throw CommandError(exit_code::kBadInput, session.error().message);
+  const ws::Log& log = session->log;
+  const ws::SweepSet& set = session->sweeps;
 
   std::vector<ws::calib::Capture> captures;
   std::vector<std::string> skipped;
-  const ws::TiltTrack tilt(log->tilts);
+  const ws::TiltTrack tilt(log.tilts);
   std::vector<std::int64_t> capture_utime;
-  for (const ws::Sweep& sw : set->sweeps) {
+  for (const ws::Sweep& sw : set.sweeps) {
     if (!sw.image || !sw.reference_is_image) continue;
     const std::string label = "sweep " + std::to_string(sw.id);
     if (!sw.image->is_jpeg()) {
@@ -176,10 +175,10 @@ int run(const GlobalOptions& g) {
     capture_utime.push_back(sw.image->utime);
   }
   if (!g.quiet) {
-    std::fprintf(stderr, "%s: %zu sweeps, %zu with an image used\n", opts.log.c_str(), set->sweeps.size(),
+    std::fprintf(stderr, "%s: %zu sweeps, %zu with an image used\n", opts.log.c_str(), set.sweeps.size(),
                  captures.size());
     for (const auto& s : skipped) std::fprintf(stderr, "skipped %s\n", s.c_str());
-    for (const auto& p : set->problems) std::fprintf(stderr, "sweeps: %s\n", p.c_str());
+    for (const auto& p : set.problems) std::fprintf(stderr, "sweeps: %s\n", p.c_str());
   }
   if (captures.empty()) {
     throw CommandError(exit_code::kCalibration, opts.log + ": no sweep with a camera image; the calibration "
@@ -189,8 +188,8 @@ int run(const GlobalOptions& g) {
   const ws::calib::Options co = calib_options();
   // The virtual image's resolution: the laser's angular step.
   ws::calib::Options o2 = co;
-  o2.virtual_image.angular_res_rad = deg_to_rad(set->rig.resolution_cdeg / 100.0);
-  o2.virtual_image.origin_arm = set->rig.T_arm_laser.translation();
+  o2.virtual_image.angular_res_rad = deg_to_rad(set.rig.resolution_cdeg / 100.0);
+  o2.virtual_image.origin_arm = set.rig.T_arm_laser.translation();
   const ws::calib::Solution s = opts.method == "pnp" ? ws::calib::calibrate_pnp(captures, *camera, o2)
                                                      : ws::calib::calibrate_homography(captures, camera, o2);
   if (!opts.report.empty()) {
@@ -208,7 +207,7 @@ int run(const GlobalOptions& g) {
   ws::Calibration cal = s.calibration;
   // The laser mount the camera was calibrated against: the camera's pose relative to the
   // laser (what colouring uses) is T_camera_arm * T_arm_laser.
-  cal.T_arm_laser = set->rig.T_arm_laser;
+  cal.T_arm_laser = set.rig.T_arm_laser;
   if (!camera) {
     cal.camera.width = captures.front().image.width;
     cal.camera.height = captures.front().image.height;

@@ -26,6 +26,7 @@
 #include "lasercam/ws/mapping.hpp"
 #include "lasercam/ws/render.hpp"
 #include "lasercam/ws/rig_calibration.hpp"
+#include "lasercam/ws/session.hpp"
 #include "lasercam/ws/sweeps.hpp"
 
 namespace lasercam::app {
@@ -192,37 +193,36 @@ int run(const GlobalOptions& g) {
   std::vector<Isometry> poses;
   for (std::size_t li = 0; li < opts.logs.size(); ++li) {
     const std::string& path = opts.logs[li];
-    auto log = ws::read_log(path);
-    if (!log) throw CommandError(exit_code::kBadInput, log.error().message);
-    ws::SweepOptions so;
-    so.rig = nominal;
-    so.keep_image_data = false;
-    auto set = ws::assemble_sweeps(*log, so);
-    if (!set) throw CommandError(exit_code::kBadInput, set.error().message);
-    if (set->sweeps.empty()) throw CommandError(exit_code::kBadInput, path + ": no sweeps");
-    if (!nominal) nominal = set->rig;
-    for (const auto& p : set->problems) std::cerr << path << ": " << p << "\n";
-    const ws::TiltTrack track(log->tilts);
+    ws::SessionOptions so;
+    so.sweeps.rig = nominal;
+    so.sweeps.keep_image_data = false;
+    auto session = ws::open_session(path, so);
+    if (!session) throw CommandError(exit_code::kBadInput, session.error().message);
+    const ws::Log& log = session->log;
+    const ws::SweepSet& set = session->sweeps;
+    if (!nominal) nominal = set.rig;
+    for (const auto& p : set.problems) std::cerr << path << ": " << p << "\n";
+    const ws::TiltTrack track(log.tilts);
     std::vector<ws::Cloud> base;
-    for (const auto& sw : set->sweeps) base.push_back(ws::in_base_frame(sw, sw.cloud));
+    for (const auto& sw : set.sweeps) base.push_back(ws::in_base_frame(sw, sw.cloud));
     ws::MappingOptions mo;
-    mo.viewpoint = ws::laser_viewpoint(set->rig);
-    const auto odometry = ws::odometry_at_sweeps(*log, set->sweeps);
+    mo.viewpoint = ws::laser_viewpoint(set.rig);
+    const auto odometry = ws::odometry_at_sweeps(log, set.sweeps);
     const ws::MapGraph graph = ws::build_map_graph(base, odometry, mo);
     std::size_t placed = 0;
-    for (std::size_t k = 0; k < set->sweeps.size(); ++k) {
+    for (std::size_t k = 0; k < set.sweeps.size(); ++k) {
       if (!graph.poses[k].placed || graph.poses[k].flagged) {
-        std::cerr << path << ": sweep " << set->sweeps[k].id
+        std::cerr << path << ": sweep " << set.sweeps[k].id
                   << " left out: the map graph could not place it with confidence\n";
         continue;
       }
-      ws::RigSweepBeams b = ws::sweep_beams(set->sweeps[k], track);
+      ws::RigSweepBeams b = ws::sweep_beams(set.sweeps[k], track);
       b.group = static_cast<int>(li);
       beams.push_back(std::move(b));
       poses.push_back(graph.T_map_base[k]);
       ++placed;
     }
-    if (!g.quiet) std::cerr << path << ": " << placed << " of " << set->sweeps.size() << " sweeps placed\n";
+    if (!g.quiet) std::cerr << path << ": " << placed << " of " << set.sweeps.size() << " sweeps placed\n";
   }
   ws::RigCalibrationOptions ro;
   ro.planar_motion = !opts.free_motion;

@@ -2,7 +2,9 @@
 //
 //   lasercam colorize LOG --calib calib.yaml --out DIR [--rig RIG.toml] [--format pcd|ply|las]
 //       every sweep with an image, coloured in the arm frame at the image's tilt:
-//       DIR/sweep_NNNN.pcd (or .ply, .las), and DIR/colorize.csv with the counts per sweep
+//       DIR/sweep_NNNN.pcd (or .ply, .las), and DIR/colorize.csv with the counts per sweep;
+//       each sweep's capture is its place among the log's sweeps, as in `map`
+//       (ws::colour_sweep), and a calibration for another image size is an error (exit 3)
 //   lasercam colorize --cloud CLOUD --image IMAGE --calib calib.yaml --out OUT
 //       any cloud (PCD, PLY or LAS, in the frame T_camera_arm maps from) with any image;
 //       OUT's extension (.pcd, .ply, .las) is its format
@@ -13,14 +15,10 @@
 
 #include "cloud_option.hpp"
 #include "commands.hpp"
-#include "lasercam/config.hpp"
-#include "lasercam/rig.hpp"
-#include "lasercam/ws/calib.hpp"
 #include "lasercam/ws/calibration.hpp"
 #include "lasercam/ws/cloud_io.hpp"
 #include "lasercam/ws/colour.hpp"
-#include "lasercam/ws/log.hpp"
-#include "lasercam/ws/sweeps.hpp"
+#include "lasercam/ws/session.hpp"
 
 namespace lasercam::app {
 namespace {
@@ -40,21 +38,6 @@ struct Opts {
   int capture = 0;
 } opts;
 
-ws::RgbImage to_rgb(const ws::calib::Image& img) {
-  ws::RgbImage out(img.width, img.height);
-  const std::size_t n = static_cast<std::size_t>(img.width) * img.height;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (img.channels == 3) {  // OpenCV order: B G R
-      out.data[3 * i + 0] = img.data[3 * i + 2];
-      out.data[3 * i + 1] = img.data[3 * i + 1];
-      out.data[3 * i + 2] = img.data[3 * i + 0];
-    } else {
-      out.data[3 * i + 0] = out.data[3 * i + 1] = out.data[3 * i + 2] = img.data[i];
-    }
-  }
-  return out;
-}
-
 ws::ColourOptions colour_options() {
   ws::ColourOptions o;
   o.occlusion = !opts.no_occlusion;
@@ -64,22 +47,10 @@ ws::ColourOptions colour_options() {
   return o;
 }
 
-ws::ColourResult colour_one(const ws::Cloud& cloud, const ws::RgbImage& img,
-                            const ws::Calibration& cal, const ws::ColourOptions& o,
-                            const Eigen::Vector3d& laser_origin_arm, const std::string& what) {
-  if (cal.method == "homography") {
-    if (!cal.homography) {
-      throw CommandError(exit_code::kBadInput, opts.calib + ": method homography without a homography");
-    }
-    return ws::colorize_homography(cloud, img.view(), *cal.homography, o, laser_origin_arm);
-  }
-  if (img.width != cal.camera.width || img.height != cal.camera.height) {
-    throw CommandError(exit_code::kBadInput,
-                       what + ": image is " + std::to_string(img.width) + "x" + std::to_string(img.height) +
-                           " but " + opts.calib + " is for " + std::to_string(cal.camera.width) + "x" +
-                           std::to_string(cal.camera.height));
-  }
-  return ws::colorize(cloud, img.view(), cal.camera, cal.T_camera_arm, o);
+// One image and calibration, or a CommandError naming them (ws::colour_cloud).
+ws::ColourResult colour_or_throw(Result<ws::ColourResult> r) {
+  if (!r) throw CommandError(exit_code::kBadInput, r.error().message);
+  return std::move(*r);
 }
 
 void print_stats(const std::string& what, const ws::ColourStats& s) {
@@ -94,13 +65,13 @@ int run_cloud(const GlobalOptions& g, const ws::Calibration& cal) {
   check_format_of_out(opts.format, opts.out);
   auto cloud = ws::read_cloud(opts.cloud);
   if (!cloud) throw CommandError(exit_code::kBadInput, cloud.error().message);
-  auto img = ws::calib::read_image(opts.image);
+  auto img = ws::read_rgb(opts.image);
   if (!img) throw CommandError(exit_code::kBadInput, img.error().message);
   ws::ColourOptions o = colour_options();
   o.capture = static_cast<std::uint16_t>(opts.capture);
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   if (cal.T_arm_laser) origin = cal.T_arm_laser->translation();
-  const ws::ColourResult r = colour_one(*cloud, to_rgb(*img), cal, o, origin, opts.image);
+  const ws::ColourResult r = colour_or_throw(ws::colour_cloud(*cloud, *img, cal, opts.calib, o, origin, opts.image));
   auto w = ws::write_cloud(opts.out, r.cloud);
   if (!w) throw CommandError(exit_code::kFailure, w.error().message);
   if (!g.quiet) {
@@ -112,16 +83,12 @@ int run_cloud(const GlobalOptions& g, const ws::Calibration& cal) {
 
 int run_log(const GlobalOptions& g, const ws::Calibration& cal) {
   const ws::CloudFormat format = cloud_format_option(opts.format.empty() ? "pcd" : opts.format);
-  ws::SweepOptions so;
-  if (!opts.rig.empty()) {
-    auto rig = load_rig(opts.rig);
-    if (!rig) throw CommandError(exit_code::kBadInput, rig.error().message);
-    so.rig = *rig;
-  }
-  auto log = ws::read_log(opts.log);
-  if (!log) throw CommandError(exit_code::kBadInput, log.error().message);
-  auto set = ws::assemble_sweeps(*log, so);
-  if (!set) throw CommandError(exit_code::kBadInput, set.error().message);
+  ws::SessionOptions so;
+  so.rig_path = opts.rig;
+  auto session = ws::open_session(opts.log, so);
+  if (!session) throw CommandError(exit_code::kBadInput, session.error().message);
+  const ws::Log& log = session->log;
+  const ws::SweepSet& set = session->sweeps;
   std::error_code ec;
   std::filesystem::create_directories(opts.out, ec);
   if (ec) throw CommandError(exit_code::kFailure, opts.out + ": " + ec.message());
@@ -129,23 +96,18 @@ int run_log(const GlobalOptions& g, const ws::Calibration& cal) {
   std::ofstream csv(csv_path);
   if (!csv) throw CommandError(exit_code::kFailure, csv_path + ": cannot write");
   csv << "sweep,file,points,coloured,outside,occluded,angular_spacing_deg\n";
-  const Eigen::Vector3d origin = set->rig.T_arm_laser.translation();
   std::size_t written = 0, skipped = 0;
-  for (const ws::Sweep& sw : set->sweeps) {
+  for (std::size_t k = 0; k < set.sweeps.size(); ++k) {
+    const ws::Sweep& sw = set.sweeps[k];
     const std::string label = "sweep " + std::to_string(sw.id);
-    if (!sw.image || !sw.reference_is_image) {
+    auto c = ws::colour_sweep(set, k, cal, opts.calib, colour_options());
+    if (!c) throw CommandError(exit_code::kBadInput, c.error().message);
+    if (!c->coloured) {
+      if (c->has_image) std::fprintf(stderr, "%s: image: %s (skipped)\n", label.c_str(), c->skipped.c_str());
       ++skipped;
       continue;
     }
-    auto img = ws::calib::decode_image(sw.image->data);
-    if (!img) {
-      std::fprintf(stderr, "%s: image: %s (skipped)\n", label.c_str(), img.error().message.c_str());
-      ++skipped;
-      continue;
-    }
-    ws::ColourOptions o = colour_options();
-    o.capture = static_cast<std::uint16_t>(std::max(0, sw.id));
-    const ws::ColourResult r = colour_one(sw.cloud, to_rgb(*img), cal, o, origin, label);
+    const ws::ColourResult& r = *c->coloured;
     char name[32];
     std::snprintf(name, sizeof name, "sweep_%04d.%s", sw.id, ws::cloud_extension(format));
     const std::string path = (std::filesystem::path(opts.out) / name).string();
@@ -158,14 +120,14 @@ int run_log(const GlobalOptions& g, const ws::Calibration& cal) {
     ++written;
   }
   if (!g.quiet) {
-    for (const auto& p : set->problems) std::fprintf(stderr, "sweeps: %s\n", p.c_str());
+    for (const auto& p : set.problems) std::fprintf(stderr, "sweeps: %s\n", p.c_str());
     std::printf("%zu sweeps coloured into %s (%zu without an image skipped)\n", written,
                 opts.out.c_str(), skipped);
   }
   if (written == 0) {
     throw CommandError(exit_code::kBadInput, opts.log + ": no sweep with a camera image to colour it");
   }
-  return log->damaged() || !set->problems.empty() ? exit_code::kPartial : exit_code::kOk;
+  return log.damaged() || !set.problems.empty() ? exit_code::kPartial : exit_code::kOk;
 }
 
 int run(const GlobalOptions& g) {

@@ -21,15 +21,14 @@
 
 #include "cloud_option.hpp"
 #include "commands.hpp"
-#include "lasercam/ws/calib.hpp"
 #include "lasercam/ws/calibration.hpp"
 #include "lasercam/ws/cloud_io.hpp"
 #include "lasercam/ws/colour.hpp"
 #include "lasercam/ws/fusion.hpp"
 #include "lasercam/ws/json.hpp"
-#include "lasercam/ws/log.hpp"
 #include "lasercam/ws/mapping.hpp"
 #include "lasercam/ws/registration.hpp"
+#include "lasercam/ws/session.hpp"
 #include "lasercam/ws/sweeps.hpp"
 #include "lasercam/ws/trajectory.hpp"
 
@@ -59,53 +58,6 @@ struct SweepInfo {
   std::string colour_problem;
 };
 
-// Decoded frame (BGR or grey, as calib::decode_image gives it) as RGB.
-ws::RgbImage rgb_of(const ws::calib::Image& bgr) {
-  ws::RgbImage out(bgr.width, bgr.height);
-  const std::size_t px = static_cast<std::size_t>(bgr.width) * bgr.height;
-  const int ch = bgr.channels;
-  for (std::size_t i = 0; i < px; ++i) {
-    const std::uint8_t* s = bgr.data.data() + i * static_cast<std::size_t>(ch);
-    std::uint8_t* d = out.data.data() + i * 3;
-    d[0] = ch >= 3 ? s[2] : s[0];
-    d[1] = ch >= 3 ? s[1] : s[0];
-    d[2] = s[0];
-  }
-  return out;
-}
-
-// The sweep coloured from its own image (arm frame at the image's tilt); uncoloured when the
-// sweep has no image or it cannot be used (the reason goes into info).
-ws::Cloud colour_sweep(const ws::Sweep& sw, const ws::Calibration& cal, std::uint16_t capture,
-                       SweepInfo& info) {
-  if (!sw.image || !sw.reference_is_image) {
-    info.colour_problem = "no image";
-    return sw.cloud;
-  }
-  info.has_image = true;
-  auto img = ws::calib::decode_image(sw.image->data);
-  if (!img) {
-    info.colour_problem = img.error().message;
-    return sw.cloud;
-  }
-  const ws::RgbImage rgb = rgb_of(*img);
-  ws::ColourOptions co;
-  co.capture = capture;
-  ws::ColourResult r;
-  if (cal.method == "homography") {
-    if (!cal.homography) throw CommandError(exit_code::kBadInput, opts.calib + ": method homography without a homography");
-    r = ws::colorize_homography(sw.cloud, rgb.view(), *cal.homography, co, sw.rig.T_arm_laser.translation());
-  } else {
-    if (rgb.width != cal.camera.width || rgb.height != cal.camera.height) {
-      info.colour_problem = "image size differs from the calibration's";
-      return sw.cloud;
-    }
-    r = ws::colorize(sw.cloud, rgb.view(), cal.camera, cal.T_camera_arm, co);
-  }
-  info.coloured = r.stats.n_coloured;
-  return std::move(r.cloud);
-}
-
 int run(const GlobalOptions& g) {
   const auto method = ws::parse_method(opts.method);
   if (!method) throw CommandError(exit_code::kUsage, "--method: expected planes, icp or planes+icp, got '" + opts.method + "'");
@@ -117,32 +69,32 @@ int run(const GlobalOptions& g) {
   clock.start("read");
   auto cal = ws::read_calibration(opts.calib);
   if (!cal) throw CommandError(exit_code::kBadInput, cal.error().message);
-  ws::SweepOptions so;
-  if (!opts.rig.empty()) {
-    auto rig = ws::load_rig(opts.rig);
-    if (!rig) throw CommandError(exit_code::kBadInput, rig.error().message);
-    so.rig = *rig;
-  }
-  auto log = ws::read_log(opts.log);
-  if (!log) throw CommandError(exit_code::kBadInput, log.error().message);
-  clock.start("assembly");
-  auto set = ws::assemble_sweeps(*log, so);
-  if (!set) throw CommandError(exit_code::kBadInput, set.error().message);
-  if (set->sweeps.empty()) throw CommandError(exit_code::kBadInput, opts.log + ": no sweeps");
+  ws::SessionOptions so;
+  so.rig_path = opts.rig;
+  so.before_assembly = [&](const ws::Log&) { clock.start("assembly"); };
+  auto session = ws::open_session(opts.log, so);
+  if (!session) throw CommandError(exit_code::kBadInput, session.error().message);
+  const ws::Log& log = session->log;
+  const ws::SweepSet& set = session->sweeps;
   std::error_code ec;
   std::filesystem::create_directories(opts.out, ec);
   if (ec) throw CommandError(exit_code::kFailure, opts.out + ": " + ec.message());
 
   // Colour, then into the base frame at the sweep's reference tilt.
   std::vector<ws::Cloud> base;
-  std::vector<SweepInfo> info(set->sweeps.size());
+  std::vector<SweepInfo> info(set.sweeps.size());
   clock.start("colour");
   {
-    Progress p("colour", set->sweeps.size(), g);
-    for (std::size_t k = 0; k < set->sweeps.size(); ++k) {
-      const ws::Sweep& sw = set->sweeps[k];
+    Progress p("colour", set.sweeps.size(), g);
+    for (std::size_t k = 0; k < set.sweeps.size(); ++k) {
+      const ws::Sweep& sw = set.sweeps[k];
       info[k].id = sw.id;
-      ws::Cloud c = ws::in_base_frame(sw, colour_sweep(sw, *cal, static_cast<std::uint16_t>(k), info[k]));
+      auto colour = ws::colour_sweep(set, k, *cal, opts.calib);
+      if (!colour) throw CommandError(exit_code::kBadInput, colour.error().message);
+      info[k].has_image = colour->has_image;
+      info[k].colour_problem = colour->skipped;
+      if (colour->coloured) info[k].coloured = colour->coloured->stats.n_coloured;
+      ws::Cloud c = ws::in_base_frame(sw, colour->coloured ? std::move(colour->coloured->cloud) : sw.cloud);
       info[k].points = c.size();
       base.push_back(std::move(c));
       p.update(k + 1);
@@ -153,10 +105,10 @@ int run(const GlobalOptions& g) {
   mo.registration.method = *method;
   mo.window = opts.window;
   mo.loop_closure = !opts.no_loop_closure;
-  mo.viewpoint = ws::laser_viewpoint(set->rig);
+  mo.viewpoint = ws::laser_viewpoint(set.rig);
   // Odometry (ODOMETRY, docs/odometry.md): the reading at each sweep's middle.
   const std::vector<std::optional<ws::OdometryPose>> odometry =
-      opts.no_odometry ? std::vector<std::optional<ws::OdometryPose>>{} : ws::odometry_at_sweeps(*log, set->sweeps);
+      opts.no_odometry ? std::vector<std::optional<ws::OdometryPose>>{} : ws::odometry_at_sweeps(log, set.sweeps);
   struct ProgressState {
     const GlobalOptions* g;
     StageClock* clock;
@@ -181,10 +133,10 @@ int run(const GlobalOptions& g) {
   ws::Trajectory traj;
   ws::Cloud map;
   std::vector<int> ids;
-  for (const auto& sw : set->sweeps) ids.push_back(sw.id);
+  for (const auto& sw : set.sweeps) ids.push_back(sw.id);
   for (std::size_t k = 0; k < base.size(); ++k) {
     if (!graph.poses[k].placed) continue;
-    traj.push_back({static_cast<double>(set->sweeps[k].start_utime) * 1e-6, graph.T_map_base[k]});
+    traj.push_back({static_cast<double>(set.sweeps[k].start_utime) * 1e-6, graph.T_map_base[k]});
     map.append(base[k], graph.T_map_base[k].matrix().cast<float>());
   }
   map.row.clear();
@@ -237,8 +189,8 @@ int run(const GlobalOptions& g) {
     j.key("log").value(opts.log);
     j.key("calibration").value(opts.calib);
     j.key("method").value(ws::method_name(mo.registration.method));
-    j.key("rig_source").value(set->rig_source);
-    j.key("odometry_messages").value(static_cast<double>(log->odometry.size()));
+    j.key("rig_source").value(set.rig_source);
+    j.key("odometry_messages").value(static_cast<double>(log.odometry.size()));
     j.key("odometry_used").value(graph.odometry);
     j.key("map_points").value(static_cast<double>(map.size()));
     j.key("fused").value(fused);
@@ -281,7 +233,7 @@ int run(const GlobalOptions& g) {
     }
     j.end_array();
     j.key("problems").begin_array();
-    for (const auto& p : set->problems) j.value(p);
+    for (const auto& p : set.problems) j.value(p);
     for (const auto& p : graph.problems) j.value(p);
     j.end_array();
     ws::write_graph_json(j, graph, ids);
@@ -304,7 +256,7 @@ int run(const GlobalOptions& g) {
 
   const std::size_t flagged = graph.flagged_poses();
   if (!g.quiet) {
-    for (const auto& p : set->problems) std::fprintf(stderr, "sweeps: %s\n", p.c_str());
+    for (const auto& p : set.problems) std::fprintf(stderr, "sweeps: %s\n", p.c_str());
     for (const auto& p : graph.problems) std::fprintf(stderr, "map: %s\n", p.c_str());
     for (const auto& e : graph.edges) {
       if (e.kind != ws::EdgeKind::kSequential) continue;

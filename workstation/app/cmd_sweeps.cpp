@@ -15,6 +15,7 @@
 #include "lasercam/ws/cloud_io.hpp"
 #include "lasercam/ws/json.hpp"
 #include "lasercam/ws/log.hpp"
+#include "lasercam/ws/session.hpp"
 #include "lasercam/ws/sweeps.hpp"
 
 namespace lasercam::app {
@@ -107,37 +108,33 @@ int run(const GlobalOptions& g) {
   if (opts.frame != "arm" && opts.frame != "base")
     throw CommandError(exit_code::kUsage, "--frame " + opts.frame + ": expected arm or base");
 
-  ws::SweepOptions so;
-  if (!opts.rig.empty()) {
-    auto rig = ws::load_rig(opts.rig);
-    if (!rig) throw CommandError(exit_code::kBadInput, rig.error().message);
-    so.rig = *rig;
-  }
-  so.per_beam_tilt = !opts.no_tilt_interpolation;
-  so.mixed.enabled = !opts.no_mixed_filter;
-  so.mixed.min_gap_m = opts.mixed_gap_m;
-
-  ws::LogReadOptions lo;
+  ws::SessionOptions so;
+  so.rig_path = opts.rig;
+  so.sweeps.per_beam_tilt = !opts.no_tilt_interpolation;
+  so.sweeps.mixed.enabled = !opts.no_mixed_filter;
+  so.sweeps.mixed.min_gap_m = opts.mixed_gap_m;
   Progress reading("reading " + opts.log, 100, g);
-  lo.progress = [&](std::uint64_t done, std::uint64_t total) {
+  so.read.progress = [&](std::uint64_t done, std::uint64_t total) {
     reading.update(total ? static_cast<std::size_t>(100 * done / total) : 100);
   };
-  auto log = ws::read_log(opts.log, lo);
-  reading.finish();
-  if (!log) throw CommandError(exit_code::kBadInput, log.error().message);
-  for (const auto& p : log->problems)
-    std::cerr << "lasercam sweeps: " << opts.log << ": " << ws::describe(p) << "\n";
-
   Progress assembling("assembling sweeps", 100, g);
-  so.progress = [&](std::size_t done, std::size_t total) {
+  so.before_assembly = [&](const ws::Log& log) {
+    reading.finish();
+    for (const auto& p : log.problems)
+      std::cerr << "lasercam sweeps: " << opts.log << ": " << ws::describe(p) << "\n";
+  };
+  so.sweeps.progress = [&](std::size_t done, std::size_t total) {
     assembling.update(total ? 100 * done / total : 100);
   };
-  auto set = ws::assemble_sweeps(*log, so);
+  auto session = ws::open_session(opts.log, so);
+  reading.finish();
   assembling.finish();
-  if (!set) throw CommandError(exit_code::kBadInput, set.error().message);
-  for (const auto& p : set->problems) std::cerr << "lasercam sweeps: " << p << "\n";
+  if (!session) throw CommandError(exit_code::kBadInput, session.error().message);
+  const ws::Log& log = session->log;
+  const ws::SweepSet& set = session->sweeps;
+  for (const auto& p : set.problems) std::cerr << "lasercam sweeps: " << p << "\n";
   if (!g.quiet) {
-    for (const auto& n : set->notes) std::cerr << "lasercam sweeps: note: " << n << "\n";
+    for (const auto& n : set.notes) std::cerr << "lasercam sweeps: note: " << n << "\n";
   }
 
   std::error_code ec;
@@ -145,9 +142,9 @@ int run(const GlobalOptions& g) {
   if (ec) throw CommandError(exit_code::kFailure, opts.out + ": cannot create: " + ec.message());
 
   std::vector<std::string> files;
-  Progress writing("writing sweeps", set->sweeps.size(), g);
-  for (std::size_t i = 0; i < set->sweeps.size(); ++i) {
-    const ws::Sweep& s = set->sweeps[i];
+  Progress writing("writing sweeps", set.sweeps.size(), g);
+  for (std::size_t i = 0; i < set.sweeps.size(); ++i) {
+    const ws::Sweep& s = set.sweeps[i];
     const std::string file = sweep_name(s.id) + "." + ws::cloud_extension(format);
     const std::string path = (std::filesystem::path(opts.out) / file).string();
     const ws::Cloud base_cloud = opts.frame == "base" ? ws::in_base_frame(s, s.cloud) : ws::Cloud{};
@@ -165,11 +162,11 @@ int run(const GlobalOptions& g) {
     writing.update(i + 1);
   }
   writing.finish();
-  write_summary((std::filesystem::path(opts.out) / "sweeps.json").string(), *set, *log, files);
+  write_summary((std::filesystem::path(opts.out) / "sweeps.json").string(), set, log, files);
 
   if (!g.quiet) {
-    for (std::size_t i = 0; i < set->sweeps.size(); ++i) {
-      const ws::Sweep& s = set->sweeps[i];
+    for (std::size_t i = 0; i < set.sweeps.size(); ++i) {
+      const ws::Sweep& s = set.sweeps[i];
       std::uint64_t codes = 0;
       for (auto c : s.stats.dropped_code) codes += c;
       std::printf("sweep %d: %llu scans, %llu points (dropped: %llu range codes, %llu mixed, %llu no tilt), "
@@ -180,10 +177,10 @@ int run(const GlobalOptions& g) {
                   static_cast<unsigned long long>(s.stats.dropped_no_tilt), s.stats.tilt_min_rad,
                   s.stats.tilt_max_rad, s.image ? "image" : "no image", files[i].c_str());
     }
-    std::printf("%zu sweeps written to %s (rig from %s)\n", set->sweeps.size(), opts.out.c_str(),
-                set->rig_source.c_str());
+    std::printf("%zu sweeps written to %s (rig from %s)\n", set.sweeps.size(), opts.out.c_str(),
+                set.rig_source.c_str());
   }
-  const bool partial = log->damaged() || !set->problems.empty();
+  const bool partial = log.damaged() || !set.problems.empty();
   return partial ? exit_code::kPartial : exit_code::kOk;
 }
 

@@ -289,7 +289,7 @@ Solution calibrate_homography(const std::vector<Capture>& captures,
   HomographyModel model = sol.captures.front().virtual_image.model;
   model.H = *H;
   Calibration& cal = sol.calibration;
-  cal.method = "homography";
+  cal.method = CalibrationMethod::kHomography;
   cal.homography = model;
   if (have_camera) {
     cal.camera = *camera;

@@ -488,7 +488,7 @@ Solution calibrate_pnp(const std::vector<Capture>& captures, const CameraModel& 
   Calibration& cal = sol.calibration;
   cal.camera = camera;
   cal.T_camera_arm = Tr;
-  cal.method = "pnp";
+  cal.method = CalibrationMethod::kPnp;
   cal.n_correspondences = static_cast<int>(m.size());
   cal.rms_px = rms(err);
   cal.heldout_rms_px = rms(herr);

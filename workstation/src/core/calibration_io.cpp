@@ -265,16 +265,19 @@ Result<Calibration> read_fields(cv::FileStorage& fs, const std::string& path, st
     Isometry T;
     if (rd.transform("T_arm_laser", T)) c.T_arm_laser = T;
   }
-  c.method = "truth";
-  if (rd.has("method")) rd.string("method", c.method);
-  if (c.method != "pnp" && c.method != "homography" && c.method != "truth") {
-    rd.malformed("method", "must be pnp, homography or truth, found '" + c.method + "'");
+  c.method = CalibrationMethod::kTruth;
+  if (std::string name; rd.has("method") && rd.string("method", name)) {
+    if (const auto m = parse_calibration_method(name)) {
+      c.method = *m;
+    } else {
+      rd.malformed("method", "must be pnp, homography or truth, found '" + name + "'");
+    }
   }
   if (rd.has("rms_px")) rd.real("rms_px", c.rms_px);
   if (rd.has("heldout_rms_px")) rd.real("heldout_rms_px", c.heldout_rms_px);
   if (rd.has("n_correspondences")) rd.integer("n_correspondences", c.n_correspondences);
 
-  if (c.method == "homography") {
+  if (c.method == CalibrationMethod::kHomography) {
     HomographyModel h;
     cv::Mat H;
     if (rd.matrix("homography", 3, 3, H)) {
@@ -343,7 +346,7 @@ Result<void> write_calibration(const Calibration& calib, const std::string& path
     fs << "image_height" << calib.camera.height;
     fs << "T_camera_arm" << to_mat(calib.T_camera_arm.matrix());
     if (calib.T_arm_laser) fs << "T_arm_laser" << to_mat(calib.T_arm_laser->matrix());
-    fs << "method" << calib.method;
+    fs << "method" << std::string(calibration_method_name(calib.method));
     fs << "rms_px" << calib.rms_px;
     fs << "heldout_rms_px" << calib.heldout_rms_px;
     fs << "n_correspondences" << calib.n_correspondences;

@@ -115,13 +115,13 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
       f.notes.push_back(c.error().message);
     } else {
       calib = *c;
-      f.calib_method = c->method;
+      f.calib_method = calibration_method_name(c->method);
       f.rms_px = c->rms_px;
       f.heldout_rms_px = c->heldout_rms_px;
       f.n_correspondences = c->n_correspondences;
     }
   }
-  if (calib && in.calib_truth && calib->method != "homography") {
+  if (calib && in.calib_truth && calib->method != CalibrationMethod::kHomography) {
     auto t = read_calibration(*in.calib_truth);
     if (!t) {
       f.notes.push_back(t.error().message);

@@ -147,7 +147,7 @@ std::string rig_section(const ReportInputs& in, ReportFigures& f) {
     } else {
       f.nominal_rig_rms_px = c->rms_px;
       f.nominal_rig_heldout_rms_px = c->heldout_rms_px;
-      if (truth && c->method != "homography") f.nominal_rig_calib_errors = calib_errors(*c, *truth);
+      if (truth && c->method != CalibrationMethod::kHomography) f.nominal_rig_calib_errors = calib_errors(*c, *truth);
     }
   }
   if (in.nominal_rig_map_dir && in.poses_truth) {

@@ -4,6 +4,7 @@
 
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -30,14 +31,36 @@ struct HomographyModel {
   double cy = 0.0;
 };
 
+// How a calibration was made, and so how it maps an arm-frame point to a pixel: kPnp
+// (`lasercam calibrate`'s 6-DoF fit) and kTruth (the simulator's rig.yaml, a file without a
+// method) through the camera model and T_camera_arm; kHomography (the paper's method)
+// through the laser's virtual image and the homography. In the file: `method: pnp`,
+// `homography` or `truth`.
+enum class CalibrationMethod { kPnp, kHomography, kTruth };
+
+[[nodiscard]] constexpr const char* calibration_method_name(CalibrationMethod m) {
+  switch (m) {
+    case CalibrationMethod::kPnp: return "pnp";
+    case CalibrationMethod::kHomography: return "homography";
+    case CalibrationMethod::kTruth: return "truth";
+  }
+  return "pnp";
+}
+[[nodiscard]] constexpr std::optional<CalibrationMethod> parse_calibration_method(std::string_view name) {
+  for (const auto m : {CalibrationMethod::kPnp, CalibrationMethod::kHomography, CalibrationMethod::kTruth}) {
+    if (name == calibration_method_name(m)) return m;
+  }
+  return std::nullopt;
+}
+
 struct Calibration {
   CameraModel camera;
   Isometry T_camera_arm = Isometry::Identity();
-  std::string method = "pnp";  // "pnp" | "homography" | "truth"
+  CalibrationMethod method = CalibrationMethod::kPnp;
   double rms_px = 0.0;
   double heldout_rms_px = 0.0;
   int n_correspondences = 0;
-  std::optional<HomographyModel> homography;  // method == "homography"
+  std::optional<HomographyModel> homography;  // method == kHomography
   std::optional<Isometry> T_arm_laser;         // present in the simulator's rig.yaml
 };
 
