@@ -56,7 +56,8 @@ Cloud wall() {
   Cloud c;
   for (int r = 0; r < 20; ++r) {
     for (int k = 0; k < 30; ++k) {
-      c.xyz.emplace_back(3.0f, -1.0f + 0.07f * static_cast<float>(k), -0.6f + 0.06f * static_cast<float>(r));
+      c.xyz.emplace_back(3.0f, -1.0f + 0.07f * static_cast<float>(k),
+                         -0.6f + 0.06f * static_cast<float>(r));
       c.row.push_back(static_cast<std::uint16_t>(r));
       c.col.push_back(static_cast<std::uint16_t>(k));
     }
@@ -119,33 +120,37 @@ TEST(ColourCloud, HomographyColoursThroughTheVirtualImage) {
   auto r = colour_cloud(cloud, img, cal, "calib.yaml", ColourOptions{}, origin, "image.png");
   ASSERT_TRUE(r) << r.error().message;
   expect_same_colours(*r, colorize_homography(cloud, img.view(), h, ColourOptions{}, origin));
-  const auto by_camera = colorize(cloud, img.view(), forward_calibration(CalibrationMethod::kPnp).camera,
-                                  cal.T_camera_arm, ColourOptions{});
+  const auto by_camera =
+      colorize(cloud, img.view(), forward_calibration(CalibrationMethod::kPnp).camera,
+               cal.T_camera_arm, ColourOptions{});
   std::size_t differ = 0;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
-    if (r->cloud.coloured(i) && by_camera.cloud.coloured(i) && !(r->cloud.rgb[i] == by_camera.cloud.rgb[i])) ++differ;
+    if (r->cloud.coloured(i) && by_camera.cloud.coloured(i) &&
+        !(r->cloud.rgb[i] == by_camera.cloud.rgb[i]))
+      ++differ;
   }
   EXPECT_GT(differ, 400u);
 }
 
 TEST(ColourCloud, AnImageOfAnotherSizeIsAnErrorNamingTheImageAndTheCalibration) {
   const Calibration cal = forward_calibration(CalibrationMethod::kPnp);
-  auto r = colour_cloud(wall(), halves(320, 240), cal, "/data/calib.yaml", ColourOptions{}, Eigen::Vector3d::Zero(),
-                        "frame.jpg");
+  auto r = colour_cloud(wall(), halves(320, 240), cal, "/data/calib.yaml", ColourOptions{},
+                        Eigen::Vector3d::Zero(), "frame.jpg");
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error().message, "frame.jpg: image is 320x240 but /data/calib.yaml is for 640x480");
 }
 
 TEST(ColourCloud, AHomographyCalibrationWithoutItsHomographyIsAnError) {
   const Calibration cal = forward_calibration(CalibrationMethod::kHomography);
-  auto r = colour_cloud(wall(), halves(640, 480), cal, "/data/calib.yaml", ColourOptions{}, Eigen::Vector3d::Zero(),
-                        "frame.jpg");
+  auto r = colour_cloud(wall(), halves(640, 480), cal, "/data/calib.yaml", ColourOptions{},
+                        Eigen::Vector3d::Zero(), "frame.jpg");
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error().message, "/data/calib.yaml: method homography without a homography");
 }
 
 TEST(CalibrationMethodNames, RoundTrip) {
-  for (const auto m : {CalibrationMethod::kPnp, CalibrationMethod::kHomography, CalibrationMethod::kTruth}) {
+  for (const auto m :
+       {CalibrationMethod::kPnp, CalibrationMethod::kHomography, CalibrationMethod::kTruth}) {
     const auto back = parse_calibration_method(calibration_method_name(m));
     ASSERT_TRUE(back.has_value());
     EXPECT_EQ(*back, m);
@@ -253,7 +258,8 @@ TEST(OpenSession, TheRigComesFromTheLogOrFromRigToml) {
   auto from_toml = open_session(path, with_rig(rig));
   ASSERT_TRUE(from_toml) << from_toml.error().message;
   EXPECT_EQ(from_toml->sweeps.rig_source, "command line");
-  EXPECT_NEAR(from_toml->sweeps.rig.T_arm_laser.translation().z(), other.T_arm_laser.translation().z(), 1e-9);
+  EXPECT_NEAR(from_toml->sweeps.rig.T_arm_laser.translation().z(),
+              other.T_arm_laser.translation().z(), 1e-9);
   for (const auto& sw : from_toml->sweeps.sweeps) {
     EXPECT_NEAR(sw.rig.T_arm_laser.translation().z(), other.T_arm_laser.translation().z(), 1e-9);
   }
@@ -270,7 +276,9 @@ TEST(OpenSession, BeforeAssemblyRunsOnceWithTheLogBeforeTheSweeps) {
   write_log(make_synthetic(small_config()), path);
   std::vector<std::string> events;
   SessionOptions o;
-  o.before_assembly = [&](const Log& log) { events.push_back("log " + std::to_string(log.scans.size() > 0)); };
+  o.before_assembly = [&](const Log& log) {
+    events.push_back("log " + std::to_string(log.scans.size() > 0));
+  };
   o.sweeps.progress = [&](std::size_t, std::size_t) {
     if (events.empty() || events.back() != "sweep") events.push_back("sweep");
   };
@@ -289,7 +297,8 @@ TEST(OpenSession, FailsNamingTheLogWhenNoSweepCanBeAssembled) {
   // (So a session always holds a sweep: `map` and `calibrate-rig` need not check.)
   auto s = open_session(path);
   ASSERT_FALSE(s);
-  EXPECT_EQ(s.error().message.rfind(path + ": no sweep could be assembled:", 0), 0u) << s.error().message;
+  EXPECT_EQ(s.error().message.rfind(path + ": no sweep could be assembled:", 0), 0u)
+      << s.error().message;
 }
 
 // ---- colour_sweep -----------------------------------------------------------------------------
@@ -419,7 +428,8 @@ TEST(SummariseLog, FiguresAgreeWithTheMessagesWritten) {
   EXPECT_EQ(s.time.at("TILT_STATE").count, 1u);
 
   // Rates over the event timestamps (write_log stamps each scan 30 ms after its utime).
-  const double span_s = 1e-6 * static_cast<double>(synth.scans.back().utime - synth.scans.front().utime);
+  const double span_s =
+      1e-6 * static_cast<double>(synth.scans.back().utime - synth.scans.front().utime);
   EXPECT_NEAR(channel_rate_hz(log->channels.at("LASER_SCAN")),
               static_cast<double>(synth.scans.size() - 1) / span_s, 1e-9);
   EXPECT_EQ(channel_rate_hz(ChannelStats{}), 0.0);
@@ -474,7 +484,7 @@ TEST(SequenceGaps, CountsJumpsMissingNumbersAndResets) {
   const SequenceGaps g = sequence_gaps({1, 2, 5, 6, 6, 2, 3, 10, 11, 13, 20, 30, 40});
   EXPECT_EQ(g.gaps, 6u);  // 2->5, 3->10, 11->13, 13->20, 20->30, 30->40
   EXPECT_EQ(g.missing, 2u + 6u + 1u + 6u + 9u + 9u);
-  EXPECT_EQ(g.resets, 2u);  // 6->6, 6->2
+  EXPECT_EQ(g.resets, 2u);        // 6->6, 6->2
   ASSERT_EQ(g.first.size(), 5u);  // only the first five ranges are kept
   EXPECT_EQ(g.first[0], std::make_pair(std::int64_t{3}, std::int64_t{4}));
   EXPECT_EQ(g.first[4], std::make_pair(std::int64_t{21}, std::int64_t{29}));

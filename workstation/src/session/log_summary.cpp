@@ -39,9 +39,11 @@ TimeGaps time_gaps(std::vector<std::int64_t> t) {
   std::sort(t.begin(), t.end());
   std::vector<double> d;
   d.reserve(t.size() - 1);
-  for (std::size_t i = 1; i < t.size(); ++i) d.push_back(1e-6 * static_cast<double>(t[i] - t[i - 1]));
+  for (std::size_t i = 1; i < t.size(); ++i)
+    d.push_back(1e-6 * static_cast<double>(t[i] - t[i - 1]));
   std::vector<double> sorted = d;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2),
+                   sorted.end());
   g.median_s = sorted[sorted.size() / 2];
   for (std::size_t i = 0; i < d.size(); ++i) {
     if (d[i] > 3.0 * g.median_s && d[i] > 1e-3) ++g.count;
@@ -62,9 +64,12 @@ LogSummary summarise_log(const Log& log) {
   LogSummary r;
   r.t0 = INT64_MAX;
   for (const auto& [name, s] : log.channels) r.t0 = std::min(r.t0, s.first_timestamp);
-  r.sequence["LASER_SCAN"] = sequence_gaps(field_of(log.scans, [](const auto& m) { return m.seq; }));
-  r.sequence["TILT_STATE"] = sequence_gaps(field_of(log.tilts, [](const auto& m) { return m.seq; }));
-  r.sequence["CAMERA_IMAGE"] = sequence_gaps(field_of(log.images, [](const auto& m) { return m.seq; }));
+  r.sequence["LASER_SCAN"] =
+      sequence_gaps(field_of(log.scans, [](const auto& m) { return m.seq; }));
+  r.sequence["TILT_STATE"] =
+      sequence_gaps(field_of(log.tilts, [](const auto& m) { return m.seq; }));
+  r.sequence["CAMERA_IMAGE"] =
+      sequence_gaps(field_of(log.images, [](const auto& m) { return m.seq; }));
   r.time["LASER_SCAN"] = time_gaps(field_of(log.scans, [](const auto& m) { return m.utime; }));
   r.time["TILT_STATE"] = time_gaps(field_of(log.tilts, [](const auto& m) { return m.utime; }));
   std::map<int, LogSweep> by_id;
@@ -90,8 +95,8 @@ LogSummary summarise_log(const Log& log) {
     if (by_id.contains(im.sweep_id)) by_id[im.sweep_id].image = true;
   }
   for (auto& [id, w] : by_id) r.sweeps.push_back(w);
-  for (const char* ch : {channel::kLaserScan, channel::kTiltState, channel::kCameraImage, channel::kSweep,
-                         channel::kStatus, channel::kRig}) {
+  for (const char* ch : {channel::kLaserScan, channel::kTiltState, channel::kCameraImage,
+                         channel::kSweep, channel::kStatus, channel::kRig}) {
     if (!log.channels.contains(ch)) r.missing_channels.emplace_back(ch);
   }
   return r;

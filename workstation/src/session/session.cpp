@@ -25,7 +25,9 @@ RgbImage rgb_of(const calib::Image& bgr) {
   return out;
 }
 
-std::string size_text(int width, int height) { return std::to_string(width) + "x" + std::to_string(height); }
+std::string size_text(int width, int height) {
+  return std::to_string(width) + "x" + std::to_string(height);
+}
 
 }  // namespace
 
@@ -62,25 +64,29 @@ Result<RgbImage> read_rgb(const std::string& path) {
 Result<ColourResult> colour_cloud(const Cloud& cloud_arm, const RgbImage& image,
                                   const Calibration& calibration, const std::string& calib_name,
                                   const ColourOptions& options,
-                                  const Eigen::Vector3d& laser_origin_arm, const std::string& what) {
+                                  const Eigen::Vector3d& laser_origin_arm,
+                                  const std::string& what) {
   switch (calibration.method) {
     case CalibrationMethod::kHomography:
-      if (!calibration.homography) return fail(calib_name, ": method homography without a homography");
-      return colorize_homography(cloud_arm, image.view(), *calibration.homography, options, laser_origin_arm);
+      if (!calibration.homography)
+        return fail(calib_name, ": method homography without a homography");
+      return colorize_homography(cloud_arm, image.view(), *calibration.homography, options,
+                                 laser_origin_arm);
     case CalibrationMethod::kPnp:
     case CalibrationMethod::kTruth:
       break;
   }
   const CameraModel& cam = calibration.camera;
   if (image.width != cam.width || image.height != cam.height) {
-    return fail(what, ": image is ", size_text(image.width, image.height), " but ", calib_name, " is for ",
-                size_text(cam.width, cam.height));
+    return fail(what, ": image is ", size_text(image.width, image.height), " but ", calib_name,
+                " is for ", size_text(cam.width, cam.height));
   }
   return colorize(cloud_arm, image.view(), cam, calibration.T_camera_arm, options);
 }
 
-Result<SweepColour> colour_sweep(const SweepSet& sweeps, std::size_t index, const Calibration& calibration,
-                                 const std::string& calib_name, ColourOptions options) {
+Result<SweepColour> colour_sweep(const SweepSet& sweeps, std::size_t index,
+                                 const Calibration& calibration, const std::string& calib_name,
+                                 ColourOptions options) {
   const Sweep& sw = sweeps.sweeps.at(index);
   SweepColour out;
   if (!sw.image || !sw.reference_is_image) {
@@ -94,8 +100,8 @@ Result<SweepColour> colour_sweep(const SweepSet& sweeps, std::size_t index, cons
     return out;
   }
   options.capture = static_cast<std::uint16_t>(index);
-  auto r = colour_cloud(sw.cloud, *rgb, calibration, calib_name, options, sw.rig.T_arm_laser.translation(),
-                        "sweep " + std::to_string(sw.id));
+  auto r = colour_cloud(sw.cloud, *rgb, calibration, calib_name, options,
+                        sw.rig.T_arm_laser.translation(), "sweep " + std::to_string(sw.id));
   if (!r) return tl::unexpected(r.error());
   out.coloured = std::move(*r);
   return out;

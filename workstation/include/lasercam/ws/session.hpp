@@ -108,8 +108,8 @@ struct SequenceGaps {
 SequenceGaps sequence_gaps(const std::vector<std::int64_t>& seq);
 
 struct TimeGaps {
-  double median_s = 0.0;        // median interval between consecutive messages
-  std::uint64_t count = 0;      // intervals longer than 3x the median (and 1 ms)
+  double median_s = 0.0;    // median interval between consecutive messages
+  std::uint64_t count = 0;  // intervals longer than 3x the median (and 1 ms)
   double longest_s = 0.0;
   std::int64_t longest_at = 0;  // utime where the longest interval starts
 };
@@ -122,14 +122,18 @@ double channel_rate_hz(const ChannelStats& stats);
 // A sweep as the log's messages describe it (not assembled).
 struct LogSweep {
   int id = 0;
-  std::uint64_t scans = 0;                  // LASER_SCAN messages with its id
-  double tilt_lo = 1e9, tilt_hi = -1e9;     // of those scans' mid tilts (rad)
+  std::uint64_t scans = 0;               // LASER_SCAN messages with its id
+  double tilt_lo = 1e9, tilt_hi = -1e9;  // of those scans' mid tilts (rad)
   std::int64_t first_scan_utime = 0, last_scan_utime = 0;
   bool image = false;                       // a CAMERA_IMAGE with its id
   std::optional<lasercam::sweep_t> closed;  // the SWEEP message that closed it
   // Start and end: the SWEEP message's, else its first and last scans'.
-  [[nodiscard]] std::int64_t start_utime() const { return closed ? closed->start_utime : first_scan_utime; }
-  [[nodiscard]] std::int64_t end_utime() const { return closed ? closed->end_utime : last_scan_utime; }
+  [[nodiscard]] std::int64_t start_utime() const {
+    return closed ? closed->start_utime : first_scan_utime;
+  }
+  [[nodiscard]] std::int64_t end_utime() const {
+    return closed ? closed->end_utime : last_scan_utime;
+  }
 };
 
 struct LogSummary {
@@ -140,7 +144,9 @@ struct LogSummary {
   std::uint64_t scans_outside_sweeps = 0;        // sweep id -1
   std::vector<std::string> missing_channels;     // lasercam channels absent from the log
 
-  [[nodiscard]] double seconds(std::int64_t utime) const { return 1e-6 * static_cast<double>(utime - t0); }
+  [[nodiscard]] double seconds(std::int64_t utime) const {
+    return 1e-6 * static_cast<double>(utime - t0);
+  }
 };
 
 LogSummary summarise_log(const Log& log);
