@@ -11,6 +11,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <random>
 #include <string>
@@ -344,6 +345,31 @@ TEST(CloudIo, ErrorsNameTheFileAndField) {
     EXPECT_NE(r.error().message.find("badtype.ply:4"), std::string::npos) << r.error().message;
     EXPECT_NE(r.error().message.find("'x'"), std::string::npos) << r.error().message;
   }
+}
+
+// parse_ply: the PLY parser over bytes in memory (read_ply reads the file, then this), so
+// that it can be driven without files; messages name what the caller says the bytes are.
+TEST(CloudIo, ParsePlyReadsBytesAsReadPlyReadsTheFile) {
+  const std::string path = (temp_dir() / "bytes.ply").string();
+  ASSERT_TRUE(write_ply(path, full_cloud()).has_value());
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto from_bytes = parse_ply(bytes, "in memory");
+  ASSERT_TRUE(from_bytes.has_value()) << from_bytes.error().message;
+  expect_same(full_cloud(), *from_bytes);
+  auto from_file = read_ply(path);
+  ASSERT_TRUE(from_file.has_value());
+  expect_same(*from_file, *from_bytes);
+
+  auto cut = parse_ply(bytes.substr(0, bytes.size() - 7), "capture 3");
+  ASSERT_FALSE(cut.has_value());
+  EXPECT_EQ(cut.error().message.rfind("capture 3: data ends in vertex 499", 0), 0u) << cut.error().message;
+  auto noz = parse_ply("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n", "mem");
+  ASSERT_FALSE(noz.has_value());
+  EXPECT_EQ(noz.error().message, "mem: vertex element has no property 'y'");
+  auto not_ply = parse_ply("solid cube\n", "mem");
+  ASSERT_FALSE(not_ply.has_value());
+  EXPECT_EQ(not_ply.error().message, "mem: not a PLY file (first line is not 'ply')");
 }
 
 TEST(CloudIo, AsciiPlyWithFacesAndFloatColours) {

@@ -388,8 +388,11 @@ Result<void> write_ply(const std::string& path, const Cloud& cloud) {
 Result<Cloud> read_ply(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return fail(path, ": cannot open: ", std::strerror(errno));
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return parse_ply(text, path);
+}
 
+Result<Cloud> parse_ply(const std::string& text, const std::string& source) {
   // Header: lines up to "end_header".
   std::size_t pos = 0;
   int line_no = 0;
@@ -408,9 +411,9 @@ Result<Cloud> read_ply(const std::string& path) {
     std::istringstream words(line);
     std::string key;
     words >> key;
-    const std::string where = path + ":" + std::to_string(line_no);
+    const std::string where = source + ":" + std::to_string(line_no);
     if (line_no == 1) {
-      if (key != "ply") return fail(path, ": not a PLY file (first line is not 'ply')");
+      if (key != "ply") return fail(source, ": not a PLY file (first line is not 'ply')");
       continue;
     }
     if (key.empty() || key == "obj_info") continue;
@@ -466,21 +469,21 @@ Result<Cloud> read_ply(const std::string& path) {
       return fail(where, ": unknown header keyword '", key, "'");
     }
   }
-  if (!ended) return fail(path, ": no 'end_header' line");
-  if (!have_format) return fail(path, ": no 'format' line");
+  if (!ended) return fail(source, ": no 'end_header' line");
+  if (!have_format) return fail(source, ": no 'format' line");
 
   const auto vertex = std::find_if(elements.begin(), elements.end(),
                                    [](const PlyElement& e) { return e.name == "vertex"; });
-  if (vertex == elements.end()) return fail(path, ": no 'vertex' element");
+  if (vertex == elements.end()) return fail(source, ": no 'vertex' element");
   bool has[16] = {};
   for (const PlyProperty& p : vertex->props) {
     if (p.role == FieldRole::kIgnored) continue;
-    if (p.is_list) return fail(path, ": vertex property '", p.name, "' is a list");
+    if (p.is_list) return fail(source, ": vertex property '", p.name, "' is a list");
     has[static_cast<int>(p.role)] = true;
   }
   for (auto [role, name] : {std::pair{FieldRole::kX, "x"}, {FieldRole::kY, "y"},
                             {FieldRole::kZ, "z"}}) {
-    if (!has[static_cast<int>(role)]) return fail(path, ": vertex element has no property '", name, "'");
+    if (!has[static_cast<int>(role)]) return fail(source, ": vertex element has no property '", name, "'");
   }
 
   // Every element count against what follows the header, before anything is read or
@@ -492,7 +495,7 @@ Result<Cloud> read_ply(const std::string& path) {
     std::size_t left = lines;
     for (const PlyElement& e : elements) {
       if (e.count > left)
-        return fail(path, ": header announces ", std::to_string(e.count), " '", e.name,
+        return fail(source, ": header announces ", std::to_string(e.count), " '", e.name,
                     "' elements, but only ", std::to_string(left), " of the ", std::to_string(lines),
                     " lines after end_header are left for them (ascii has one line per element)");
       left -= e.count;
@@ -520,7 +523,7 @@ Result<Cloud> read_ply(const std::string& path) {
             }
           }
         }
-        return fail(path, ": data ends in ", e.name, " ", std::to_string(at), " of ",
+        return fail(source, ": data ends in ", e.name, " ", std::to_string(at), " of ",
                     std::to_string(e.count), property, ": ", std::to_string(left),
                     " bytes left for elements of ", fixed ? "" : "at least ", std::to_string(least),
                     " bytes");
@@ -553,8 +556,8 @@ Result<Cloud> read_ply(const std::string& path) {
       Rgb rgb;
       // Ascii: the line; binary: the element.
       auto where = [&]() {
-        return format == PlyFormat::kAscii ? path + ":" + std::to_string(values.line())
-                                           : path + ": " + e.name + " " + std::to_string(i);
+        return format == PlyFormat::kAscii ? source + ":" + std::to_string(values.line())
+                                           : source + ": " + e.name + " " + std::to_string(i);
       };
       // A value that does not fit the cloud's attribute: an error, never a silent conversion.
       std::optional<Error> bad;
@@ -584,7 +587,7 @@ Result<Cloud> read_ply(const std::string& path) {
       for (const PlyProperty& prop : e.props) {
         double v = 0;
         auto truncated = [&]() {
-          return fail(path, ": data ends in ", e.name, " ", std::to_string(i), " of ",
+          return fail(source, ": data ends in ", e.name, " ", std::to_string(i), " of ",
                       std::to_string(e.count), " (property '",
                       prop.name, "')");
         };

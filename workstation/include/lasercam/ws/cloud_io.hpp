@@ -72,6 +72,9 @@ Result<CloudFormat> cloud_format_named(const std::string& name);
 
 Result<Cloud> read_pcd(const std::string& path);
 Result<Cloud> read_ply(const std::string& path);
+// A PLY file's bytes already in memory (read_ply is this after reading the file): no file,
+// nothing but the bytes; `source` stands for the path in messages.
+Result<Cloud> parse_ply(const std::string& bytes, const std::string& source);
 Result<Cloud> read_las(const std::string& path);
 // By extension.
 Result<Cloud> read_cloud(const std::string& path);
