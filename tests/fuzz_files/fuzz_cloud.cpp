@@ -1,7 +1,8 @@
 // libFuzzer target: the workstation's cloud readers on arbitrary file bytes, PCD (ascii,
 // binary, binary_compressed with its LZF decoder) or PLY (ascii, binary little and big
 // endian), chosen at build time (LASERCAM_FUZZ_PCD or LASERCAM_FUZZ_PLY).
-// The readers take a path, so each input is written to a memfd first.
+// The PCD reader takes a path, so each PCD input is written to a memfd first; PLY inputs go
+// straight to parse_ply (the bytes in memory). The round trip goes through files.
 // Invariants (cloud_io.hpp): a cloud read has finite points and every attribute empty or one
 // entry per point; written back in the same format it reads back with the same points and
 // the same attributes.
@@ -24,9 +25,15 @@ void check(bool ok, int line = __builtin_LINE()) {
 }
 
 #if defined(LASERCAM_FUZZ_PCD)
+lasercam::Result<ws::Cloud> parse(lasercam::fuzz::MemFile& in, const std::uint8_t* data, std::size_t size) {
+  return ws::read_pcd(in.write(data, size));
+}
 lasercam::Result<ws::Cloud> read(const std::string& path) { return ws::read_pcd(path); }
 lasercam::Result<void> write(const std::string& path, const ws::Cloud& c) { return ws::write_pcd(path, c); }
 #elif defined(LASERCAM_FUZZ_PLY)
+lasercam::Result<ws::Cloud> parse(lasercam::fuzz::MemFile&, const std::uint8_t* data, std::size_t size) {
+  return ws::parse_ply(std::string(reinterpret_cast<const char*>(data), size), "input");
+}
 lasercam::Result<ws::Cloud> read(const std::string& path) { return ws::read_ply(path); }
 lasercam::Result<void> write(const std::string& path, const ws::Cloud& c) { return ws::write_ply(path, c); }
 #else
@@ -57,7 +64,7 @@ void check_cloud(const ws::Cloud& c) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static lasercam::fuzz::MemFile in("fuzz-cloud-in");
   static lasercam::fuzz::MemFile out("fuzz-cloud-out");
-  auto cloud = read(in.write(data, size));
+  auto cloud = parse(in, data, size);
   if (!cloud) {
     check(!cloud.error().message.empty());
     return 0;
