@@ -10,7 +10,7 @@
 #include <numbers>
 #include <sstream>
 
-#include "colour/parallel.hpp"  // thread_count
+#include "core/parallel.hpp"  // thread_count
 
 namespace lasercam::ws {
 
