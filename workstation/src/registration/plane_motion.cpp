@@ -192,6 +192,30 @@ PlaneMotion solve_plane_motion(const std::vector<PlanePatch>& source,
   return m;
 }
 
+std::vector<PlaneMatch> agreeing_matches(const std::vector<PlanePatch>& source,
+                                         const std::vector<PlanePatch>& target,
+                                         const std::vector<PlaneMatch>& matches,
+                                         const Eigen::Isometry3d& T) {
+  if (matches.empty()) return {};
+  constexpr double kFloorOffsetM = 0.03, kFloorAngleDeg = 0.5;
+  std::vector<double> off(matches.size()), ang(matches.size());
+  for (std::size_t k = 0; k < matches.size(); ++k) {
+    const PlanePatch sp = transform_patch(source[static_cast<std::size_t>(matches[k].source)], T.linear(), T.translation());
+    const PlanePatch& tp = target[static_cast<std::size_t>(matches[k].target)];
+    off[k] = std::abs(sp.offset - tp.offset);
+    ang[k] = angle_between(sp.normal, tp.normal);
+  }
+  const auto gate = [](std::vector<double> v, double floor) {
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return std::max(floor, 3.0 * v[v.size() / 2]);
+  };
+  const double gate_off = gate(off, kFloorOffsetM), gate_ang = gate(ang, deg(kFloorAngleDeg));
+  std::vector<PlaneMatch> kept;
+  for (std::size_t k = 0; k < matches.size(); ++k)
+    if (off[k] <= gate_off && ang[k] <= gate_ang) kept.push_back(matches[k]);
+  return kept;
+}
+
 RegistrationResult register_planes(const std::vector<PlanePatch>& source,
                                    const std::vector<PlanePatch>& target,
                                    const std::optional<Eigen::Isometry3d>& prior,
@@ -410,32 +434,14 @@ RegistrationResult register_planes(const std::vector<PlanePatch>& source,
     return res;
   }
 
-  // Floors of the trimming gates (below).
-  constexpr double kTrimOffsetM = 0.03, kTrimAngleDeg = 0.5;
   // 4. Refine: re-match every plane under the estimate and solve with all matches, trimming
-  // matches whose offsets disagree with the solution (a plane that is nearly parallel to a
-  // weakly constrained direction would otherwise drag the solution along it). A refinement
-  // is kept only when it matches at least as much as the estimate it started from.
+  // matches whose offsets or normals disagree with the solution (agreeing_matches: a plane
+  // nearly parallel to a weakly constrained direction would otherwise drag the solution along
+  // it, a patch matched a degree or two off would tilt it). A refinement is kept only when it
+  // fits at least as well as the estimate it started from (match_all's fit).
   auto trimmed_solve = [&](const std::vector<PlaneMatch>& m, const Eigen::Isometry3d& from) {
     PlaneMotion sol = solve_plane_motion(source, target, m, from.translation(), opt.degenerate_ratio);
-    std::vector<double> res_off(m.size()), res_ang(m.size());
-    for (std::size_t k = 0; k < m.size(); ++k) {
-      const PlanePatch sp = transform_patch(source[m[k].source], sol.T_target_source.linear(),
-                                            sol.T_target_source.translation());
-      res_off[k] = std::abs(sp.offset - target[m[k].target].offset);
-      res_ang[k] = angle_between(sp.normal, target[m[k].target].normal);
-    }
-    // Three times the median residual, with floors for what a correct match can show (plane
-    // fits of a few mm and a few hundredths of a degree, a little curvature).
-    const auto trim_gate = [](std::vector<double> v, double floor) {
-      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-      return std::max(floor, 3.0 * v[v.size() / 2]);
-    };
-    const double gate_off = trim_gate(res_off, kTrimOffsetM);
-    const double gate_ang = trim_gate(res_ang, deg(kTrimAngleDeg));
-    std::vector<PlaneMatch> kept;
-    for (std::size_t k = 0; k < m.size(); ++k)
-      if (res_off[k] <= gate_off && res_ang[k] <= gate_ang) kept.push_back(m[k]);
+    const std::vector<PlaneMatch> kept = agreeing_matches(source, target, m, sol.T_target_source);
     if (kept.size() >= 3 && kept.size() < m.size())
       sol = solve_plane_motion(source, target, kept, from.translation(), opt.degenerate_ratio);
     return sol;

@@ -1,13 +1,11 @@
 // Pairs and sequences: planes, ICP (coarse then fine), or planes then fine ICP; diagnostics.
 #include "lasercam/ws/registration.hpp"
 
-#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <future>
 #include <memory>
-#include <numbers>
 #include <sstream>
 
 #include "core/parallel.hpp"  // thread_count
@@ -199,25 +197,9 @@ RegistrationResult register_prepared(PreparedCloud& src, PreparedCloud& tgt,
     if (opt.plane_terms && use_planes && r.converged) {
       terms.source = &src.planes().patches;
       terms.target = &tgt.planes().patches;
-      // The matches that agree with the planes' solution (the closed form's trimming rule:
-      // within 3 x the median angle and offset, at least 0.5 degree and 3 cm): the search's
-      // gates still admit a plane matched a degree or two off, which the closed form trims.
-      std::vector<double> ang, off;
-      for (const PlaneMatch& m : r.matches) {
-        const PlanePatch sp = transform_patch(src.planes().patches[static_cast<std::size_t>(m.source)],
-                                              r.T_target_source.linear(), r.T_target_source.translation());
-        const PlanePatch& tp = tgt.planes().patches[static_cast<std::size_t>(m.target)];
-        ang.push_back(std::atan2(sp.normal.cross(tp.normal).norm(), sp.normal.dot(tp.normal)));
-        off.push_back(std::abs(sp.offset - tp.offset));
-      }
-      auto gate = [](std::vector<double> v, double floor) {
-        if (v.empty()) return floor;
-        std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-        return std::max(floor, 3.0 * v[v.size() / 2]);
-      };
-      const double ga = gate(ang, 0.5 * std::numbers::pi / 180.0), go = gate(off, 0.03);
-      for (std::size_t k = 0; k < r.matches.size(); ++k)
-        if (ang[k] <= ga && off[k] <= go) terms.matches.push_back(r.matches[k]);
+      // The matches that agree with the planes' solution: the search's gates still admit a
+      // plane matched a degree or two off, which the closed form trims.
+      terms.matches = agreeing_matches(*terms.source, *terms.target, r.matches, r.T_target_source);
     }
     const RegistrationResult rf = refine_icp(src.icp_points(), tgt.fine(), T, opt.icp, terms.source ? &terms : nullptr);
     iterations += rf.iterations;

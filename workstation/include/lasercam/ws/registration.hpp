@@ -146,6 +146,13 @@ struct PlaneMotion {
                                              const std::vector<PlaneMatch>& matches,
                                              const Eigen::Vector3d& t_fallback,
                                              double degenerate_ratio = 0.02);
+// The matches that agree with the motion T (source -> target): normal angle and offset
+// within 3 x their median over the matches, and at least 0.5 degree and 3 cm (what a correct
+// match of real plane fits shows). The closed form's trimming; the ICP's plane terms too.
+[[nodiscard]] std::vector<PlaneMatch> agreeing_matches(const std::vector<PlanePatch>& source,
+                                                       const std::vector<PlanePatch>& target,
+                                                       const std::vector<PlaneMatch>& matches,
+                                                       const Eigen::Isometry3d& T);
 
 // A prepared target: points, normals and a voxel hash map for nearest neighbours. Built once
 // per sweep, reused when the sweep becomes the next pair's target.
@@ -180,7 +187,6 @@ class IcpTarget {
 // The source points the ICP uses: the first point of each opt.source_voxel_m voxel (every
 // finite point when 0), then an even stride down to opt.max_source_points (0: no cap).
 [[nodiscard]] std::vector<Eigen::Vector3f> icp_source_points(const Cloud& source, const IcpOptions& opt);
-// The same ICP on source points already chosen (icp_source_points; opt's downsampling unused).
 // Planes matched between the source and the target (the planes stage's result) as terms of
 // the fine ICP: every point of each matched source patch as a point-to-plane residual on its
 // target plane, in closed form from the patch's count, centroid and covariance, weighted by
@@ -192,6 +198,8 @@ struct IcpPlaneTerms {
   double sigma_floor_m = 0.005;
 };
 
+// The same ICP on source points already chosen (icp_source_points; opt's downsampling
+// unused), with the planes' terms when given.
 [[nodiscard]] RegistrationResult refine_icp(const std::vector<Eigen::Vector3f>& source_points,
                                             const IcpTarget& target, const Eigen::Isometry3d& T_init,
                                             const IcpOptions& opt = {},
