@@ -79,12 +79,12 @@ Device& Daemon::add(std::unique_ptr<Device> device) {
 
 void Daemon::publish_scan(const lasercam::laser_scan_t& m) {
   pub_.publish(channel::kLaserScan, m);
-  ++scans_in_period_;
+  scan_rate_.add(m.utime);
 }
 
 void Daemon::publish_tilt(const lasercam::tilt_state_t& m) {
   pub_.publish(channel::kTiltState, m);
-  ++tilt_in_period_;
+  tilt_rate_.add(m.utime);
 }
 
 void Daemon::publish_sweep(const lasercam::sweep_t& m) {
@@ -142,15 +142,13 @@ void Daemon::publish_status(std::int64_t now) {
   status_.uptime_s = (now - started_us_) / 1'000'000;
   status_.scans_published = sweeps_.scans_published();
   status_.sweeps = sweeps_.sweeps_closed();
-  status_.scan_rate_hz = static_cast<float>(static_cast<double>(scans_in_period_) / period);
-  status_.tilt_rate_hz = static_cast<float>(static_cast<double>(tilt_in_period_) / period);
+  status_.scan_rate_hz = static_cast<float>(scan_rate_.period(period));
+  status_.tilt_rate_hz = static_cast<float>(tilt_rate_.period(period));
   for (auto& d : devices_) d->fill_status(status_);
   status_.last_error = last_error_;
   pub_.publish(channel::kStatus, status_);
   rig_.utime = status_.utime;
   pub_.publish(channel::kRig, rig_);
-  scans_in_period_ = 0;
-  tilt_in_period_ = 0;
   last_status_us_ = now;
 }
 

@@ -19,6 +19,7 @@
 #include "lasercam/rig_t.hpp"
 #include "lasercam/status_t.hpp"
 #include "publisher.hpp"
+#include "rate_meter.hpp"
 #include "sweep_controller.hpp"
 
 namespace lasercamd {
@@ -82,8 +83,7 @@ class Daemon final : private SweepSink, private TiltCommand {
   std::int64_t started_us_ = 0;
   std::int64_t next_status_us_ = 0;
   std::int64_t last_status_us_ = 0;
-  std::int64_t scans_in_period_ = 0;
-  std::int64_t tilt_in_period_ = 0;
+  RateMeter scan_rate_, tilt_rate_;  // by the messages' stamps (rate_meter.hpp)
   std::string last_error_;
   lasercam::status_t status_;
   lasercam::rig_t rig_;

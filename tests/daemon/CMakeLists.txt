@@ -1,7 +1,7 @@
 # One binary, a file per module.
 lasercam_add_gtest(test_daemon
   SOURCES test_sick_driver.cpp test_scan_clock.cpp test_powercube_driver.cpp
-          test_sweep_controller.cpp test_daemon_config.cpp
+          test_sweep_controller.cpp test_daemon_config.cpp test_rate_meter.cpp
   LIBS lasercam::daemon
   LABELS daemon)
 target_include_directories(test_daemon PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")

@@ -1,0 +1,52 @@
+// The status's rates by the messages' stamps (rate_meter.hpp): a burst delayed across a status
+// boundary, as a loaded host gives, must not move the rate.
+#include <gtest/gtest.h>
+
+#include <cstdint>
+
+#include "rate_meter.hpp"
+
+namespace lasercamd {
+namespace {
+
+constexpr std::int64_t kScanUs = 26'667;  // 37.5 Hz
+
+TEST(RateMeter, ABurstDelayedAcrossTheBoundaryKeepsTheRate) {
+  RateMeter m;
+  // Period 1: scans stamped 0..1 s arrive on time except the last six, which the loop only
+  // publishes after the status (period 2 gets them, late).
+  std::int64_t t = 0;
+  int i = 0;
+  for (; t + 6 * kScanUs < 1'000'000; t += kScanUs, ++i) m.add(t);
+  const double first = m.period(1.0);
+  for (int k = 0; k < 6 + 37; ++k, t += kScanUs) m.add(t);
+  const double second = m.period(1.0);
+  for (int k = 0; k < 37; ++k, t += kScanUs) m.add(t);
+  const double third = m.period(1.0);
+  // Counted by publish time these are 32, 43 and 37 scans a second.
+  EXPECT_NEAR(first, 37.5, 0.01);
+  EXPECT_NEAR(second, 37.5, 0.01);
+  EXPECT_NEAR(third, 37.5, 0.01);
+}
+
+TEST(RateMeter, ASilentPeriodIsZeroAndTheNextIsMeasuredAfresh) {
+  RateMeter m;
+  for (int k = 0; k < 10; ++k) m.add(k * 20'000);  // 50 Hz
+  EXPECT_NEAR(m.period(1.0), 50.0, 1e-9);
+  EXPECT_EQ(m.period(1.0), 0.0);
+  // After the gap: the gap is not part of the next rate.
+  for (int k = 0; k < 10; ++k) m.add(5'000'000 + k * 10'000);  // 100 Hz
+  EXPECT_NEAR(m.period(1.0), 100.0, 1e-9);
+}
+
+TEST(RateMeter, OneMessageWithNothingBeforeItIsCountOverThePeriod) {
+  RateMeter m;
+  m.add(123);
+  EXPECT_NEAR(m.period(0.5), 2.0, 1e-12);
+  // The next period measures from that stamp.
+  m.add(123 + 250'000);
+  EXPECT_NEAR(m.period(0.5), 4.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace lasercamd
