@@ -37,9 +37,9 @@ if(TARGET lasercam-sim)
 endif()
 
 # The mapping scenes (repeated hall, long corridor, loop, floor): the map graph against their
-# truth, on logs from the simulator's offline recorder. Issue 15's aims on them are not met
-# yet (docs/registration.md, "Maps of new buildings"), so this is an evaluation run by hand,
-# not a ctest case:
+# truth, on logs from the simulator's offline recorder. Issue 15's aims on them are not all met
+# yet (docs/registration.md, "Maps of new buildings"), so the whole set is an evaluation run by
+# hand (the cases that meet them are ctest cases below):
 #   tests/registration/record_scenes.sh . build/release/sim/lasercam-sim build/release/offline \
 #       repeated-hall long-corridor loop floor
 #   build/release/tests/registration/eval_mapping_scenes
@@ -48,6 +48,27 @@ if(TARGET lasercam-sim)
   target_link_libraries(eval_mapping_scenes PRIVATE lasercam::ws_registration GTest::gtest_main
                         lasercam::warnings)
   target_compile_definitions(eval_mapping_scenes PRIVATE LASERCAM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  # The cases that meet their aims run in ctest too, on scenes the fixture records (about 10 s
+  # each): the hall and the loop without odometry, and the loop with the planes in the ICP
+  # (RegistrationOptions::plane_terms), whose window pair 16->19 came out verified on an alias
+  # before window edges had to see the sequential choice they overrule ("unconfirmed").
+  add_test(NAME record_mapping_scenes
+           COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/record_scenes.sh" "${PROJECT_SOURCE_DIR}"
+                   "$<TARGET_FILE:lasercam-sim>" "${PROJECT_BINARY_DIR}/offline" repeated-hall loop)
+  set_tests_properties(record_mapping_scenes PROPERTIES FIXTURES_SETUP mapping_scenes LABELS "registration")
+  foreach(scene repeated_hall loop)
+    add_test(NAME MappingScene.NoSilentFailure/${scene}
+             COMMAND eval_mapping_scenes
+                     --gtest_filter=Scenes/MappingScene.WithoutOdometryNoSilentFailureAndAteWithin5cm/${scene})
+    set_tests_properties(MappingScene.NoSilentFailure/${scene} PROPERTIES
+      FIXTURES_REQUIRED mapping_scenes LABELS "registration" SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+  endforeach()
+  add_test(NAME MappingScene.NoSilentFailureWithPlaneTerms/loop
+           COMMAND eval_mapping_scenes
+                   --gtest_filter=Scenes/MappingScene.WithoutOdometryNoSilentFailureAndAteWithin5cm/loop)
+  set_tests_properties(MappingScene.NoSilentFailureWithPlaneTerms/loop PROPERTIES
+    ENVIRONMENT "LASERCAM_EVAL_PLANE_TERMS=1" FIXTURES_REQUIRED mapping_scenes LABELS "registration"
+    SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endif()
 
 # One pair of a simulated log against the truth, by each method (run by hand, for tracing):

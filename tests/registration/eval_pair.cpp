@@ -1,7 +1,7 @@
 // One pair of sweeps of a simulated log against the truth, by each registration method:
 // for tracing a pair that the map graph or a sequence gets wrong.
 //   eval_pair DIR FROM TO [--prior] [--plane-terms] [--cell M] [--target-spacing M] [--source-voxel M]
-//            [--decompose [--gate M]]
+//            [--decompose [--gate M]] [--graph]
 // DIR holds lasercam.lcmlog and truth/ (poses.tum, and rig.toml when the recording has rig
 // errors: the sweeps are then assembled with the true rig). FROM and TO are sweep indices;
 // the result is T_FROM_TO. --prior starts each method from the true motion; --plane-terms
@@ -9,7 +9,10 @@
 // are IcpOptions' fields of the same names. Prints, per method, the error against the truth
 // (translation, rotation and its axis in FROM's base frame). --decompose: where the fine
 // ICP converges from the truth, and its first step there at a fixed gate split by the kind of
-// correspondence (which points pull it off the truth).
+// correspondence (which points pull it off the truth; EVAL_PAIR_TRACE=1 prints every
+// iteration). --graph (TO = FROM + 1): the map graph on FROM-1, FROM, TO, so that FROM->TO is
+// registered as the map does, with the previous step as its prior. EVAL_PAIR_PLANES=1 lists
+// both sweeps' plane patches.
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -17,6 +20,8 @@
 #include <string>
 
 #include "lasercam/ws/log.hpp"
+#include "lasercam/ws/mapping.hpp"
+#include "lasercam/ws/planes.hpp"
 #include "lasercam/ws/registration.hpp"
 #include "lasercam/ws/sweeps.hpp"
 #include "lasercam/ws/trajectory.hpp"
@@ -140,12 +145,12 @@ void decompose(const ws::Cloud& source, const ws::Cloud& target, const Eigen::Is
 
 int main(int argc, char** argv) {
   if (argc < 4) {
-    std::fprintf(stderr, "usage: eval_pair DIR FROM TO [--prior] [--plane-terms] [--cell M] [--target-spacing M] [--source-voxel M]\n");
+    std::fprintf(stderr, "usage: eval_pair DIR FROM TO [--prior] [--plane-terms] [--cell M] [--target-spacing M] [--source-voxel M] [--decompose [--gate M]] [--graph]\n");
     return 2;
   }
   const std::string dir = argv[1];
   const int from = std::atoi(argv[2]), to = std::atoi(argv[3]);
-  bool with_prior = false, plane_terms = false, decomposition = false;
+  bool with_prior = false, plane_terms = false, decomposition = false, graph = false;
   double gate = 0.05;
   ws::IcpOptions icp;
   for (int i = 4; i < argc; ++i) {
@@ -154,6 +159,7 @@ int main(int argc, char** argv) {
     if (a == "--prior") with_prior = true;
     else if (a == "--plane-terms") plane_terms = true;
     else if (a == "--decompose") decomposition = true;
+    else if (a == "--graph") graph = true;
     else if (a == "--gate" && has_value) gate = std::atof(argv[++i]);
     else if (a == "--cell" && has_value) icp.cell_m = std::atof(argv[++i]);
     else if (a == "--target-spacing" && has_value) icp.target_spacing_m = std::atof(argv[++i]);
@@ -216,6 +222,40 @@ int main(int argc, char** argv) {
                 E.translation().x(), E.translation().y(), E.translation().z(),
                 aa.angle() * 180.0 / std::numbers::pi, axis.x(), axis.y(), axis.z(), r.planes_matched,
                 r.icp_inliers, r.icp_source_points, r.overlap);
+  }
+  if (std::getenv("EVAL_PAIR_PLANES") != nullptr) {
+    // Every patch of both sweeps, each in its own base frame.
+    const ws::RegistrationOptions ro;
+    for (const auto* c : {&target, &source}) {
+      const auto ex = ws::extract_planes(*c, ro.planes);
+      std::printf("  %s patches:\n", c == &target ? "target" : "source");
+      for (std::size_t i = 0; i < ex.patches.size(); ++i) {
+        const auto& p = ex.patches[i];
+        std::printf("    %2zu n %+.3f %+.3f %+.3f c %+.2f %+.2f %+.2f points %5zu rms %.4f half %.2f x %.2f m\n", i,
+                    p.normal.x(), p.normal.y(), p.normal.z(), p.centroid.x(), p.centroid.y(), p.centroid.z(),
+                    p.point_count, p.rms_m, p.half_major, p.half_minor);
+      }
+    }
+  }
+  if (graph && from > 0 && to == from + 1) {
+    // The map graph on FROM-1, FROM, TO: the sequential pair FROM->TO with the previous
+    // step as its prior, as the map registers it.
+    ws::MappingOptions mo;
+    mo.registration.icp = icp;
+    mo.registration.plane_terms = plane_terms;
+    mo.viewpoint = ws::laser_viewpoint(set->rig);
+    mo.loop_closure = false;
+    const ws::Sweep& z = set->sweeps[static_cast<std::size_t>(from - 1)];
+    const std::vector<ws::Cloud> clouds{ws::in_base_frame(z, z.cloud), target, source};
+    const ws::MapGraph g = ws::build_map_graph(clouds, {}, mo);
+    for (const auto& e : g.edges) {
+      const ws::Sweep* s3[3] = {&z, &a, &b};
+      const Eigen::Isometry3d t = pose_at(*s3[e.from]).inverse() * pose_at(*s3[e.to]);
+      const Eigen::Isometry3d E = t.inverse() * e.T_from_to;
+      std::printf("  graph edge %d->%d %s: off %.4f m, %.3f deg; %s\n", from - 1 + e.from, from - 1 + e.to,
+                  ws::verdict_name(e.verdict), E.translation().norm(),
+                  Eigen::AngleAxisd(E.linear()).angle() * 180.0 / std::numbers::pi, e.registration.message.c_str());
+    }
   }
   if (decomposition) {
     ws::RegistrationOptions opt;

@@ -157,12 +157,12 @@ void report(const char* name, const MapGraph& g, const Check& c, const std::vect
       const auto [em, ed] = off(e.T_from_to);
       const auto [pm, pd] = off(g.T_map_base[static_cast<std::size_t>(e.from)].inverse() * g.T_map_base[static_cast<std::size_t>(e.to)]);
       std::printf("    edge %s %d->%d %s%s%s%s x%.2f y%.2f score %.2f amb %.2f weak %d/%zu contradicted %zu fs %.4f "
-                  "truth: edge %.3f m %.2f deg, poses %.3f m %.2f deg %s\n",
+                  "truth: edge %.3f m %.2f deg, poses %.3f m %.2f deg %s (hypotheses %zu; %s)\n",
                   edge_kind_name(e.kind), e.from, e.to, verdict_name(e.verdict), flags.c_str(),
                   e.in_graph ? " [graph]" : "", e.rejected ? " [rejected]" : "", e.T_from_to.translation().x(),
                   e.T_from_to.translation().y(), e.evidence.score, e.evidence.ambiguity, e.evidence.weak ? 1 : 0,
                   e.evidence.weak_points, e.evidence.contradicted, e.evidence.violations, em, ed, pm, pd,
-                  e.rejected_reason.c_str());
+                  e.rejected_reason.c_str(), e.evidence.hypotheses, e.registration.message.c_str());
     }
   for (const auto& lc : g.loop_candidates)
     std::printf("    loop candidate %d->%d descriptor %.2f estimate %.1f m: %s\n", lc.from, lc.to, lc.descriptor_distance,

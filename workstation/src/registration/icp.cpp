@@ -225,8 +225,13 @@ std::vector<Eigen::Vector3f> icp_source_points(const Cloud& source, const IcpOpt
 
 RegistrationResult refine_icp(const Cloud& source, const IcpTarget& target,
                               const Eigen::Isometry3d& T_init, const IcpOptions& opt) {
+  return refine_icp(source, target, T_init, opt, nullptr);
+}
+
+RegistrationResult refine_icp(const Cloud& source, const IcpTarget& target, const Eigen::Isometry3d& T_init,
+                              const IcpOptions& opt, const IcpPlaneTerms* planes) {
   const auto t0 = std::chrono::steady_clock::now();
-  RegistrationResult res = refine_icp(icp_source_points(source, opt), target, T_init, opt);
+  RegistrationResult res = refine_icp(icp_source_points(source, opt), target, T_init, opt, planes);
   res.seconds_icp = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }

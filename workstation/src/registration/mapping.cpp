@@ -280,6 +280,17 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
   quick.max_iterations = 12;
   quick.max_source_points = 2500;
 
+  // The fine stage's plane terms at a start (RegistrationOptions::plane_terms): the chosen
+  // basin is refined with the planes that match under it, as the registration's own result
+  // was with the planes' matches. The basins are found and scored by the points alone: with
+  // the terms in their refinement too (and in register_prepared when the planes find no
+  // motion), the periodic hall's pair 1->2 went to its alias (2026-12-24, docs/registration.md).
+  const bool with_planes = ro.plane_terms && ro.method != RegistrationMethod::kIcp;
+  const auto fine_icp = [&](const Eigen::Isometry3d& T0, const IcpOptions& io) {
+    if (!with_planes) return refine_icp(src.cloud(), tgt.fine(), T0, io);
+    const IcpPlaneTerms terms = plane_terms_at(src.planes().patches, tgt.planes().patches, T0, ro.match);
+    return refine_icp(src.cloud(), tgt.fine(), T0, io, &terms);
+  };
   const auto add_basins = [&](const std::vector<Eigen::Isometry3d>& from, std::size_t first, bool use_coarse) {
     for (std::size_t i = first; i < from.size(); ++i) {
       bool known = false;
@@ -411,7 +422,7 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
     if (weak_scores) io.freeze_ratio = opt.weak_ratio;
     const RegistrationResult c = weak_scores ? RegistrationResult{} : refine_icp(src.cloud(), tgt.coarse(), T0, coarse);
     const Eigen::Isometry3d T1 = c.icp_inliers >= 12 ? c.T_target_source : T0;
-    RegistrationResult f = refine_icp(src.cloud(), tgt.fine(), T1, io);
+    RegistrationResult f = fine_icp(T1, io);
     if (weak_scores) f.T_target_source = refine_along(src.cloud(), weak_src, tgt.fine(), f.T_target_source,
                                                       e.evidence.weak_direction, opt.weak_gate_m);
     RegistrationResult out = r;
@@ -760,9 +771,34 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
     // Which edge places sweep k: a good sequential edge; else a good window edge (and the
     // sequential one is registered again from what it says); else a usable flagged one;
     // else the odometry; else the sweep is not placed.
+    // A window edge that would overrule a flagged sequential edge must be able to see the
+    // sequential edge's own choice: under it the window pair scores at least the usable
+    // overlap, or free space contradicts it. Otherwise the window pair does not overlap at
+    // the sequential choice (a corner between them), its result is an alias that nothing
+    // competes with, and it is flagged "unconfirmed" instead.
+    const auto blind_to_sequential = [&](const GraphEdge& w) {
+      if (!have_seq || good(seq) || !usable(seq, opt)) return false;
+      const auto ju = static_cast<std::size_t>(w.from);
+      const Eigen::Isometry3d implied = T[k - 1].inverse() * (T[ju] * w.T_from_to);
+      if (same_basin(seq.T_from_to, implied, opt)) return false;
+      const Eigen::Isometry3d T_seq = T[ju].inverse() * T[k - 1] * seq.T_from_to;
+      if (point_score(prepared[k].cloud(), prepared[ju].fine(), T_seq, opt.score_gate_m, opt.score_samples) >=
+          opt.min_overlap_to_use)
+        return false;
+      const VisibilityCheck c = check_visibility_both(prepared[k].cloud(), views[k], prepared[ju].cloud(), views[ju],
+                                                      T_seq, opt.score_samples);
+      const bool contradicted = c.violations >= opt.contradiction_min_points &&
+                                c.violation_fraction() > w.evidence.violations + opt.contradiction_margin;
+      return !contradicted;
+    };
     const GraphEdge* good_window = nullptr;
-    for (const auto& w : window)
+    for (auto& w : window)
       if (good(w) && usable(w, opt)) {
+        if (blind_to_sequential(w)) {
+          w.verdict = Verdict::kFlagged;
+          w.flags.push_back("unconfirmed");
+          continue;
+        }
         good_window = &w;
         break;
       }

@@ -216,6 +216,16 @@ std::vector<PlaneMatch> agreeing_matches(const std::vector<PlanePatch>& source,
   return kept;
 }
 
+IcpPlaneTerms plane_terms_at(const std::vector<PlanePatch>& source, const std::vector<PlanePatch>& target,
+                             const Eigen::Isometry3d& T, const PlaneMatchOptions& opt) {
+  IcpPlaneTerms terms;
+  terms.source = &source;
+  terms.target = &target;
+  double score = 0.0;
+  terms.matches = agreeing_matches(source, target, match_all(source, target, T, opt, &score), T);
+  return terms;
+}
+
 RegistrationResult register_planes(const std::vector<PlanePatch>& source,
                                    const std::vector<PlanePatch>& target,
                                    const std::optional<Eigen::Isometry3d>& prior,

@@ -175,7 +175,9 @@ struct GraphEdge {
   EdgeKind kind = EdgeKind::kSequential;
   Verdict verdict = Verdict::kOk;
   std::vector<std::string> flags;  // "ambiguous", "degenerate", "low_overlap", "not_converged",
-                                   // "sees_through", "disagrees_with_odometry"
+                                   // "sees_through", "disagrees_with_odometry",
+                                   // "unconfirmed" (a window edge, blind to the sequential
+                                   // edge's choice it would overrule)
   Eigen::Isometry3d T_from_to = Eigen::Isometry3d::Identity();
   Matrix6d information = Matrix6d::Zero();  // of the graph's residual (left perturbation in `from`)
   PairEvidence evidence;

@@ -198,6 +198,18 @@ struct IcpPlaneTerms {
   double sigma_floor_m = 0.005;
 };
 
+// The plane terms at a motion T: every source plane's match under T (the planes' own
+// matching gates), kept where it agrees with T (agreeing_matches). For a start that the
+// planes' search did not give (a prior, a runner-up, an alias): the floor and the ceiling,
+// which seldom overlap between two sweeps of a turn but are one plane in both, hold z, roll
+// and pitch that the points alone leave weak.
+[[nodiscard]] IcpPlaneTerms plane_terms_at(const std::vector<PlanePatch>& source,
+                                           const std::vector<PlanePatch>& target,
+                                           const Eigen::Isometry3d& T, const PlaneMatchOptions& opt);
+// The ICP of a cloud (downsampled as refine_icp above) with the planes' terms (or nullptr).
+[[nodiscard]] RegistrationResult refine_icp(const Cloud& source, const IcpTarget& target,
+                                            const Eigen::Isometry3d& T_init, const IcpOptions& opt,
+                                            const IcpPlaneTerms* planes);
 // The same ICP on source points already chosen (icp_source_points; opt's downsampling
 // unused), with the planes' terms when given.
 [[nodiscard]] RegistrationResult refine_icp(const std::vector<Eigen::Vector3f>& source_points,
