@@ -226,14 +226,17 @@ int main(int argc, char** argv) {
   if (std::getenv("EVAL_PAIR_PLANES") != nullptr) {
     // Every patch of both sweeps, each in its own base frame.
     const ws::RegistrationOptions ro;
+    const Eigen::Vector3d viewpoint = ws::laser_viewpoint(set->rig);
+    std::printf("  laser at mid-nod (base frame): %.3f %.3f %.3f\n", viewpoint.x(), viewpoint.y(), viewpoint.z());
     for (const auto* c : {&target, &source}) {
       const auto ex = ws::extract_planes(*c, ro.planes);
       std::printf("  %s patches:\n", c == &target ? "target" : "source");
       for (std::size_t i = 0; i < ex.patches.size(); ++i) {
         const auto& p = ex.patches[i];
-        std::printf("    %2zu n %+.3f %+.3f %+.3f c %+.2f %+.2f %+.2f points %5zu rms %.4f half %.2f x %.2f m\n", i,
+        std::printf("    %2zu n %+.3f %+.3f %+.3f c %+.2f %+.2f %+.2f points %5zu rms %.4f half %.2f x %.2f m, "
+                    "laser (mid-nod) %.3f m from it\n", i,
                     p.normal.x(), p.normal.y(), p.normal.z(), p.centroid.x(), p.centroid.y(), p.centroid.z(),
-                    p.point_count, p.rms_m, p.half_major, p.half_minor);
+                    p.point_count, p.rms_m, p.half_major, p.half_minor, std::abs(p.signed_distance(viewpoint)));
       }
     }
   }
