@@ -7,7 +7,6 @@
 #include <optional>
 
 #include "commands.hpp"
-#include "lasercam/config.hpp"
 #include "lasercam/rig.hpp"
 #include "lasercam/ws/calib.hpp"
 #include "lasercam/ws/session.hpp"
@@ -29,33 +28,6 @@ struct Opts {
   int laser_threshold = -1;
   double tolerance_px = -1;
 } opts;
-
-struct RigFile {
-  Rig rig;
-  std::optional<ws::CameraModel> camera;
-};
-
-// A rig TOML: its [rig] table, and the camera intrinsics when a [camera] table has them
-// (fx, fy, cx, cy, width, height, distortion), as sim/scenes/robot.toml does.
-RigFile read_rig_file(const std::string& path) {
-  RigFile rf;
-  auto rig = load_rig(path);
-  if (!rig) throw CommandError(exit_code::kBadInput, rig.error().message);
-  rf.rig = *rig;
-  auto doc = config::Document::parse_file(path);
-  if (!doc) throw CommandError(exit_code::kBadInput, doc.error().to_string());
-  config::Table root = doc->root();
-  if (auto cam = root.optional_table("camera"); cam && cam->has("fx")) {
-    ws::CameraModel m;
-    m.K << cam->number("fx"), 0, cam->number("cx"), 0, cam->number("fy"), cam->number("cy"), 0, 0, 1;
-    m.width = static_cast<int>(cam->integer("width"));
-    m.height = static_cast<int>(cam->integer("height"));
-    m.distortion = cam->numbers("distortion", 0, false);
-    rf.camera = m;
-  }
-  if (auto err = doc->error()) throw CommandError(exit_code::kBadInput, err->to_string());
-  return rf;
-}
 
 ws::calib::Options calib_options() {
   ws::calib::Options o;
@@ -123,16 +95,23 @@ int run(const GlobalOptions& g) {
   if (opts.method != "pnp" && opts.method != "homography") {
     throw CommandError(exit_code::kUsage, "--method must be pnp or homography");
   }
-  // The camera intrinsics: the log carries none.
-  std::optional<RigFile> rig_file;
-  if (!opts.rig.empty()) rig_file = read_rig_file(opts.rig);
+  // The rig first (lasercam::load_rig, the one rig reader), so that a bad --rig fails before
+  // anything else; then the camera intrinsics, which the log does not carry: --camera, else
+  // the --rig TOML's [camera] table.
+  ws::SessionOptions so;
   std::optional<ws::CameraModel> camera;
+  if (!opts.rig.empty()) {
+    auto rig = ws::load_rig(opts.rig);
+    if (!rig) throw CommandError(exit_code::kBadInput, rig.error().message);
+    so.sweeps.rig = *rig;
+    auto rig_camera = ws::read_rig_camera(opts.rig);
+    if (!rig_camera) throw CommandError(exit_code::kBadInput, rig_camera.error().message);
+    camera = *rig_camera;
+  }
   if (!opts.camera.empty()) {
     auto cam = ws::calib::read_camera_model(opts.camera);
     if (!cam) throw CommandError(exit_code::kBadInput, cam.error().message);
     camera = *cam;
-  } else if (rig_file && rig_file->camera) {
-    camera = rig_file->camera;
   }
   if (!camera && opts.method == "pnp") {
     throw CommandError(exit_code::kUsage,
@@ -142,8 +121,6 @@ int run(const GlobalOptions& g) {
                        "width, height, distortion)");
   }
 
-  ws::SessionOptions so;
-  if (rig_file) so.sweeps.rig = rig_file->rig;
   auto session = ws::open_session(opts.log, so);
   if (!session) throw CommandError(exit_code::kBadInput, session.error().message);
   const ws::Log& log = session->log;
