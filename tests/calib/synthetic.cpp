@@ -8,6 +8,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "lasercam/ws/image_io.hpp"
+
 namespace lasercam::ws::calib::synth {
 namespace {
 
@@ -133,7 +135,7 @@ Cloud render_sweep(const std::vector<Disc>& discs, const SweepParams& p, std::ui
   return c;
 }
 
-Image render_image(const Rig& rig, const std::vector<Disc>& discs, const ImageParams& p, std::uint32_t seed) {
+RgbImage render_image(const Rig& rig, const std::vector<Disc>& discs, const ImageParams& p, std::uint32_t seed) {
   const int W = rig.camera.width, H = rig.camera.height;
   cv::RNG rng(seed);
   // Background: smooth grey texture.
@@ -190,7 +192,7 @@ Image render_image(const Rig& rig, const std::vector<Disc>& discs, const ImagePa
   img16.convertTo(img, CV_8UC3);
   std::vector<std::uint8_t> jpeg;
   cv::imencode(".jpg", img, jpeg, {cv::IMWRITE_JPEG_QUALITY, p.jpeg_quality});
-  return *decode_image(jpeg);
+  return *decode_rgb(jpeg);
 }
 
 Capture make_capture(const Rig& rig, const std::vector<Disc>& discs, std::uint32_t seed, const SweepParams& sp,

@@ -47,7 +47,7 @@ std::vector<Disc> discs_at_pixels(const Rig& rig, const std::vector<Eigen::Vecto
                                   const std::vector<double>& depth, double radius = 0.1);
 
 Cloud render_sweep(const std::vector<Disc>& discs, const SweepParams& p, std::uint32_t seed);
-Image render_image(const Rig& rig, const std::vector<Disc>& discs, const ImageParams& p, std::uint32_t seed);
+RgbImage render_image(const Rig& rig, const std::vector<Disc>& discs, const ImageParams& p, std::uint32_t seed);
 
 Capture make_capture(const Rig& rig, const std::vector<Disc>& discs, std::uint32_t seed,
                      const SweepParams& sp = {}, const ImageParams& ip = {});

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "lasercam/ws/calib.hpp"
+#include "lasercam/ws/image_io.hpp"
 #include "doc_row.hpp"
 #include "synthetic.hpp"
 
@@ -38,7 +39,7 @@ TEST(Segmentation, CameraBlobsAtTheDiscs) {
   const auto rig = default_rig();
   const auto discs = synth::random_discs(rig, 8, 2.0, 6.0, 11);
   ASSERT_EQ(discs.size(), 8u);
-  const Image img = synth::render_image(rig, discs, {}, 3);
+  const RgbImage img = synth::render_image(rig, discs, {}, 3);
   const auto blobs = segment_colour(img, {}, {});
   ASSERT_EQ(blobs.size(), 8u);  // the brown box and the white patch are not targets
   for (const synth::Disc& d : discs) {
@@ -324,7 +325,7 @@ TEST(Report, WritesImagesAndSummary) {
   ss << in.rdbuf();
   EXPECT_NE(ss.str().find("\"ok\": true"), std::string::npos);
   EXPECT_NE(ss.str().find("\"heldout_rms_px\""), std::string::npos);
-  auto img = read_image((dir / "camera_0.png").string());
+  auto img = read_rgb((dir / "camera_0.png").string());
   ASSERT_TRUE(img);
   EXPECT_EQ(img->width, 640);
 }

@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "lasercam/config.hpp"
 #include "lasercam/ws/calib.hpp"
@@ -112,10 +113,12 @@ std::string write_sticker_log(const fs::path& dir, const std::vector<Sticker>& s
       discs.push_back({T_arm_base * st.centre, T_arm_base.linear() * st.normal, st.radius});
     }
     synth::ImageParams ip;
-    const Image img = synth::render_image(cam, discs, ip, static_cast<std::uint32_t>(im.seq + 3));
+    const RgbImage img = synth::render_image(cam, discs, ip, static_cast<std::uint32_t>(im.seq + 3));
     std::vector<std::uint8_t> jpeg;
-    const cv::Mat m(img.height, img.width, CV_8UC3, const_cast<std::uint8_t*>(img.data.data()));
-    EXPECT_TRUE(cv::imencode(".jpg", m, jpeg, {cv::IMWRITE_JPEG_QUALITY, 92}));
+    const cv::Mat rgb(img.height, img.width, CV_8UC3, const_cast<std::uint8_t*>(img.data.data()));
+    cv::Mat bgr;
+    cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+    EXPECT_TRUE(cv::imencode(".jpg", bgr, jpeg, {cv::IMWRITE_JPEG_QUALITY, 92}));
     im.data = jpeg;
     im.pixelformat = 0x47504A4D;
     im.size = static_cast<std::int32_t>(im.data.size());

@@ -19,6 +19,7 @@
 #include "lasercam/sim/truth.hpp"
 #include "lasercam/sim/world.hpp"
 #include "lasercam/ws/calib.hpp"
+#include "lasercam/ws/image_io.hpp"
 #include "doc_row.hpp"
 
 namespace lasercam::ws::calib {
@@ -76,7 +77,7 @@ SimData simulate() {
     cv::cvtColor(m, bgr, cv::COLOR_RGB2BGR);
     std::vector<std::uint8_t> jpeg;
     cv::imencode(".jpg", bgr, jpeg, {cv::IMWRITE_JPEG_QUALITY, scene->camera.jpeg_quality});
-    c.image = *decode_image(jpeg);
+    c.image = *decode_rgb(jpeg);
     out.captures.push_back(std::move(c));
   }
   const fs::path dir = fs::temp_directory_path() / "lasercam_test_calib_sim";

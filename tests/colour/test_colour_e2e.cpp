@@ -17,10 +17,10 @@
 #include "colour_metrics.hpp"
 #include "lasercam/sim/raycast.hpp"
 #include "lasercam/sim/scene.hpp"
-#include "lasercam/ws/calib.hpp"
 #include "lasercam/ws/calibration.hpp"
 #include "lasercam/ws/colour.hpp"
 #include "lasercam/ws/fusion.hpp"
+#include "lasercam/ws/image_io.hpp"
 #include "lasercam/ws/log.hpp"
 #include "lasercam/ws/sweeps.hpp"
 
@@ -82,12 +82,9 @@ TEST(ColourE2e, CorridorLoopLogErrorAndSpreadDrop) {
   const sim::CameraModel& sc = scene->camera;
   for (const Sweep& sw : set->sweeps) {
     if (!sw.image || !sw.reference_is_image || !sw.image->is_jpeg()) continue;
-    auto img = calib::decode_image(sw.image->data);
-    ASSERT_TRUE(img.has_value()) << img.error().message;
-    RgbImage rgb(img->width, img->height);
-    for (std::size_t i = 0; i < rgb.data.size() / 3; ++i) {
-      for (int c = 0; c < 3; ++c) rgb.data[3 * i + c] = img->data[3 * i + (2 - c)];  // BGR -> RGB
-    }
+    auto decoded = decode_rgb(sw.image->data);
+    ASSERT_TRUE(decoded.has_value()) << decoded.error().message;
+    const RgbImage& rgb = *decoded;
     // The true pose whose start time is nearest the sweep's.
     const double t0 = static_cast<double>(sw.start_utime) * 1e-6;
     const TumPose* best = &poses.front();

@@ -137,7 +137,7 @@ int run(const GlobalOptions& g) {
       skipped.push_back(label + ": image is not JPEG (pixel format " + std::to_string(sw.image->pixelformat) + ")");
       continue;
     }
-    auto img = ws::calib::decode_image(sw.image->data);
+    auto img = ws::decode_rgb(sw.image->data);
     if (!img) {
       skipped.push_back(label + ": " + img.error().message);
       continue;

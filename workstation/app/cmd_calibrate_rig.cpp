@@ -21,6 +21,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "lasercam/ws/image_io.hpp"
 #include "lasercam/ws/json.hpp"
 #include "lasercam/ws/log.hpp"
 #include "lasercam/ws/mapping.hpp"

@@ -4,6 +4,7 @@
 
 #include "commands.hpp"
 #include "lasercam/ws/cloud_io.hpp"
+#include "lasercam/ws/image_io.hpp"
 #include "lasercam/ws/render.hpp"
 
 namespace lasercam::app {

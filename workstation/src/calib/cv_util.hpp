@@ -9,19 +9,20 @@
 
 namespace lasercam::ws::calib::detail {
 
-// A view of img (no copy); the Image must outlive the Mat.
-inline cv::Mat as_mat(const Image& img) {
-  return cv::Mat(img.height, img.width, img.channels == 3 ? CV_8UC3 : CV_8UC1,
-                 const_cast<std::uint8_t*>(img.data.data()));
+// Views of the workstation's images (no copy); the image must outlive the Mat. The RGB view
+// is R G B: OpenCV calls that take an order are told so (COLOR_RGB2HSV, COLOR_RGB2BGR).
+inline cv::Mat as_mat(const RgbImage& img) {
+  return cv::Mat(img.height, img.width, CV_8UC3, const_cast<std::uint8_t*>(img.data.data()));
+}
+inline cv::Mat as_mat(const GreyImage& img) {
+  return cv::Mat(img.height, img.width, CV_8UC1, const_cast<std::uint8_t*>(img.data.data()));
 }
 
-inline Image from_mat(const cv::Mat& m) {
-  Image img;
-  cv::Mat c = m.isContinuous() ? m : m.clone();
-  img.width = c.cols;
-  img.height = c.rows;
-  img.channels = c.channels();
-  img.data.assign(c.data, c.data + c.total() * c.elemSize());
+// An 8-bit, 1-channel matrix as a grey image (a copy).
+inline GreyImage grey_of_mat(const cv::Mat& m) {
+  GreyImage img(m.cols, m.rows);
+  cv::Mat view = as_mat(img);
+  m.copyTo(view);
   return img;
 }
 

@@ -137,7 +137,8 @@ Result<void> write_report(const Solution& s, const std::vector<Capture>& capture
       if (!cv::imwrite(path, big)) return fail(path, ": cannot write PNG");
     }
     if (i < captures.size() && !captures[i].image.empty()) {
-      cv::Mat img = detail::as_mat(captures[i].image).clone();
+      cv::Mat img;  // drawn on and written in OpenCV's order, B G R
+      cv::cvtColor(detail::as_mat(captures[i].image), img, cv::COLOR_RGB2BGR);
       std::vector<bool> matched(f.blobs.size(), false);
       for (const Residual& r : s.residuals) {
         if (r.capture != static_cast<int>(i)) continue;

@@ -49,10 +49,10 @@ std::vector<Blob> blobs_of_mask(cv::Mat mask, const BlobParams& p) {
 
 }  // namespace
 
-std::vector<Blob> segment_colour(const Image& bgr, const HsvThresholds& hsv, const BlobParams& p) {
-  if (bgr.empty() || bgr.channels != 3) return {};
+std::vector<Blob> segment_colour(const RgbImage& rgb, const HsvThresholds& hsv, const BlobParams& p) {
+  if (rgb.empty()) return {};
   cv::Mat h;
-  cv::cvtColor(detail::as_mat(bgr), h, cv::COLOR_BGR2HSV);
+  cv::cvtColor(detail::as_mat(rgb), h, cv::COLOR_RGB2HSV);
   cv::Mat mask = cv::Mat::zeros(h.size(), CV_8U);
   for (const HueRange& r : hsv.hues) {
     cv::Mat m;
@@ -62,8 +62,8 @@ std::vector<Blob> segment_colour(const Image& bgr, const HsvThresholds& hsv, con
   return blobs_of_mask(mask, p);
 }
 
-std::vector<Blob> segment_grey(const Image& grey, int threshold, const BlobParams& p) {
-  if (grey.empty() || grey.channels != 1) return {};
+std::vector<Blob> segment_grey(const GreyImage& grey, int threshold, const BlobParams& p) {
+  if (grey.empty()) return {};
   cv::Mat mask;
   cv::threshold(detail::as_mat(grey), mask, threshold - 0.5, 255, cv::THRESH_BINARY);
   return blobs_of_mask(mask, p);
@@ -121,7 +121,7 @@ VirtualImage render_virtual_image(const Cloud& cloud, const VirtualImageParams& 
     auto& px = grey.at<std::uint8_t>(v, u);
     px = std::max<std::uint8_t>(px, static_cast<std::uint8_t>(g));
   }
-  vi.grey = detail::from_mat(grey);
+  vi.grey = detail::grey_of_mat(grey);
   return vi;
 }
 

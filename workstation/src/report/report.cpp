@@ -11,6 +11,7 @@
 
 #include "lasercam/ws/calibration.hpp"
 #include "lasercam/ws/cloud_io.hpp"
+#include "lasercam/ws/image_io.hpp"
 #include "lasercam/ws/log.hpp"
 #include "lasercam/ws/render.hpp"
 #include "lasercam/ws/trajectory.hpp"

@@ -6,25 +6,9 @@
 #include <utility>
 
 #include "lasercam/config.hpp"
-#include "lasercam/ws/calib.hpp"
 
 namespace lasercam::ws {
 namespace {
-
-// calib::decode_image's BGR (or grey) frame as RGB.
-RgbImage rgb_of(const calib::Image& bgr) {
-  RgbImage out(bgr.width, bgr.height);
-  const std::size_t px = static_cast<std::size_t>(bgr.width) * static_cast<std::size_t>(bgr.height);
-  const auto ch = static_cast<std::size_t>(bgr.channels);
-  for (std::size_t i = 0; i < px; ++i) {
-    const std::uint8_t* s = bgr.data.data() + i * ch;
-    std::uint8_t* d = out.data.data() + i * 3;
-    d[0] = ch >= 3 ? s[2] : s[0];
-    d[1] = ch >= 3 ? s[1] : s[0];
-    d[2] = s[0];
-  }
-  return out;
-}
 
 std::string size_text(int width, int height) {
   return std::to_string(width) + "x" + std::to_string(height);
@@ -65,18 +49,6 @@ Result<std::optional<CameraModel>> read_rig_camera(const std::string& rig_path) 
   }
   if (auto err = doc->error()) return fail(err->to_string());
   return camera;
-}
-
-Result<RgbImage> decode_rgb(const std::vector<std::uint8_t>& encoded) {
-  auto img = calib::decode_image(encoded);
-  if (!img) return tl::unexpected(img.error());
-  return rgb_of(*img);
-}
-
-Result<RgbImage> read_rgb(const std::string& path) {
-  auto img = calib::read_image(path);
-  if (!img) return tl::unexpected(img.error());
-  return rgb_of(*img);
 }
 
 Result<ColourResult> colour_cloud(const Cloud& cloud_arm, const RgbImage& image,

@@ -9,7 +9,8 @@
 //  - the full one: 3D reflector centroids, 2D blob centroids, correspondences found by a
 //    robust search over assignments, T_camera_arm by PnP with the intrinsics and
 //    distortion, refined over all captures together, with a held-out error.
-// Images are plain 8-bit arrays here, so that the public interface needs no OpenCV.
+// Images are the workstation's own (lasercam/ws/image.hpp: RGB captures, a grey virtual
+// image), so that the public interface needs no OpenCV.
 #pragma once
 
 #include <cstdint>
@@ -23,22 +24,9 @@
 #include "lasercam/transform.hpp"
 #include "lasercam/ws/calibration.hpp"
 #include "lasercam/ws/cloud.hpp"
+#include "lasercam/ws/image.hpp"
 
 namespace lasercam::ws::calib {
-
-// 8-bit image, row-major, interleaved: 1 channel (grey) or 3 (B, G, R, as OpenCV).
-struct Image {
-  int width = 0;
-  int height = 0;
-  int channels = 0;
-  std::vector<std::uint8_t> data;
-  [[nodiscard]] bool empty() const { return data.empty(); }
-};
-
-// Decodes a JPEG (or PNG) byte buffer into a BGR image; errors say why.
-Result<Image> decode_image(const std::vector<std::uint8_t>& bytes);
-Result<Image> read_image(const std::string& path);
-Result<void> write_png(const Image& img, const std::string& path);
 
 // ---- Segmentation (the paper: HSV thresholds, opening and closing, blobs of a minimum size,
 // centroids). -------------------------------------------------------------------------------
@@ -69,9 +57,9 @@ struct Blob {
   int min_x = 0, min_y = 0, max_x = 0, max_y = 0;
 };
 
-std::vector<Blob> segment_colour(const Image& bgr, const HsvThresholds& hsv, const BlobParams& p);
+std::vector<Blob> segment_colour(const RgbImage& rgb, const HsvThresholds& hsv, const BlobParams& p);
 // Grey image: pixels >= threshold are targets.
-std::vector<Blob> segment_grey(const Image& grey, int threshold, const BlobParams& p);
+std::vector<Blob> segment_grey(const GreyImage& grey, int threshold, const BlobParams& p);
 
 // ---- The paper's virtual image of a sweep. ---------------------------------------------------
 
@@ -87,7 +75,7 @@ struct VirtualImageParams {
 };
 
 struct VirtualImage {
-  Image grey;  // 1 channel
+  GreyImage grey;
   HomographyModel model;  // focal_px, size, centre (H left identity)
   Eigen::Matrix3d R_virtual_arm = Eigen::Matrix3d::Identity();
   Eigen::Vector3d origin_arm = Eigen::Vector3d::Zero();
@@ -127,7 +115,7 @@ Eigen::Vector2d apply_homography(const Eigen::Matrix3d& H, const Eigen::Vector2d
 
 struct Capture {
   Cloud cloud_arm;  // the sweep, arm frame at the tilt of the image, with intensity
-  Image image;      // the camera image (BGR)
+  RgbImage image;   // the camera image
   std::string label;  // e.g. "sweep 3"
 };
 

@@ -1,5 +1,8 @@
-// 8-bit RGB images shared by the stages: camera captures being sampled (colour), renders
-// (report). Rows top to bottom, 3 bytes per pixel, R G B.
+// The workstation's one image type: 8-bit RGB, rows top to bottom, 3 bytes per pixel, R G B,
+// shared by the stages: camera captures (calibration, colour), renders (report). A grey
+// image (one byte per pixel) is the calibration's virtual image of a sweep. Files and
+// encoded buffers become these values, and these values files, only at the I/O edge
+// (lasercam/ws/image_io.hpp); OpenCV's B G R order stays inside the .cpp files that use it.
 #pragma once
 
 #include <cstddef>
@@ -26,7 +29,7 @@ struct RgbImageView {
   [[nodiscard]] bool empty() const { return data == nullptr || width <= 0 || height <= 0; }
 };
 
-// An owning RGB image (tests, decoded captures).
+// An owning RGB image (decoded captures, renders, tests).
 struct RgbImage {
   int width = 0;
   int height = 0;
@@ -34,6 +37,7 @@ struct RgbImage {
 
   RgbImage() = default;
   RgbImage(int w, int h) : width(w), height(h), data(static_cast<std::size_t>(w) * h * 3, 0) {}
+  [[nodiscard]] bool empty() const { return data.empty(); }
   [[nodiscard]] RgbImageView view() const { return {data.data(), width, height, 0}; }
   [[nodiscard]] std::uint8_t* at(int x, int y) {
     return data.data() + (static_cast<std::size_t>(y) * width + x) * 3;
@@ -47,6 +51,17 @@ struct RgbImage {
     p[1] = c.g;
     p[2] = c.b;
   }
+};
+
+// An owning 8-bit grey image, rows top to bottom, one byte per pixel.
+struct GreyImage {
+  int width = 0;
+  int height = 0;
+  std::vector<std::uint8_t> data;  // width * height
+
+  GreyImage() = default;
+  GreyImage(int w, int h) : width(w), height(h), data(static_cast<std::size_t>(w) * h, 0) {}
+  [[nodiscard]] bool empty() const { return data.empty(); }
 };
 
 }  // namespace lasercam::ws

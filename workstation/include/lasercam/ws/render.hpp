@@ -1,5 +1,6 @@
 // An offscreen point-splat renderer: clouds to pictures without a display, for the report
-// and for `lasercam render`. Pure: pixels in memory; write_png() is the only file I/O.
+// and for `lasercam render`. Pure: pixels in memory; write_png() (lasercam/ws/image_io.hpp)
+// writes them.
 #pragma once
 
 #include <cstdint>
@@ -76,7 +77,5 @@ struct ColourScale {
 
 // Parses "top", "persp" / "persp:AZ:EL" (degrees).
 Result<RenderOptions> parse_view(const std::string& spec, RenderOptions base = {});
-
-Result<void> write_png(const RgbImage& image, const std::string& path);
 
 }  // namespace lasercam::ws

@@ -5,6 +5,7 @@
 //   open_session      the rig (a --rig TOML, or the log's own LASERCAM_RIG), the log, its sweeps
 //   read_rig_camera   the camera intrinsics a --rig TOML may carry beside its rig
 //   decode_rgb        a sweep's (or a file's) image, decoded once into the one RGB image type
+//                     (lasercam/ws/image_io.hpp, the images' I/O edge)
 //   colour_cloud      a cloud coloured with a calibration: one dispatch on CalibrationMethod
 //   colour_sweep      a sweep of a session coloured from its own image
 //   summarise_log     what a log holds: channels and rates, sequence and time gaps, sweeps
@@ -29,6 +30,7 @@
 #include "lasercam/ws/cloud.hpp"
 #include "lasercam/ws/colour.hpp"
 #include "lasercam/ws/image.hpp"
+#include "lasercam/ws/image_io.hpp"
 #include "lasercam/ws/log.hpp"
 #include "lasercam/ws/sweeps.hpp"
 
@@ -62,13 +64,6 @@ Result<Session> open_session(const std::string& log_path, const SessionOptions& 
 // no [camera] table or one without fx (a daemon config's [camera] device table). The rig
 // itself is lasercam::load_rig's. Errors name the file, line and key.
 Result<std::optional<CameraModel>> read_rig_camera(const std::string& rig_path);
-
-// ---- Images -------------------------------------------------------------------------------
-
-// A JPEG or PNG byte buffer (a CAMERA_IMAGE's data) decoded into RGB; errors say why.
-Result<RgbImage> decode_rgb(const std::vector<std::uint8_t>& encoded);
-// An image file (JPEG, PNG) as RGB; errors name the file.
-Result<RgbImage> read_rgb(const std::string& path);
 
 // ---- Colour with a calibration ------------------------------------------------------------
 

@@ -1,43 +1,9 @@
-// Image decoding and files for the calibration.
-#include <filesystem>
-
+// Undistortion and projection through a camera model (OpenCV's calib3d).
 #include <opencv2/calib3d.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include "cv_util.hpp"
 
 namespace lasercam::ws::calib {
-
-Result<Image> decode_image(const std::vector<std::uint8_t>& bytes) {
-  if (bytes.empty()) return fail("empty image buffer");
-  cv::Mat m;
-  try {
-    m = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U,
-                             const_cast<std::uint8_t*>(bytes.data())),
-                     cv::IMREAD_COLOR);
-  } catch (const cv::Exception& e) {
-    return fail("cannot decode image (", e.err, ")");
-  }
-  if (m.empty()) return fail("cannot decode image (not a JPEG or PNG, or truncated)");
-  return detail::from_mat(m);
-}
-
-Result<Image> read_image(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) return fail(path, ": no such file");
-  cv::Mat m = cv::imread(path, cv::IMREAD_COLOR);
-  if (m.empty()) return fail(path, ": not a readable image");
-  return detail::from_mat(m);
-}
-
-Result<void> write_png(const Image& img, const std::string& path) {
-  try {
-    if (!cv::imwrite(path, detail::as_mat(img))) return fail(path, ": cannot write PNG");
-  } catch (const cv::Exception& e) {
-    return fail(path, ": cannot write PNG (", e.err, ")");
-  }
-  return ok();
-}
 
 namespace detail {
 std::vector<Eigen::Vector2d> undistort_normalised(const CameraModel& cam,

@@ -1,0 +1,62 @@
+// Image files and encoded buffers (lasercam/ws/image_io.hpp): the workstation's one
+// translation unit for OpenCV's imgcodecs.
+#include "lasercam/ws/image_io.hpp"
+
+#include <filesystem>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace lasercam::ws {
+namespace {
+
+// An 8-bit, 3-channel B G R matrix (what imdecode and imread give) as RGB.
+RgbImage rgb_of_bgr(const cv::Mat& bgr) {
+  RgbImage out(bgr.cols, bgr.rows);
+  cv::Mat rgb(bgr.rows, bgr.cols, CV_8UC3, out.data.data());
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  return out;
+}
+
+}  // namespace
+
+Result<RgbImage> decode_rgb(const std::vector<std::uint8_t>& encoded) {
+  if (encoded.empty()) return fail("empty image buffer");
+  cv::Mat m;
+  try {
+    m = cv::imdecode(cv::Mat(1, static_cast<int>(encoded.size()), CV_8U,
+                             const_cast<std::uint8_t*>(encoded.data())),
+                     cv::IMREAD_COLOR);
+  } catch (const cv::Exception& e) {
+    return fail("cannot decode image (", e.err, ")");
+  }
+  if (m.empty()) return fail("cannot decode image (not a JPEG or PNG, or truncated)");
+  return rgb_of_bgr(m);
+}
+
+Result<RgbImage> read_rgb(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return fail(path, ": no such file");
+  const cv::Mat m = cv::imread(path, cv::IMREAD_COLOR);
+  if (m.empty()) return fail(path, ": not a readable image");
+  return rgb_of_bgr(m);
+}
+
+Result<void> write_png(const RgbImage& image, const std::string& path) {
+  if (image.width <= 0 || image.height <= 0 ||
+      image.data.size() != static_cast<std::size_t>(image.width) * image.height * 3) {
+    return fail(path, ": image has no pixels");
+  }
+  const cv::Mat rgb(image.height, image.width, CV_8UC3,
+                    const_cast<std::uint8_t*>(image.data.data()));
+  cv::Mat bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  try {
+    if (!cv::imwrite(path, bgr)) return fail(path, ": cannot write PNG");
+  } catch (const cv::Exception& e) {
+    return fail(path, ": cannot write PNG: ", e.what());
+  }
+  return ok();
+}
+
+}  // namespace lasercam::ws
