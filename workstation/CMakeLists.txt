@@ -1,8 +1,8 @@
 # lasercam, the workstation tool. One folder, one public target (lasercam::workstation),
 # built from one static library per stage so that a stage's heavy headers (PCL, OpenCV)
 # stay in its own few translation units:
-#   src/core          logs, sweeps, clouds, images and their files, calibration files, the
-#                     parallel loop
+#   src/core          logs, sweeps, clouds, images and their files, calibration and camera
+#                     files (the *_io.cpp: the I/O edge), the parallel loop
 #   src/calib         calibration (paper's homography, 6-DoF PnP), intrinsics
 #   src/colour        occlusion-aware colouring, colour fusion
 #   src/registration  planar patches, plane-based egomotion, ICP, mapping

@@ -316,7 +316,7 @@ TEST(Report, WritesImagesAndSummary) {
   ASSERT_TRUE(s.ok()) << s.error;
   const auto dir = std::filesystem::temp_directory_path() / "lasercam_test_calib_report";
   std::filesystem::remove_all(dir);
-  ASSERT_TRUE(write_report(s, caps, dir.string()));
+  ASSERT_TRUE(write_files(dir.string(), report_files(s, caps)));
   for (const char* f : {"laser_0.png", "laser_1.png", "camera_0.png", "camera_1.png", "summary.json"}) {
     EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
   }

@@ -100,7 +100,8 @@ TEST(CalibSim, CalibrationRoomAgainstTruth) {
   o.virtual_image.origin_arm = d.rig.T_arm_laser.translation();
   const Solution s = calibrate_pnp(d.captures, d.truth.camera, o);
   if (!s.ok()) {
-    (void)write_report(s, d.captures, (fs::temp_directory_path() / "lasercam_test_calib_sim" / "report").string());
+    (void)write_files((fs::temp_directory_path() / "lasercam_test_calib_sim" / "report").string(),
+                      report_files(s, d.captures));
   }
   ASSERT_TRUE(s.ok()) << s.error;
   if (std::getenv("CALIB_SIM_DEBUG")) {

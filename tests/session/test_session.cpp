@@ -271,40 +271,6 @@ TEST(OpenSession, TheRigComesFromTheLogOrFromRigToml) {
   EXPECT_EQ(from_options->sweeps.rig_source, "command line");
 }
 
-TEST(ReadRigCamera, TheCameraTableOfARigTomlOrNone) {
-  const std::string with = write_text(
-      "rig-with-camera.toml",
-      "[rig]\nfov_deg = 180\n[camera]\nfx = 500\nfy = 510\ncx = 320\ncy = 240\nwidth = 640\n"
-      "height = 480\ndistortion = [0.1, -0.2, 0, 0, 0]\n");
-  auto cam = read_rig_camera(with);
-  ASSERT_TRUE(cam) << cam.error().message;
-  ASSERT_TRUE(cam->has_value());
-  const CameraModel& m = **cam;
-  EXPECT_EQ(m.K(0, 0), 500.0);
-  EXPECT_EQ(m.K(1, 1), 510.0);
-  EXPECT_EQ(m.K(0, 2), 320.0);
-  EXPECT_EQ(m.K(1, 2), 240.0);
-  EXPECT_EQ(m.K(2, 2), 1.0);
-  EXPECT_EQ(m.width, 640);
-  EXPECT_EQ(m.height, 480);
-  EXPECT_EQ(m.distortion, (std::vector<double>{0.1, -0.2, 0, 0, 0}));
-
-  // No [camera] table, or a daemon's [camera] device table without intrinsics: none.
-  auto none = read_rig_camera(write_text("rig-only.toml", "[rig]\nfov_deg = 180\n"));
-  ASSERT_TRUE(none) << none.error().message;
-  EXPECT_FALSE(none->has_value());
-  auto device = read_rig_camera(write_text("rig-device.toml", "[rig]\n[camera]\ndevice = \"video0\"\n"));
-  ASSERT_TRUE(device) << device.error().message;
-  EXPECT_FALSE(device->has_value());
-
-  // Intrinsics begun but not finished: an error naming the file and the key.
-  const std::string half = write_text("rig-half-camera.toml", "[camera]\nfx = 500\n");
-  auto bad = read_rig_camera(half);
-  ASSERT_FALSE(bad);
-  EXPECT_NE(bad.error().message.find(half), std::string::npos) << bad.error().message;
-  EXPECT_NE(bad.error().message.find("cx"), std::string::npos) << bad.error().message;
-}
-
 TEST(OpenSession, BeforeAssemblyRunsOnceWithTheLogBeforeTheSweeps) {
   const std::string path = (scratch() / "order.lcmlog").string();
   write_log(make_synthetic(small_config()), path);

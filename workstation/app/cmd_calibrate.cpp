@@ -109,7 +109,7 @@ int run(const GlobalOptions& g) {
     camera = *rig_camera;
   }
   if (!opts.camera.empty()) {
-    auto cam = ws::calib::read_camera_model(opts.camera);
+    auto cam = ws::read_camera_model(opts.camera);
     if (!cam) throw CommandError(exit_code::kBadInput, cam.error().message);
     camera = *cam;
   }
@@ -170,7 +170,7 @@ int run(const GlobalOptions& g) {
   const ws::calib::Solution s = opts.method == "pnp" ? ws::calib::calibrate_pnp(captures, *camera, o2)
                                                      : ws::calib::calibrate_homography(captures, camera, o2);
   if (!opts.report.empty()) {
-    auto r = ws::calib::write_report(s, captures, opts.report);
+    auto r = ws::write_files(opts.report, ws::calib::report_files(s, captures));
     if (!r) std::fprintf(stderr, "report: %s\n", r.error().message.c_str());
   }
   if (!s.ok()) {

@@ -1,8 +1,12 @@
 // `lasercam intrinsics IMAGE...`: the camera matrix and distortion from chessboard images.
 #include <cstdio>
+#include <utility>
+#include <vector>
 
 #include "commands.hpp"
 #include "lasercam/ws/calib.hpp"
+#include "lasercam/ws/calibration.hpp"
+#include "lasercam/ws/image_io.hpp"
 
 namespace lasercam::app {
 namespace {
@@ -22,10 +26,16 @@ int run(const GlobalOptions& g) {
     throw CommandError(exit_code::kUsage, "--board " + opts.board + ": expected COLSxROWS inner corners, e.g. 9x6");
   }
   if (!(opts.square > 0)) throw CommandError(exit_code::kUsage, "--square must be positive (metres)");
-  auto r = ws::calib::calibrate_intrinsics(opts.images, cols, rows, opts.square);
+  // The images as grey; one that cannot be read goes in empty, and is rejected as unreadable.
+  std::vector<ws::calib::ChessboardImage> images;
+  for (const std::string& path : opts.images) {
+    auto grey = ws::read_grey(path);
+    images.push_back({path, grey ? std::move(*grey) : ws::GreyImage{}});
+  }
+  auto r = ws::calib::calibrate_intrinsics(images, cols, rows, opts.square);
   if (!r) throw CommandError(exit_code::kCalibration, r.error().message);
   for (const auto& [img, why] : r->rejected) std::fprintf(stderr, "rejected %s: %s\n", img.c_str(), why.c_str());
-  auto w = ws::calib::write_camera_model(r->camera, r->rms_px, opts.out);
+  auto w = ws::write_camera_model(r->camera, r->rms_px, opts.out);
   if (!w) throw CommandError(exit_code::kFailure, w.error().message);
   if (!g.quiet) {
     const auto& K = r->camera.K;

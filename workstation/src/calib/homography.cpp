@@ -340,7 +340,8 @@ Solution calibrate_homography(const std::vector<Capture>& captures,
   if (pairs.size() < 6) sol.warnings.push_back("few targets (" + std::to_string(pairs.size()) + "): use 6 or more");
   sol.warnings.push_back(
       "the homography is exact only for targets on one plane or a camera sharing the laser's "
-      "centre; with depth variation its error grows with the baseline (use --method pnp)");
+      "centre; with depth variation its error grows with the baseline (the pnp method assumes "
+      "neither)");
   if (!have_camera) sol.warnings.push_back("no camera model: T_camera_arm left identity");
   return sol;
 }

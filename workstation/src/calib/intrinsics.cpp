@@ -1,71 +1,19 @@
-// Camera intrinsics from chessboard images (OpenCV), with the images rejected and why.
-#include <filesystem>
+// Camera intrinsics from chessboard images (OpenCV), with the images rejected and why. The
+// images arrive decoded (the command reads them, lasercam/ws/image_io.hpp).
+#include <algorithm>
 
 #include <opencv2/calib3d.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "cv_util.hpp"
 
 namespace lasercam::ws::calib {
 
-Result<CameraModel> read_camera_model(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) return fail(path, ": no such file");
-  cv::FileStorage fs;
-  try {
-    if (!fs.open(path, cv::FileStorage::READ)) return fail(path, ": cannot open");
-  } catch (const cv::Exception& e) {
-    return fail(path, ": not a valid OpenCV FileStorage YAML file (", e.err, ")");
-  }
-  CameraModel cam;
-  cv::Mat K, D;
-  try {
-    fs["camera_matrix"] >> K;
-    fs["distortion_coefficients"] >> D;
-  } catch (const cv::Exception&) {
-    return fail(path, ": field 'camera_matrix' or 'distortion_coefficients' is not an OpenCV matrix");
-  }
-  if (K.empty()) return fail(path, ": missing field 'camera_matrix'");
-  if (K.rows != 3 || K.cols != 3) return fail(path, ": field 'camera_matrix' must be 3x3");
-  if (D.empty()) return fail(path, ": missing field 'distortion_coefficients'");
-  K.convertTo(K, CV_64F);
-  D.convertTo(D, CV_64F);
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) cam.K(r, c) = K.at<double>(r, c);
-  }
-  if (!(cam.K(0, 0) > 0 && cam.K(1, 1) > 0)) return fail(path, ": field 'camera_matrix' has no positive focal lengths");
-  const cv::Mat d = D.reshape(1, 1);
-  for (int i = 0; i < d.cols; ++i) cam.distortion.push_back(d.at<double>(0, i));
-  const cv::FileNode w = fs["image_width"], h = fs["image_height"];
-  if (w.empty() || !w.isInt()) return fail(path, ": missing or malformed field 'image_width'");
-  if (h.empty() || !h.isInt()) return fail(path, ": missing or malformed field 'image_height'");
-  cam.width = static_cast<int>(w);
-  cam.height = static_cast<int>(h);
-  if (cam.width <= 0 || cam.height <= 0) return fail(path, ": image_width and image_height must be positive");
-  return cam;
-}
-
-Result<void> write_camera_model(const CameraModel& cam, double rms_px, const std::string& path) {
-  try {
-    cv::FileStorage fs(path, cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
-    if (!fs.isOpened()) return fail(path, ": cannot open for writing");
-    fs << "camera_matrix" << detail::camera_matrix(cam);
-    fs << "distortion_coefficients" << detail::distortion(cam);
-    fs << "image_width" << cam.width;
-    fs << "image_height" << cam.height;
-    fs << "rms_px" << rms_px;
-  } catch (const cv::Exception& e) {
-    return fail(path, ": cannot write (", e.err, ")");
-  }
-  return ok();
-}
-
-Result<IntrinsicsResult> calibrate_intrinsics(const std::vector<std::string>& paths, int cols, int rows,
+Result<IntrinsicsResult> calibrate_intrinsics(const std::vector<ChessboardImage>& images, int cols, int rows,
                                               double square_m) {
-  if (cols < 2 || rows < 2) return fail("--board: need at least 2x2 inner corners, got ", std::to_string(cols), "x",
+  if (cols < 2 || rows < 2) return fail("chessboard: need at least 2x2 inner corners, got ", std::to_string(cols), "x",
                                         std::to_string(rows));
-  if (!(square_m > 0)) return fail("--square: must be positive");
+  if (!(square_m > 0)) return fail("chessboard: the square size must be positive");
   IntrinsicsResult res;
   std::vector<std::vector<cv::Point3f>> obj;
   std::vector<std::vector<cv::Point2f>> img;
@@ -76,12 +24,13 @@ Result<IntrinsicsResult> calibrate_intrinsics(const std::vector<std::string>& pa
     }
   }
   cv::Size size;
-  for (const std::string& p : paths) {
-    cv::Mat m = cv::imread(p, cv::IMREAD_GRAYSCALE);
-    if (m.empty()) {
+  for (const ChessboardImage& image : images) {
+    const std::string& p = image.name;
+    if (image.grey.empty()) {
       res.rejected.emplace_back(p, "not a readable image");
       continue;
     }
+    const cv::Mat m = detail::as_mat(image.grey);
     if (size.area() == 0) size = m.size();
     if (m.size() != size) {
       res.rejected.emplace_back(p, "size " + std::to_string(m.cols) + "x" + std::to_string(m.rows) +
@@ -105,7 +54,7 @@ Result<IntrinsicsResult> calibrate_intrinsics(const std::vector<std::string>& pa
   }
   if (img.size() < 3) {
     return fail("intrinsics: ", std::to_string(img.size()), " usable chessboard images of ",
-                std::to_string(paths.size()), ", at least 3 are needed (10 or more, tilted and covering the "
+                std::to_string(images.size()), ", at least 3 are needed (10 or more, tilted and covering the "
                 "image, are better)");
   }
   cv::Mat K, D;

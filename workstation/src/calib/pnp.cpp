@@ -366,7 +366,7 @@ Solution calibrate_pnp(const std::vector<Capture>& captures, const CameraModel& 
   }
   if (camera.K(0, 0) <= 0 || camera.width <= 0) {
     sol.failure = Failure::kNoTargets;
-    sol.error = "the pnp method needs the camera intrinsics (--camera camera.yaml)";
+    sol.error = "the pnp method needs the camera intrinsics (a camera model with K and the image size)";
     return sol;
   }
   if (nP_total == 0 || nq_total == 0) {

@@ -1,12 +1,10 @@
 // The calibration report: what was found in each capture (blobs, reflectors, matches,
-// reprojections and residual vectors) as PNGs, and a JSON summary.
+// reprojections and residual vectors) drawn on its images, and a JSON summary; the caller
+// writes them (write_files).
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <sstream>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "cv_util.hpp"
@@ -17,6 +15,14 @@ namespace {
 const cv::Scalar kGreen(0, 220, 0), kRed(0, 0, 255), kYellow(0, 255, 255), kCyan(255, 255, 0),
     kMagenta(255, 0, 255);
 constexpr double kResidualScale = 10.0;  // residual vectors drawn 10x
+
+// A drawing (OpenCV's B G R) as the workstation's RGB image.
+RgbImage rgb_of_bgr(const cv::Mat& bgr) {
+  RgbImage out(bgr.cols, bgr.rows);
+  cv::Mat view = detail::as_mat(out);
+  cv::cvtColor(bgr, view, cv::COLOR_BGR2RGB);
+  return out;
+}
 
 cv::Point pt(const Eigen::Vector2d& p, double s = 1.0) {
   return {static_cast<int>(std::lround(p.x() * s)), static_cast<int>(std::lround(p.y() * s))};
@@ -109,10 +115,8 @@ std::string summary_json(const Solution& s) {
   return o.str();
 }
 
-Result<void> write_report(const Solution& s, const std::vector<Capture>& captures, const std::string& dir) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) return fail(dir, ": cannot create report directory (", ec.message(), ")");
+OutputFiles report_files(const Solution& s, const std::vector<Capture>& captures) {
+  OutputFiles files;
   for (std::size_t i = 0; i < s.captures.size(); ++i) {
     const CaptureFindings& f = s.captures[i];
     // The laser's virtual intensity image, enlarged 3x.
@@ -133,11 +137,10 @@ Result<void> write_report(const Solution& s, const std::vector<Capture>& capture
         cv::putText(big, std::to_string(k), pt(*uv, kScale) + cv::Point(6, -6), cv::FONT_HERSHEY_SIMPLEX, 0.4,
                     kCyan, 1, cv::LINE_AA);
       }
-      const std::string path = dir + "/laser_" + std::to_string(i) + ".png";
-      if (!cv::imwrite(path, big)) return fail(path, ": cannot write PNG");
+      files.images.emplace_back("laser_" + std::to_string(i) + ".png", rgb_of_bgr(big));
     }
     if (i < captures.size() && !captures[i].image.empty()) {
-      cv::Mat img;  // drawn on and written in OpenCV's order, B G R
+      cv::Mat img;  // drawn on in OpenCV's order, B G R
       cv::cvtColor(detail::as_mat(captures[i].image), img, cv::COLOR_RGB2BGR);
       std::vector<bool> matched(f.blobs.size(), false);
       for (const Residual& r : s.residuals) {
@@ -158,15 +161,11 @@ Result<void> write_report(const Solution& s, const std::vector<Capture>& capture
       }
       cv::putText(img, "blob: box (magenta unmatched)  observed: green  predicted: red  residual x10: yellow",
                   cv::Point(6, img.rows - 8), cv::FONT_HERSHEY_SIMPLEX, 0.38, kYellow, 1, cv::LINE_AA);
-      const std::string path = dir + "/camera_" + std::to_string(i) + ".png";
-      if (!cv::imwrite(path, img)) return fail(path, ": cannot write PNG");
+      files.images.emplace_back("camera_" + std::to_string(i) + ".png", rgb_of_bgr(img));
     }
   }
-  const std::string path = dir + "/summary.json";
-  std::ofstream out(path);
-  out << summary_json(s);
-  if (!out) return fail(path, ": cannot write");
-  return ok();
+  files.texts.emplace_back("summary.json", summary_json(s));
+  return files;
 }
 
 }  // namespace lasercam::ws::calib

@@ -1,6 +1,7 @@
-// calib.yaml / rig.yaml: OpenCV FileStorage YAML. Every read error names the file and the
-// field (and the field's line, where it has one), so a hand-edited calibration that is
-// missing a key is fixed in one go.
+// The calibration's io unit: calib.yaml / rig.yaml and camera.yaml (OpenCV FileStorage YAML),
+// and a rig TOML's [camera] table. Every read error names the file and the field (and the
+// field's line, where it has one), so a hand-edited calibration that is missing a key is
+// fixed in one go.
 //
 // Before OpenCV parses a file, its size is bounded and its layout checked (see
 // check_yaml_layout: OpenCV 4.6's YAML parser loops for ever on some layouts). Matrices are
@@ -22,6 +23,7 @@
 #include <Eigen/SVD>
 #include <opencv2/core.hpp>
 
+#include "lasercam/config.hpp"
 #include "lasercam/ws/calibration.hpp"
 
 namespace lasercam::ws {
@@ -225,6 +227,16 @@ cv::Mat to_mat(const Eigen::MatrixXd& m) {
   return out;
 }
 
+// The distortion as a row (OpenCV's layout); five zeros when the model has none.
+cv::Mat distortion_row(const CameraModel& camera) {
+  if (camera.distortion.empty()) return cv::Mat::zeros(1, 5, CV_64F);
+  cv::Mat out(1, static_cast<int>(camera.distortion.size()), CV_64F);
+  for (std::size_t i = 0; i < camera.distortion.size(); ++i) {
+    out.at<double>(0, static_cast<int>(i)) = camera.distortion[i];
+  }
+  return out;
+}
+
 // The fields of an opened file (OpenCV may throw on a node of the wrong kind).
 Result<Calibration> read_fields(cv::FileStorage& fs, const std::string& path, std::string text) {
   if (!fs.root().isMap())
@@ -336,12 +348,7 @@ Result<void> write_calibration(const Calibration& calib, const std::string& path
     cv::FileStorage fs(path, cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
     if (!fs.isOpened()) return fail(path, ": cannot open for writing");
     fs << "camera_matrix" << to_mat(calib.camera.K);
-    Eigen::MatrixXd D(1, static_cast<Eigen::Index>(calib.camera.distortion.size()));
-    for (std::size_t i = 0; i < calib.camera.distortion.size(); ++i) {
-      D(0, static_cast<Eigen::Index>(i)) = calib.camera.distortion[i];
-    }
-    if (calib.camera.distortion.empty()) D = Eigen::MatrixXd::Zero(1, 5);
-    fs << "distortion_coefficients" << to_mat(D);
+    fs << "distortion_coefficients" << distortion_row(calib.camera);
     fs << "image_width" << calib.camera.width;
     fs << "image_height" << calib.camera.height;
     fs << "T_camera_arm" << to_mat(calib.T_camera_arm.matrix());
@@ -364,6 +371,75 @@ Result<void> write_calibration(const Calibration& calib, const std::string& path
     return fail(path, ": cannot write (", e.err, ")");
   }
   return ok();
+}
+
+Result<CameraModel> read_camera_model(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return fail(path, ": no such file");
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(path, cv::FileStorage::READ)) return fail(path, ": cannot open");
+  } catch (const cv::Exception& e) {
+    return fail(path, ": not a valid OpenCV FileStorage YAML file (", e.err, ")");
+  }
+  CameraModel cam;
+  cv::Mat K, D;
+  try {
+    fs["camera_matrix"] >> K;
+    fs["distortion_coefficients"] >> D;
+  } catch (const cv::Exception&) {
+    return fail(path, ": field 'camera_matrix' or 'distortion_coefficients' is not an OpenCV matrix");
+  }
+  if (K.empty()) return fail(path, ": missing field 'camera_matrix'");
+  if (K.rows != 3 || K.cols != 3) return fail(path, ": field 'camera_matrix' must be 3x3");
+  if (D.empty()) return fail(path, ": missing field 'distortion_coefficients'");
+  K.convertTo(K, CV_64F);
+  D.convertTo(D, CV_64F);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) cam.K(r, c) = K.at<double>(r, c);
+  }
+  if (!(cam.K(0, 0) > 0 && cam.K(1, 1) > 0)) return fail(path, ": field 'camera_matrix' has no positive focal lengths");
+  const cv::Mat d = D.reshape(1, 1);
+  for (int i = 0; i < d.cols; ++i) cam.distortion.push_back(d.at<double>(0, i));
+  const cv::FileNode w = fs["image_width"], h = fs["image_height"];
+  if (w.empty() || !w.isInt()) return fail(path, ": missing or malformed field 'image_width'");
+  if (h.empty() || !h.isInt()) return fail(path, ": missing or malformed field 'image_height'");
+  cam.width = static_cast<int>(w);
+  cam.height = static_cast<int>(h);
+  if (cam.width <= 0 || cam.height <= 0) return fail(path, ": image_width and image_height must be positive");
+  return cam;
+}
+
+Result<void> write_camera_model(const CameraModel& cam, double rms_px, const std::string& path) {
+  try {
+    cv::FileStorage fs(path, cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
+    if (!fs.isOpened()) return fail(path, ": cannot open for writing");
+    fs << "camera_matrix" << to_mat(cam.K);
+    fs << "distortion_coefficients" << distortion_row(cam);
+    fs << "image_width" << cam.width;
+    fs << "image_height" << cam.height;
+    fs << "rms_px" << rms_px;
+  } catch (const cv::Exception& e) {
+    return fail(path, ": cannot write (", e.err, ")");
+  }
+  return ok();
+}
+
+Result<std::optional<CameraModel>> read_rig_camera(const std::string& rig_path) {
+  auto doc = config::Document::parse_file(rig_path);
+  if (!doc) return fail(doc.error().to_string());
+  config::Table root = doc->root();
+  std::optional<CameraModel> camera;
+  if (auto cam = root.optional_table("camera"); cam && cam->has("fx")) {
+    CameraModel m;
+    m.K << cam->number("fx"), 0, cam->number("cx"), 0, cam->number("fy"), cam->number("cy"), 0, 0, 1;
+    m.width = static_cast<int>(cam->integer("width"));
+    m.height = static_cast<int>(cam->integer("height"));
+    m.distortion = cam->numbers("distortion", 0, false);
+    camera = m;
+  }
+  if (auto err = doc->error()) return fail(err->to_string());
+  return camera;
 }
 
 }  // namespace lasercam::ws

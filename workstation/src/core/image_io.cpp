@@ -3,6 +3,7 @@
 #include "lasercam/ws/image_io.hpp"
 
 #include <filesystem>
+#include <fstream>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -42,6 +43,17 @@ Result<RgbImage> read_rgb(const std::string& path) {
   return rgb_of_bgr(m);
 }
 
+Result<GreyImage> read_grey(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return fail(path, ": no such file");
+  const cv::Mat m = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  if (m.empty()) return fail(path, ": not a readable image");
+  GreyImage out(m.cols, m.rows);
+  cv::Mat view(m.rows, m.cols, CV_8UC1, out.data.data());
+  m.copyTo(view);
+  return out;
+}
+
 Result<void> write_png(const RgbImage& image, const std::string& path) {
   if (image.width <= 0 || image.height <= 0 ||
       image.data.size() != static_cast<std::size_t>(image.width) * image.height * 3) {
@@ -55,6 +67,22 @@ Result<void> write_png(const RgbImage& image, const std::string& path) {
     if (!cv::imwrite(path, bgr)) return fail(path, ": cannot write PNG");
   } catch (const cv::Exception& e) {
     return fail(path, ": cannot write PNG: ", e.what());
+  }
+  return ok();
+}
+
+Result<void> write_files(const std::string& dir, const OutputFiles& files) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return fail(dir, ": cannot create report directory (", ec.message(), ")");
+  for (const auto& [name, image] : files.images) {
+    if (auto w = write_png(image, dir + "/" + name); !w) return w;
+  }
+  for (const auto& [name, text] : files.texts) {
+    const std::string path = dir + "/" + name;
+    std::ofstream out(path);
+    out << text;
+    if (!out) return fail(path, ": cannot write");
   }
   return ok();
 }

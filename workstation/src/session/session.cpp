@@ -5,8 +5,6 @@
 #include <string>
 #include <utility>
 
-#include "lasercam/config.hpp"
-
 namespace lasercam::ws {
 namespace {
 
@@ -32,23 +30,6 @@ Result<Session> open_session(const std::string& log_path, const SessionOptions& 
   if (!set) return tl::unexpected(set.error());
   s.sweeps = std::move(*set);
   return s;
-}
-
-Result<std::optional<CameraModel>> read_rig_camera(const std::string& rig_path) {
-  auto doc = config::Document::parse_file(rig_path);
-  if (!doc) return fail(doc.error().to_string());
-  config::Table root = doc->root();
-  std::optional<CameraModel> camera;
-  if (auto cam = root.optional_table("camera"); cam && cam->has("fx")) {
-    CameraModel m;
-    m.K << cam->number("fx"), 0, cam->number("cx"), 0, cam->number("fy"), cam->number("cy"), 0, 0, 1;
-    m.width = static_cast<int>(cam->integer("width"));
-    m.height = static_cast<int>(cam->integer("height"));
-    m.distortion = cam->numbers("distortion", 0, false);
-    camera = m;
-  }
-  if (auto err = doc->error()) return fail(err->to_string());
-  return camera;
 }
 
 Result<ColourResult> colour_cloud(const Cloud& cloud_arm, const RgbImage& image,

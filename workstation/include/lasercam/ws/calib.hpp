@@ -25,6 +25,7 @@
 #include "lasercam/ws/calibration.hpp"
 #include "lasercam/ws/cloud.hpp"
 #include "lasercam/ws/image.hpp"
+#include "lasercam/ws/image_io.hpp"
 
 namespace lasercam::ws::calib {
 
@@ -189,9 +190,10 @@ Solution calibrate_homography(const std::vector<Capture>& captures,
 std::optional<Eigen::Vector2d> project(const CameraModel& camera, const Isometry& T_camera_arm,
                                        const Eigen::Vector3d& p_arm);
 
-// The report: PNGs per capture (laser_<i>.png, camera_<i>.png) and summary.json.
-Result<void> write_report(const Solution& s, const std::vector<Capture>& captures,
-                          const std::string& dir);
+// The report's files (written by write_files, lasercam/ws/image_io.hpp): per capture the
+// laser's virtual image (laser_<i>.png) and the camera image (camera_<i>.png) with what was
+// found drawn on them, then summary.json.
+OutputFiles report_files(const Solution& s, const std::vector<Capture>& captures);
 std::string summary_json(const Solution& s);
 
 // Camera intrinsics from chessboard images.
@@ -201,11 +203,14 @@ struct IntrinsicsResult {
   std::vector<std::string> used;
   std::vector<std::pair<std::string, std::string>> rejected;  // image, why
 };
-// camera.yaml (OpenCV FileStorage: camera_matrix, distortion_coefficients, image_width,
-// image_height, rms_px). The reader also takes a calib.yaml or the simulator's rig.yaml.
-Result<CameraModel> read_camera_model(const std::string& path);
-Result<void> write_camera_model(const CameraModel& camera, double rms_px, const std::string& path);
-Result<IntrinsicsResult> calibrate_intrinsics(const std::vector<std::string>& image_paths,
+// A chessboard image: its name (its file, in IntrinsicsResult) and its pixels as grey; an
+// empty image is one that could not be read, and is rejected as such.
+struct ChessboardImage {
+  std::string name;
+  GreyImage grey;
+};
+// The camera files are lasercam/ws/calibration.hpp's (read_camera_model, write_camera_model).
+Result<IntrinsicsResult> calibrate_intrinsics(const std::vector<ChessboardImage>& images,
                                               int cols, int rows, double square_m);
 
 }  // namespace lasercam::ws::calib

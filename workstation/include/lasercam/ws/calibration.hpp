@@ -1,5 +1,7 @@
 // The calibration file (calib.yaml, OpenCV FileStorage) and the simulator's ground truth
-// (rig.yaml) share this content: camera intrinsics and distortion, and T_camera_arm.
+// (rig.yaml) share this content: camera intrinsics and distortion, and T_camera_arm. The
+// files of these values (calibration, camera.yaml, a rig TOML's camera) are read and written
+// here, in one io unit (src/core/calibration_io.cpp); the stages take and return values.
 #pragma once
 
 #include <optional>
@@ -67,5 +69,17 @@ struct Calibration {
 // OpenCV FileStorage YAML. Errors name the file and the missing or malformed field.
 Result<Calibration> read_calibration(const std::string& path);
 Result<void> write_calibration(const Calibration& calib, const std::string& path);
+
+// camera.yaml (OpenCV FileStorage: camera_matrix, distortion_coefficients, image_width,
+// image_height, rms_px), from `lasercam intrinsics`. The reader also takes a calib.yaml or
+// the simulator's rig.yaml. Errors name the file and the field.
+Result<CameraModel> read_camera_model(const std::string& path);
+Result<void> write_camera_model(const CameraModel& camera, double rms_px, const std::string& path);
+
+// The camera intrinsics of a rig TOML (a --rig file): its [camera] table's fx, fy, cx, cy,
+// width, height and distortion, as sim/scenes/robot.toml has them; nullopt when the file has
+// no [camera] table or one without fx (a daemon config's [camera] device table). The rig
+// itself is lasercam::load_rig's. Errors name the file, line and key.
+Result<std::optional<CameraModel>> read_rig_camera(const std::string& rig_path);
 
 }  // namespace lasercam::ws

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "lasercam/result.hpp"
@@ -17,7 +18,20 @@ Result<RgbImage> decode_rgb(const std::vector<std::uint8_t>& encoded);
 // An image file (JPEG, PNG) as RGB; errors name the file.
 Result<RgbImage> read_rgb(const std::string& path);
 
+// An image file as grey, decoded as grey (OpenCV's IMREAD_GRAYSCALE); errors name the file.
+Result<GreyImage> read_grey(const std::string& path);
+
 // A PNG file of the image; errors name the file.
 Result<void> write_png(const RgbImage& image, const std::string& path);
+
+// The files of an output directory (a report's), each by its name in the directory: PNG
+// images, then text files.
+struct OutputFiles {
+  std::vector<std::pair<std::string, RgbImage>> images;
+  std::vector<std::pair<std::string, std::string>> texts;
+};
+// Creates dir (and its parents) and writes the files in order; the first failure stops it,
+// its error naming the directory or the file.
+Result<void> write_files(const std::string& dir, const OutputFiles& files);
 
 }  // namespace lasercam::ws

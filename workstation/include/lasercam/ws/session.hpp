@@ -3,7 +3,6 @@
 // (app/cmd_*.cpp, which keep their options, progress and printing).
 //
 //   open_session      the rig (a --rig TOML, or the log's own LASERCAM_RIG), the log, its sweeps
-//   read_rig_camera   the camera intrinsics a --rig TOML may carry beside its rig
 //   decode_rgb        a sweep's (or a file's) image, decoded once into the one RGB image type
 //                     (lasercam/ws/image_io.hpp, the images' I/O edge)
 //   colour_cloud      a cloud coloured with a calibration: one dispatch on CalibrationMethod
@@ -58,12 +57,6 @@ struct Session {
 // assembles its sweeps. Errors name the rig TOML or the log (ws::read_log, assemble_sweeps);
 // a session holds at least one sweep (assemble_sweeps fails when none can be assembled).
 Result<Session> open_session(const std::string& log_path, const SessionOptions& options = {});
-
-// The camera intrinsics of a rig TOML (a --rig file): its [camera] table's fx, fy, cx, cy,
-// width, height and distortion, as sim/scenes/robot.toml has them; nullopt when the file has
-// no [camera] table or one without fx (a daemon config's [camera] device table). The rig
-// itself is lasercam::load_rig's. Errors name the file, line and key.
-Result<std::optional<CameraModel>> read_rig_camera(const std::string& rig_path);
 
 // ---- Colour with a calibration ------------------------------------------------------------
 
