@@ -2,12 +2,13 @@
 // reprojections and residual vectors) drawn on its images, and a JSON summary; the caller
 // writes them (write_files).
 #include <cmath>
-#include <cstdio>
 #include <sstream>
+#include <string_view>
 
 #include <opencv2/imgproc.hpp>
 
 #include "cv_util.hpp"
+#include "lasercam/ws/json.hpp"
 
 namespace lasercam::ws::calib {
 namespace {
@@ -33,24 +34,12 @@ void cross(cv::Mat& img, const cv::Point& c, const cv::Scalar& col, int r = 6) {
   cv::line(img, c + cv::Point(0, -r), c + cv::Point(0, r), col, 1, cv::LINE_AA);
 }
 
-std::string esc(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    if (c == '\n') {
-      o += "\\n";
-      continue;
-    }
-    o += c;
-  }
-  return o;
+// A point as a JSON array under `key`.
+void put_xy(JsonWriter& j, std::string_view key, const Eigen::Vector2d& p) {
+  j.key(key).begin_array().value(p.x()).value(p.y()).end_array();
 }
-
-std::string num(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
+void put_xyz(JsonWriter& j, std::string_view key, const Eigen::Vector3d& p) {
+  j.key(key).begin_array().value(p.x()).value(p.y()).value(p.z()).end_array();
 }
 
 const char* failure_name(Failure f) {
@@ -67,51 +56,62 @@ const char* failure_name(Failure f) {
 
 std::string summary_json(const Solution& s) {
   std::ostringstream o;
-  o << "{\n  \"method\": \"" << esc(s.method) << "\",\n  \"ok\": " << (s.ok() ? "true" : "false")
-    << ",\n  \"failure\": \"" << failure_name(s.failure) << "\",\n  \"error\": \"" << esc(s.error) << "\",\n";
+  JsonWriter j(o);
+  j.begin_object();
+  j.field("method", s.method).field("ok", s.ok()).field("failure", failure_name(s.failure));
+  j.field("error", s.error);
   if (s.ok()) {
     const Calibration& c = s.calibration;
-    o << "  \"rms_px\": " << num(c.rms_px) << ",\n  \"heldout_rms_px\": " << num(c.heldout_rms_px)
-      << ",\n  \"heldout_n\": " << s.heldout.n << ",\n  \"heldout_outliers\": " << s.heldout.outliers
-      << ",\n  \"heldout_all_rms_px\": " << num(s.heldout.all_rms_px)
-      << ",\n  \"n_correspondences\": " << c.n_correspondences << ",\n  \"T_camera_arm\": [";
+    j.field("rms_px", c.rms_px).field("heldout_rms_px", c.heldout_rms_px);
+    j.field("heldout_n", s.heldout.n).field("heldout_outliers", s.heldout.outliers);
+    j.field("heldout_all_rms_px", s.heldout.all_rms_px).field("n_correspondences", c.n_correspondences);
+    j.key("T_camera_arm").begin_array();
     for (int r = 0; r < 4; ++r) {
-      for (int k = 0; k < 4; ++k) o << (r || k ? ", " : "") << num(c.T_camera_arm.matrix()(r, k));
+      for (int k = 0; k < 4; ++k) j.value(c.T_camera_arm.matrix()(r, k));
     }
-    o << "],\n";
+    j.end_array();
   }
-  o << "  \"warnings\": [";
-  for (std::size_t i = 0; i < s.warnings.size(); ++i) o << (i ? ", " : "") << "\"" << esc(s.warnings[i]) << "\"";
-  o << "],\n  \"captures\": [\n";
+  j.key("warnings").begin_array();
+  for (const std::string& w : s.warnings) j.value(w);
+  j.end_array();
+  j.key("captures").begin_array();
   for (std::size_t i = 0; i < s.captures.size(); ++i) {
     const CaptureFindings& f = s.captures[i];
     int matched = 0;
     for (const Residual& r : s.residuals) matched += r.capture == static_cast<int>(i);
-    o << "    {\"label\": \"" << esc(f.label) << "\", \"reflectors\": [";
-    for (std::size_t k = 0; k < f.reflectors.size(); ++k) {
-      const auto& r = f.reflectors[k];
-      o << (k ? ", " : "") << "{\"xyz\": [" << num(r.centroid.x()) << ", " << num(r.centroid.y()) << ", "
-        << num(r.centroid.z()) << "], \"points\": " << r.n_points << "}";
+    j.begin_object().field("label", f.label);
+    j.key("reflectors").begin_array();
+    for (const Reflector& r : f.reflectors) {
+      j.begin_object();
+      put_xyz(j, "xyz", r.centroid);
+      j.field("points", r.n_points).end_object();
     }
-    o << "], \"camera_blobs\": [";
-    for (std::size_t k = 0; k < f.blobs.size(); ++k) {
-      o << (k ? ", " : "") << "{\"px\": [" << num(f.blobs[k].centroid.x()) << ", " << num(f.blobs[k].centroid.y())
-        << "], \"area\": " << num(f.blobs[k].area_px) << "}";
+    j.end_array();
+    j.key("camera_blobs").begin_array();
+    for (const Blob& b : f.blobs) {
+      j.begin_object();
+      put_xy(j, "px", b.centroid);
+      j.field("area", b.area_px).end_object();
     }
-    o << "], \"laser_blobs\": " << f.laser_blobs.size() << ", \"matched\": " << matched << "}"
-      << (i + 1 < s.captures.size() ? "," : "") << "\n";
+    j.end_array();
+    j.field("laser_blobs", f.laser_blobs.size()).field("matched", matched).end_object();
   }
-  o << "  ],\n  \"residuals\": [\n";
-  for (std::size_t i = 0; i < s.residuals.size(); ++i) {
-    const Residual& r = s.residuals[i];
-    o << "    {\"capture\": " << r.capture << ", \"reflector\": " << r.reflector << ", \"blob\": " << r.blob
-      << ", \"observed_px\": [" << num(r.observed_px.x()) << ", " << num(r.observed_px.y())
-      << "], \"predicted_px\": [" << num(r.predicted_px.x()) << ", " << num(r.predicted_px.y())
-      << "], \"error_px\": " << num(r.error_px()) << ", \"heldout_px\": "
-      << (r.heldout_px >= 0 ? num(r.heldout_px) : "null") << "}" << (i + 1 < s.residuals.size() ? "," : "")
-      << "\n";
+  j.end_array();
+  j.key("residuals").begin_array();
+  for (const Residual& r : s.residuals) {
+    j.begin_object().field("capture", r.capture).field("reflector", r.reflector).field("blob", r.blob);
+    put_xy(j, "observed_px", r.observed_px);
+    put_xy(j, "predicted_px", r.predicted_px);
+    j.field("error_px", r.error_px()).key("heldout_px");
+    if (r.heldout_px >= 0) {
+      j.value(r.heldout_px);
+    } else {
+      j.null();  // not measured
+    }
+    j.end_object();
   }
-  o << "  ]\n}\n";
+  j.end_array();
+  j.end_object();
   return o.str();
 }
 
