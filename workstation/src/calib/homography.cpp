@@ -4,6 +4,9 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
+#include <utility>
+#include <vector>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
@@ -66,31 +69,6 @@ std::string layout_problem(const std::vector<Eigen::Vector2d>& n, const char* wh
   return {};
 }
 
-// Sub-pixel laser centroids: the mean of the unrounded virtual projections of the reflective
-// points that make each blob (the virtual image's pixels are a beam step wide).
-void refine_laser_centroids(const Cloud& cloud, const VirtualImage& vi, float intensity_min,
-                            std::vector<Blob>& blobs) {
-  if (!cloud.has_intensity()) return;
-  std::vector<Eigen::Vector2d> sum(blobs.size(), Eigen::Vector2d::Zero());
-  std::vector<int> n(blobs.size(), 0);
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    if (cloud.intensity[i] < intensity_min) continue;
-    const auto uv = vi.project(cloud.xyz[i].cast<double>());
-    if (!uv) continue;
-    const double u = std::round(uv->x()), v = std::round(uv->y());
-    for (std::size_t b = 0; b < blobs.size(); ++b) {
-      if (u >= blobs[b].min_x && u <= blobs[b].max_x && v >= blobs[b].min_y && v <= blobs[b].max_y) {
-        sum[b] += *uv;
-        ++n[b];
-        break;
-      }
-    }
-  }
-  for (std::size_t b = 0; b < blobs.size(); ++b) {
-    if (n[b] > 0) blobs[b].centroid = sum[b] / n[b];
-  }
-}
-
 }  // namespace
 
 Eigen::Vector2d apply_homography(const Eigen::Matrix3d& H, const Eigen::Vector2d& p) {
@@ -138,102 +116,56 @@ Result<Eigen::Matrix3d> fit_homography(const std::vector<Eigen::Vector2d>& src,
   return H;
 }
 
-Solution calibrate_homography(const std::vector<Capture>& captures,
-                              const std::optional<CameraModel>& camera, const Options& opts) {
-  Solution sol;
-  sol.method = "homography";
-  const bool have_camera = camera && camera->K(0, 0) > 0 && camera->width > 0;
-  std::vector<detail::Pair2d> pairs;  // all captures
-  int laser_total = 0, camera_total = 0;
-  // Per capture: laser blob centroids (virtual pixels), camera blob centroids (ideal pixels
-  // with intrinsics).
-  std::vector<std::vector<Eigen::Vector2d>> laser(captures.size()), cam(captures.size());
-  for (std::size_t c = 0; c < captures.size(); ++c) {
-    CaptureFindings f;
-    f.label = captures[c].label;
-    f.reflectors = find_reflectors(captures[c].cloud_arm, opts.reflectors);
-    f.virtual_image = render_virtual_image(captures[c].cloud_arm, opts.virtual_image);
-    f.laser_blobs = segment_grey(f.virtual_image.grey, opts.laser_grey_threshold, opts.laser_blobs);
-    refine_laser_centroids(captures[c].cloud_arm, f.virtual_image, opts.reflectors.intensity_min, f.laser_blobs);
-    f.blobs = segment_colour(captures[c].image, opts.hsv, opts.camera_blobs);
-    laser_total += static_cast<int>(f.laser_blobs.size());
-    camera_total += static_cast<int>(f.blobs.size());
-    for (const Blob& bl : f.laser_blobs) laser[c].push_back(bl.centroid);
-    for (const Blob& bl : f.blobs) cam[c].push_back(bl.centroid);
-    if (have_camera) cam[c] = detail::ideal_pixels(*camera, cam[c]);
-    sol.captures.push_back(std::move(f));
-  }
-  // With intrinsics, the full method's correspondences (its robust fit over all captures) pick
-  // the pairs: each matched reflector goes with the laser blob at its virtual projection. The
-  // 2D layout matching of the paper, capture by capture, is the fallback.
-  const auto pairs_of = [&](const std::vector<detail::Correspondence>& cs) {
-    std::vector<detail::Pair2d> out;
-    for (const auto& k : cs) {
-      const auto c = static_cast<std::size_t>(k.capture);
-      const CaptureFindings& f = sol.captures[c];
-      const auto uv = f.virtual_image.project(f.reflectors[static_cast<std::size_t>(k.i)].centroid);
-      if (!uv) continue;
-      int best = -1;
-      double bd = 3.0;  // virtual pixels
-      for (std::size_t i = 0; i < laser[c].size(); ++i) {
-        if ((laser[c][i] - *uv).norm() < bd) {
-          bd = (laser[c][i] - *uv).norm();
-          best = static_cast<int>(i);
-        }
-      }
-      if (best >= 0) {
-        out.push_back({k.capture, best, k.j, laser[c][static_cast<std::size_t>(best)],
-                       cam[c][static_cast<std::size_t>(k.j)], k.i});
+namespace {
+
+// The virtual-pixel distance within which a residual's laser blob is a reflector's virtual
+// projection, to give the report the reflector's 3D point.
+constexpr double kReflectorOfBlobPx = 4.0;
+
+// Per capture, the points the homography maps: laser blob centroids (virtual pixels) and
+// camera blob centroids (ideal pixels with intrinsics, else as found).
+struct BlobPoints {
+  std::vector<std::vector<Eigen::Vector2d>> laser, camera;
+};
+
+// Pairs from the full method's correspondences: each matched reflector goes with the laser
+// blob nearest its virtual projection within laser_pair_tolerance_px.
+std::vector<detail::Pair2d> pairs_of(const std::vector<detail::Correspondence>& cs,
+                                     const std::vector<CaptureFindings>& findings, const BlobPoints& pts,
+                                     const Options& opts) {
+  std::vector<detail::Pair2d> out;
+  for (const auto& k : cs) {
+    const auto c = static_cast<std::size_t>(k.capture);
+    const CaptureFindings& f = findings[c];
+    const auto uv = f.virtual_image.project(f.reflectors[static_cast<std::size_t>(k.i)].centroid);
+    if (!uv) continue;
+    int best = -1;
+    double bd = opts.laser_pair_tolerance_px;
+    for (std::size_t i = 0; i < pts.laser[c].size(); ++i) {
+      if ((pts.laser[c][i] - *uv).norm() < bd) {
+        bd = (pts.laser[c][i] - *uv).norm();
+        best = static_cast<int>(i);
       }
     }
-    return out;
-  };
-  bool seeded = false;
-  if (have_camera) {
-    const detail::PnpFold full = detail::pnp_fold(sol.captures, *camera, opts, {});
-    if (full.ok) {
-      seeded = true;
-      pairs = pairs_of(full.kept);
+    if (best >= 0) {
+      out.push_back({k.capture, best, k.j, pts.laser[c][static_cast<std::size_t>(best)],
+                     pts.camera[c][static_cast<std::size_t>(k.j)], k.i});
     }
   }
-  if (!seeded) {
-    for (std::size_t c = 0; c < captures.size(); ++c) {
-      for (const auto& [i, j] : detail::match_2d(laser[c], cam[c], opts.match_tolerance_px)) {
-        pairs.push_back({static_cast<int>(c), i, j, laser[c][static_cast<std::size_t>(i)],
-                         cam[c][static_cast<std::size_t>(j)]});
-      }
-    }
-  }
-  if (sol.captures.empty() || laser_total == 0 || camera_total == 0) {
-    sol.failure = Failure::kNoTargets;
-    sol.error = "no targets found: " + std::to_string(laser_total) + " reflector blobs in the laser "
-                "images, " + std::to_string(camera_total) + " target blobs in the camera images "
-                "(check the HSV thresholds and that the reflectors are in both views)";
-    return sol;
-  }
-  if (pairs.size() < 4) {
-    sol.failure = Failure::kTooFewMatched;
-    sol.error = "only " + std::to_string(pairs.size()) + " targets matched between the laser and "
-                "camera images, at least 4 are needed; " + kPlacement;
-    return sol;
-  }
-  std::vector<Eigen::Vector2d> src, dst;
-  for (const auto& p : pairs) {
-    src.push_back(p.a);
-    dst.push_back(p.b);
-  }
-  auto H = fit_homography(src, dst);
-  if (!H) {
-    sol.failure = Failure::kDegenerate;
-    sol.error = H.error().message;
-    return sol;
-  }
-  // Held out, as in the full method: each capture predicted by a map fitted on the other
-  // captures alone (each target by the map fitted without it when there is one capture).
-  // With intrinsics, a fold's pairs are picked again by the full method's fit on the data the
-  // fold keeps (its own search and outlier rejection: nothing decided with the held-out data),
-  // and the held-out capture's by that fit's pose, as a new capture's would be. Without, the
-  // 2D matching is done capture by capture, so a fold keeps the other captures' pairs.
+  return out;
+}
+
+// Step 4 of calibrate_homography, the held-out error, as in the full method: each capture
+// predicted by a map fitted on the other captures alone (each target by the map fitted
+// without it when there is one capture). Seeded (with intrinsics), a fold's pairs are picked
+// again by the full method's fit on the data the fold keeps (its own search and outlier
+// rejection: nothing decided with the held-out data), and the held-out capture's by that
+// fit's pose, as a new capture's would be. Otherwise the 2D matching is done capture by
+// capture, so a fold keeps the other captures' pairs. Returns the error per pair (< 0 where
+// not measured) and every held-out error.
+std::pair<std::vector<double>, std::vector<double>> held_out_errors(
+    const std::vector<detail::Pair2d>& pairs, bool seeded, const std::vector<CaptureFindings>& findings,
+    const BlobPoints& pts, const std::optional<CameraModel>& camera, const Options& opts) {
   std::vector<double> heldout(pairs.size(), -1.0);
   std::vector<double> herr;
   const auto same = [](const detail::Pair2d& x, const detail::Pair2d& y) {
@@ -263,8 +195,8 @@ Solution calibrate_homography(const std::vector<Capture>& captures,
   if (caps_used.size() >= 2) {
     for (const int c : caps_used) {
       if (seeded) {
-        const detail::PnpFold fold = detail::pnp_fold(sol.captures, *camera, opts, {c, -1, -1});
-        if (fold.ok) evaluate(pairs_of(fold.kept), pairs_of(fold.held));
+        const detail::PnpFold fold = detail::pnp_fold(findings, *camera, opts, {c, -1, -1});
+        if (fold.ok) evaluate(pairs_of(fold.kept, findings, pts, opts), pairs_of(fold.held, findings, pts, opts));
         continue;
       }
       std::vector<detail::Pair2d> train, test;
@@ -275,8 +207,8 @@ Solution calibrate_homography(const std::vector<Capture>& captures,
     for (std::size_t k = 0; k < pairs.size(); ++k) {
       if (seeded) {
         const detail::PnpFold fold =
-            detail::pnp_fold(sol.captures, *camera, opts, {pairs[k].capture, pairs[k].reflector, pairs[k].j});
-        if (fold.ok) evaluate(pairs_of(fold.kept), {pairs[k]});
+            detail::pnp_fold(findings, *camera, opts, {pairs[k].capture, pairs[k].reflector, pairs[k].j});
+        if (fold.ok) evaluate(pairs_of(fold.kept, findings, pts, opts), {pairs[k]});
         continue;
       }
       std::vector<detail::Pair2d> train;
@@ -286,6 +218,98 @@ Solution calibrate_homography(const std::vector<Capture>& captures,
       evaluate(train, {pairs[k]});
     }
   }
+  return {std::move(heldout), std::move(herr)};
+}
+
+// Step 5: the approximate T_camera_arm a homography gives with intrinsics. For far targets,
+// camera ~ K R Kv^-1 virtual: the rotation nearest to K^-1 H Kv, at the virtual camera's
+// centre.
+Isometry T_camera_arm_of(const Eigen::Matrix3d& H, const HomographyModel& model, const CameraModel& camera,
+                         const VirtualImage& vi) {
+  Eigen::Matrix3d Kv;
+  Kv << model.focal_px, 0, model.cx, 0, model.focal_px, model.cy, 0, 0, 1;
+  Eigen::Matrix3d M = camera.K.inverse() * H * Kv;
+  if (M.determinant() < 0) M = -M;
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d R = svd.matrixU() * svd.matrixV().transpose();
+  const Eigen::Matrix3d R_camera_arm = R * vi.R_virtual_arm;
+  const Eigen::Vector3d o = vi.origin_arm;
+  return make_transform(R_camera_arm, -R_camera_arm * o);
+}
+
+}  // namespace
+
+// 1. detect the targets in every capture (with the laser image's blobs); 2. pair laser and
+// camera blobs: with intrinsics by the full method's correspondences, else by the paper's 2D
+// layout matching capture by capture; 3. fit the homography; 4. the held-out error; 5. the
+// calibration (with intrinsics, an approximate T_camera_arm); 6. residuals and warnings.
+Solution calibrate_homography(const std::vector<Capture>& captures,
+                              const std::optional<CameraModel>& camera, const Options& opts) {
+  Solution sol;
+  sol.method = "homography";
+  const bool have_camera = camera && camera->K(0, 0) > 0 && camera->width > 0;
+  // 1. Detection.
+  int laser_total = 0, camera_total = 0;
+  BlobPoints pts;
+  pts.laser.resize(captures.size());
+  pts.camera.resize(captures.size());
+  for (std::size_t c = 0; c < captures.size(); ++c) {
+    CaptureFindings f = detect_targets(captures[c], opts, true);
+    laser_total += static_cast<int>(f.laser_blobs.size());
+    camera_total += static_cast<int>(f.blobs.size());
+    for (const Blob& bl : f.laser_blobs) pts.laser[c].push_back(bl.centroid);
+    for (const Blob& bl : f.blobs) pts.camera[c].push_back(bl.centroid);
+    if (have_camera) pts.camera[c] = detail::ideal_pixels(*camera, pts.camera[c]);
+    sol.captures.push_back(std::move(f));
+  }
+  // 2. Pairs: with intrinsics, the full method's correspondences (its robust fit over all
+  // captures) pick them; the 2D layout matching of the paper, capture by capture, is the
+  // fallback.
+  std::vector<detail::Pair2d> pairs;  // all captures
+  bool seeded = false;
+  if (have_camera) {
+    const detail::PnpFold full = detail::pnp_fold(sol.captures, *camera, opts, {});
+    if (full.ok) {
+      seeded = true;
+      pairs = pairs_of(full.kept, sol.captures, pts, opts);
+    }
+  }
+  if (!seeded) {
+    for (std::size_t c = 0; c < captures.size(); ++c) {
+      for (const auto& [i, j] : detail::match_2d(pts.laser[c], pts.camera[c], opts.match_tolerance_px)) {
+        pairs.push_back({static_cast<int>(c), i, j, pts.laser[c][static_cast<std::size_t>(i)],
+                         pts.camera[c][static_cast<std::size_t>(j)]});
+      }
+    }
+  }
+  if (sol.captures.empty() || laser_total == 0 || camera_total == 0) {
+    sol.failure = Failure::kNoTargets;
+    sol.error = "no targets found: " + std::to_string(laser_total) + " reflector blobs in the laser "
+                "images, " + std::to_string(camera_total) + " target blobs in the camera images "
+                "(check the HSV thresholds and that the reflectors are in both views)";
+    return sol;
+  }
+  if (pairs.size() < 4) {
+    sol.failure = Failure::kTooFewMatched;
+    sol.error = "only " + std::to_string(pairs.size()) + " targets matched between the laser and "
+                "camera images, at least 4 are needed; " + kPlacement;
+    return sol;
+  }
+  // 3. The homography.
+  std::vector<Eigen::Vector2d> src, dst;
+  for (const auto& p : pairs) {
+    src.push_back(p.a);
+    dst.push_back(p.b);
+  }
+  auto H = fit_homography(src, dst);
+  if (!H) {
+    sol.failure = Failure::kDegenerate;
+    sol.error = H.error().message;
+    return sol;
+  }
+  // 4. Held out.
+  const auto [heldout, herr] = held_out_errors(pairs, seeded, sol.captures, pts, camera, opts);
+  // 5. The calibration.
   HomographyModel model = sol.captures.front().virtual_image.model;
   model.H = *H;
   Calibration& cal = sol.calibration;
@@ -293,17 +317,9 @@ Solution calibrate_homography(const std::vector<Capture>& captures,
   cal.homography = model;
   if (have_camera) {
     cal.camera = *camera;
-    // Far targets: camera ~ K R Kv^-1 virtual. The rotation nearest to K^-1 H Kv.
-    Eigen::Matrix3d Kv;
-    Kv << model.focal_px, 0, model.cx, 0, model.focal_px, model.cy, 0, 0, 1;
-    Eigen::Matrix3d M = camera->K.inverse() * (*H) * Kv;
-    if (M.determinant() < 0) M = -M;
-    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Eigen::Matrix3d R = svd.matrixU() * svd.matrixV().transpose();
-    const Eigen::Matrix3d R_camera_arm = R * sol.captures.front().virtual_image.R_virtual_arm;
-    const Eigen::Vector3d o = sol.captures.front().virtual_image.origin_arm;
-    cal.T_camera_arm = make_transform(R_camera_arm, -R_camera_arm * o);
+    cal.T_camera_arm = T_camera_arm_of(*H, model, *camera, sol.captures.front().virtual_image);
   }
+  // 6. Residuals and warnings.
   double sum2 = 0;
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const auto& p = pairs[k];
@@ -318,7 +334,7 @@ Solution calibrate_homography(const std::vector<Capture>& captures,
     const double e = (ideal - p.b).norm();
     sum2 += e * e;
     // The reflector whose virtual projection is this laser blob, for the report.
-    double best = 4.0;
+    double best = kReflectorOfBlobPx;
     for (const Reflector& rf : f.reflectors) {
       const auto uv = f.virtual_image.project(rf.centroid);
       if (uv && (*uv - p.a).norm() < best) {
@@ -337,7 +353,10 @@ Solution calibrate_homography(const std::vector<Capture>& captures,
   sol.heldout.n = static_cast<int>(herr.size());
   sol.heldout.all_rms_px = cal.heldout_rms_px;  // the homography has no outlier rule
   if (herr.empty()) sol.warnings.push_back("no held-out error could be measured (too few targets)");
-  if (pairs.size() < 6) sol.warnings.push_back("few targets (" + std::to_string(pairs.size()) + "): use 6 or more");
+  if (static_cast<int>(pairs.size()) < opts.recommended_targets) {
+    sol.warnings.push_back("few targets (" + std::to_string(pairs.size()) + "): use " +
+                           std::to_string(opts.recommended_targets) + " or more");
+  }
   sol.warnings.push_back(
       "the homography is exact only for targets on one plane or a camera sharing the laser's "
       "centre; with depth variation its error grows with the baseline (the pnp method assumes "

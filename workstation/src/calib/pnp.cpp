@@ -347,17 +347,139 @@ detail::PnpFold detail::pnp_fold(const std::vector<CaptureFindings>& findings, c
   return r;
 }
 
+namespace {
+
+// Step 3 of calibrate_pnp, the held-out error (docs/calibration.md): each capture predicted by
+// a fit made on the other captures alone or, with one capture, each target by a fit on the
+// rest. Each fold's fit starts as the full one does (assignment search, refinement, its own
+// outlier rejection) and never sees the held-out data, nor anything the full fit decided with
+// it. A held-out capture's targets are matched to its blobs by the fold's pose, as a new
+// capture would be (mutual nearest within match_tolerance_px); a held-out target keeps its
+// blob. The fold's outlier rule (above max(outlier_min_px, outlier_factor x the median of the
+// fold's own residuals)) is then applied to the held-out targets too.
+struct HeldOutErrors {
+  std::vector<double> of_match;  // per match of the full fit; < 0 where not measured
+  std::vector<double> within;    // the held-out errors within their fold's outlier rule
+  std::vector<double> all;       // every held-out error
+  int outliers = 0;              // all.size() - within.size()
+};
+
+HeldOutErrors held_out_errors(const std::vector<View>& views, const std::vector<Match>& m, bool by_capture,
+                              const CameraModel& camera, const Options& opts, double tol_n) {
+  HeldOutErrors h;
+  h.of_match.assign(m.size(), -1.0);
+  const auto error_under = [&](const Isometry& T, const Match& k) -> double {
+    const View& v = views[static_cast<std::size_t>(k.capture)];
+    const auto p = project(camera, T, v.P[static_cast<std::size_t>(k.i)]);
+    return p ? (*p - v.px[static_cast<std::size_t>(k.j)]).norm() : -1.0;
+  };
+  // The fold's outlier threshold, from its own residuals on the data it was fitted to.
+  const auto threshold = [&](const Fit& f) {
+    std::vector<double> e;
+    for (const Match& k : f.m) e.push_back(std::max(0.0, error_under(f.T, k)));
+    std::nth_element(e.begin(), e.begin() + static_cast<long>(e.size() / 2), e.end());
+    return std::max(opts.outlier_min_px, opts.outlier_factor * e[e.size() / 2]);
+  };
+  const auto held = [&](double e, double limit) {
+    h.all.push_back(e);
+    if (e <= limit) h.within.push_back(e);
+    else ++h.outliers;
+  };
+  if (by_capture) {
+    for (std::size_t v = 0; v < views.size(); ++v) {
+      if (views[v].P.empty() || views[v].n.empty()) continue;
+      const Fold fold = fit_without(views, {static_cast<int>(v), -1, -1}, camera, opts, tol_n);
+      if (fold.fit.failure != Failure::kNone) continue;
+      const double limit = threshold(fold.fit);
+      for (const Match& t : fold.held) {
+        const double e = error_under(fold.fit.T, t);
+        if (e < 0) continue;
+        held(e, limit);
+        for (std::size_t k = 0; k < m.size(); ++k) {
+          if (m[k].capture == t.capture && m[k].i == t.i && m[k].j == t.j) h.of_match[k] = e;
+        }
+      }
+    }
+  } else {
+    for (std::size_t k = 0; k < m.size(); ++k) {
+      const Fold fold = fit_without(views, {m[k].capture, m[k].i, m[k].j}, camera, opts, tol_n);
+      if (fold.fit.failure != Failure::kNone) continue;
+      h.of_match[k] = error_under(fold.fit.T, m[k]);
+      if (h.of_match[k] >= 0) held(h.of_match[k], threshold(fold.fit));
+    }
+  }
+  return h;
+}
+
+// Step 4 of calibrate_pnp: the full fit's matches as residuals under its pose.
+std::vector<Residual> residuals_of(const std::vector<View>& views, const std::vector<Match>& m,
+                                   const std::vector<double>& heldout, const CameraModel& camera,
+                                   const Isometry& T_camera_arm) {
+  std::vector<Residual> out;
+  for (std::size_t k = 0; k < m.size(); ++k) {
+    Residual r;
+    r.capture = m[k].capture;
+    r.reflector = m[k].i;
+    r.blob = m[k].j;
+    r.point_arm = views[static_cast<std::size_t>(r.capture)].P[static_cast<std::size_t>(r.reflector)];
+    r.observed_px = views[static_cast<std::size_t>(r.capture)].px[static_cast<std::size_t>(r.blob)];
+    r.predicted_px = project(camera, T_camera_arm, r.point_arm).value_or(Eigen::Vector2d(-1, -1));
+    r.heldout_px = heldout[k];
+    out.push_back(r);
+  }
+  return out;
+}
+
+// Step 5 of calibrate_pnp: warnings about weak geometry, from the solution's residuals.
+void warn_weak_geometry(Solution& sol, std::size_t n_captures_used, const Eigen::Vector3d& spread_m,
+                        int n_blobs, const CameraModel& camera, const Options& opts) {
+  const std::size_t n = sol.residuals.size();
+  if (n_captures_used == 1) {
+    sol.warnings.push_back("one capture only: take 3 or more from different robot poses, so that "
+                           "the held-out error checks the calibration on unseen targets");
+  }
+  if (static_cast<int>(n) < opts.recommended_targets) {
+    sol.warnings.push_back("few targets (" + std::to_string(n) + " matched): use " +
+                           std::to_string(opts.recommended_targets) + " or more");
+  }
+  Eigen::Vector2d lo(1e18, 1e18), hi(-1e18, -1e18);
+  for (const Residual& r : sol.residuals) {
+    lo = lo.cwiseMin(r.observed_px);
+    hi = hi.cwiseMax(r.observed_px);
+  }
+  const Eigen::Vector2d ext = hi - lo;
+  if (ext.x() < opts.min_spread_frac * camera.width || ext.y() < opts.min_spread_frac * camera.height) {
+    sol.warnings.push_back("small spread: the matched targets cover " +
+                           std::to_string(static_cast<int>(100 * ext.x() / camera.width)) + "% x " +
+                           std::to_string(static_cast<int>(100 * ext.y() / camera.height)) +
+                           "% of the image; spread them to the edges of the view");
+  }
+  if (spread_m(1) < opts.min_spread_ratio * spread_m(0)) {
+    sol.warnings.push_back("near-collinear targets: place them off a single line");
+  }
+  if (sol.calibration.heldout_rms_px < 0) {
+    sol.warnings.push_back("no held-out error could be measured (too few targets)");
+  }
+  const int unmatched = n_blobs - static_cast<int>(n);
+  if (unmatched > 0) {
+    sol.warnings.push_back(std::to_string(unmatched) + " camera blob(s) matched no reflector "
+                           "(outside the sweep, occluded, or not a target)");
+  }
+}
+
+}  // namespace
+
+// 1. detect the targets in every capture; 2. fit T_camera_arm to all captures together
+// (assignment search, refinement, outlier rejection); 3. the held-out error; 4. the residuals
+// and the calibration; 5. warnings about weak geometry.
 Solution calibrate_pnp(const std::vector<Capture>& captures, const CameraModel& camera, const Options& opts) {
   Solution sol;
   sol.method = "pnp";
+  // 1. Detection.
   std::vector<View> views;
   int nP_total = 0, nq_total = 0;
   for (const Capture& cap : captures) {
-    CaptureFindings f;
-    f.label = cap.label;
-    f.reflectors = find_reflectors(cap.cloud_arm, opts.reflectors);
-    f.virtual_image = render_virtual_image(cap.cloud_arm, opts.virtual_image);
-    f.blobs = segment_colour(cap.image, opts.hsv, opts.camera_blobs);
+    CaptureFindings f = detect_targets(cap, opts, false);
     View v = view_of(f, camera);
     nP_total += static_cast<int>(v.P.size());
     nq_total += static_cast<int>(v.px.size());
@@ -376,6 +498,7 @@ Solution calibrate_pnp(const std::vector<Capture>& captures, const CameraModel& 
                 "reflectors are in both views, the HSV thresholds and the reflectivity threshold)";
     return sol;
   }
+  // 2. The full fit.
   const double tol_n = opts.match_tolerance_px / camera.K(0, 0);
   Fit full = fit(views, camera, opts, tol_n);
   if (full.failure == Failure::kTooFewMatched) {
@@ -391,9 +514,7 @@ Solution calibrate_pnp(const std::vector<Capture>& captures, const CameraModel& 
     sol.error = full.error;
     return sol;
   }
-  const Isometry Tr = full.T;
   const std::vector<Match>& m = full.m;
-  const Eigen::Vector3d sv = full.spread;
   for (const auto& o : full.rejected) {
     char buf[200];
     std::snprintf(buf, sizeof buf, "%s: reflector %d / blob %d rejected as an outlier (%.1f px, median %.2f px)",
@@ -402,64 +523,15 @@ Solution calibrate_pnp(const std::vector<Capture>& captures, const CameraModel& 
     sol.warnings.push_back(std::string(buf) + " (partly hidden from one sensor, or cut?)");
   }
 
-  // Held out: each capture predicted by a fit made on the other captures alone, with one
-  // capture each target by a fit on the rest. Each fold's fit starts as the full one does
-  // (assignment search, refinement, its own outlier rejection) and never sees the held-out
-  // data, nor anything the full fit decided with it. A held-out capture's targets are matched
-  // to its blobs by the fold's pose, as a new capture would be (mutual nearest within
-  // match_tolerance_px); a held-out target keeps its blob. The fold's outlier rule (above
-  // max(outlier_min_px, outlier_factor x the median of the fold's own residuals)) is then
-  // applied to the held-out targets too: heldout_rms_px is over those within it, and the
-  // RMS over every held-out target is reported beside it (Solution::heldout).
-  std::vector<double> heldout(m.size(), -1.0);
-  std::vector<double> herr, herr_all;
+  // 3. Held out: by capture when the matches come from two captures or more, else by target.
   std::vector<int> caps_used;
   for (const Match& k : m) {
     if (std::find(caps_used.begin(), caps_used.end(), k.capture) == caps_used.end()) caps_used.push_back(k.capture);
   }
-  const bool by_capture = caps_used.size() >= 2;
-  const auto error_under = [&](const std::vector<View>& vs, const Isometry& T, const Match& k) -> double {
-    const View& v = vs[static_cast<std::size_t>(k.capture)];
-    const auto p = project(camera, T, v.P[static_cast<std::size_t>(k.i)]);
-    return p ? (*p - v.px[static_cast<std::size_t>(k.j)]).norm() : -1.0;
-  };
-  // The fold's outlier threshold, from its own residuals on the data it was fitted to.
-  const auto threshold = [&](const std::vector<View>& vs, const Fit& f) {
-    std::vector<double> e;
-    for (const Match& k : f.m) e.push_back(std::max(0.0, error_under(vs, f.T, k)));
-    std::nth_element(e.begin(), e.begin() + static_cast<long>(e.size() / 2), e.end());
-    return std::max(opts.outlier_min_px, opts.outlier_factor * e[e.size() / 2]);
-  };
-  const auto held = [&](double e, double limit) {
-    herr_all.push_back(e);
-    if (e <= limit) herr.push_back(e);
-    else ++sol.heldout.outliers;
-  };
-  if (by_capture) {
-    for (std::size_t v = 0; v < views.size(); ++v) {
-      if (views[v].P.empty() || views[v].n.empty()) continue;
-      const Fold fold = fit_without(views, {static_cast<int>(v), -1, -1}, camera, opts, tol_n);
-      if (fold.fit.failure != Failure::kNone) continue;
-      const double limit = threshold(views, fold.fit);
-      for (const Match& t : fold.held) {
-        const double e = error_under(views, fold.fit.T, t);
-        if (e < 0) continue;
-        held(e, limit);
-        for (std::size_t k = 0; k < m.size(); ++k) {
-          if (m[k].capture == t.capture && m[k].i == t.i && m[k].j == t.j) heldout[k] = e;
-        }
-      }
-    }
-  } else {
-    for (std::size_t k = 0; k < m.size(); ++k) {
-      const Fold fold = fit_without(views, {m[k].capture, m[k].i, m[k].j}, camera, opts, tol_n);
-      if (fold.fit.failure != Failure::kNone) continue;
-      heldout[k] = error_under(views, fold.fit.T, m[k]);
-      if (heldout[k] >= 0) held(heldout[k], threshold(views, fold.fit));
-    }
-  }
-  sol.heldout.n = static_cast<int>(herr_all.size());
-  sol.heldout.all_rms_px = rms(herr_all);
+  const HeldOutErrors h = held_out_errors(views, m, caps_used.size() >= 2, camera, opts, tol_n);
+  sol.heldout.outliers = h.outliers;
+  sol.heldout.n = static_cast<int>(h.all.size());
+  sol.heldout.all_rms_px = rms(h.all);
   if (sol.heldout.outliers > 0) {
     char buf[200];
     std::snprintf(buf, sizeof buf,
@@ -469,50 +541,20 @@ Solution calibrate_pnp(const std::vector<Capture>& captures, const CameraModel& 
     sol.warnings.emplace_back(buf);
   }
 
+  // 4. The residuals and the calibration.
+  sol.residuals = residuals_of(views, m, h.of_match, camera, full.T);
   std::vector<double> err;
-  Eigen::Vector2d lo(1e18, 1e18), hi(-1e18, -1e18);
-  for (std::size_t k = 0; k < m.size(); ++k) {
-    Residual r;
-    r.capture = m[k].capture;
-    r.reflector = m[k].i;
-    r.blob = m[k].j;
-    r.point_arm = views[static_cast<std::size_t>(r.capture)].P[static_cast<std::size_t>(r.reflector)];
-    r.observed_px = views[static_cast<std::size_t>(r.capture)].px[static_cast<std::size_t>(r.blob)];
-    r.predicted_px = project(camera, Tr, r.point_arm).value_or(Eigen::Vector2d(-1, -1));
-    r.heldout_px = heldout[k];
-    err.push_back(r.error_px());
-    lo = lo.cwiseMin(r.observed_px);
-    hi = hi.cwiseMax(r.observed_px);
-    sol.residuals.push_back(r);
-  }
+  for (const Residual& r : sol.residuals) err.push_back(r.error_px());
   Calibration& cal = sol.calibration;
   cal.camera = camera;
-  cal.T_camera_arm = Tr;
+  cal.T_camera_arm = full.T;
   cal.method = CalibrationMethod::kPnp;
   cal.n_correspondences = static_cast<int>(m.size());
   cal.rms_px = rms(err);
-  cal.heldout_rms_px = rms(herr);
+  cal.heldout_rms_px = rms(h.within);
 
-  // Weak geometry.
-  if (caps_used.size() == 1) {
-    sol.warnings.push_back("one capture only: take 3 or more from different robot poses, so that "
-                           "the held-out error checks the calibration on unseen targets");
-  }
-  if (m.size() < 6) sol.warnings.push_back("few targets (" + std::to_string(m.size()) + " matched): use 6 or more");
-  const Eigen::Vector2d ext = hi - lo;
-  if (ext.x() < 0.4 * camera.width || ext.y() < 0.4 * camera.height) {
-    sol.warnings.push_back("small spread: the matched targets cover " +
-                           std::to_string(static_cast<int>(100 * ext.x() / camera.width)) + "% x " +
-                           std::to_string(static_cast<int>(100 * ext.y() / camera.height)) +
-                           "% of the image; spread them to the edges of the view");
-  }
-  if (sv(1) < 0.1 * sv(0)) sol.warnings.push_back("near-collinear targets: place them off a single line");
-  if (cal.heldout_rms_px < 0) sol.warnings.push_back("no held-out error could be measured (too few targets)");
-  int unmatched = nq_total - static_cast<int>(m.size());
-  if (unmatched > 0) {
-    sol.warnings.push_back(std::to_string(unmatched) + " camera blob(s) matched no reflector "
-                           "(outside the sweep, occluded, or not a target)");
-  }
+  // 5. Weak geometry.
+  warn_weak_geometry(sol, caps_used.size(), full.spread, nq_total, camera, opts);
   return sol;
 }
 

@@ -132,6 +132,15 @@ struct Options {
   int max_targets_per_capture = 12;   // for the assignment search (largest first)
   double outlier_min_px = 3.0;        // pnp: a match is an outlier above this and ...
   double outlier_factor = 5.0;        // ... this times the median residual
+  // homography with intrinsics: a reflector the full method matched pairs with the laser blob
+  // within this distance of its virtual projection (virtual pixels)
+  double laser_pair_tolerance_px = 3.0;
+  // Warnings about weak geometry (pnp): fewer matched targets than recommended_targets (both
+  // methods), matched blobs spanning less than min_spread_frac of the image's width or
+  // height, and targets whose second principal spread is below min_spread_ratio of the first.
+  int recommended_targets = 6;
+  double min_spread_frac = 0.4;
+  double min_spread_ratio = 0.1;
 };
 
 enum class Failure { kNone, kNoTargets, kTooFewMatched, kDegenerate };
@@ -175,6 +184,11 @@ struct Solution {
   std::vector<std::string> warnings;
   [[nodiscard]] bool ok() const { return failure == Failure::kNone; }
 };
+
+// The detection step both methods share: a capture's 3D reflectors, its virtual image and the
+// target blobs in its camera image, and with laser_blobs (the homography's) the reflector
+// blobs in the virtual image, at sub-pixel centroids.
+CaptureFindings detect_targets(const Capture& capture, const Options& opts, bool laser_blobs);
 
 // The full method. The camera model must carry intrinsics and distortion.
 Solution calibrate_pnp(const std::vector<Capture>& captures, const CameraModel& camera,
