@@ -279,64 +279,66 @@ std::size_t mark_mixed_pixels(const std::vector<float>& R, int rows, int cols,
 
 // ---- one sweep ---------------------------------------------------------------------------
 
-Result<Sweep> assemble_sweep(int id, const std::vector<const lasercam::laser_scan_t*>& scans_in,
-                             const lasercam::sweep_t* sweep_msg, const lasercam::image_t* image,
-                             const TiltTrack& tilt, const Rig& rig, const SweepOptions& opt) {
-  const std::string name = "sweep " + std::to_string(id);
-  std::vector<const lasercam::laser_scan_t*> scans;
-  scans.reserve(scans_in.size());
-  std::uint64_t insane = 0;
-  for (const auto* s : scans_in) {
-    if (scan_sane(*s)) scans.push_back(s);
-    else ++insane;
-  }
-  if (scans.empty()) return fail(name, ": no usable LASER_SCAN message");
-  std::stable_sort(scans.begin(), scans.end(), [](const auto* a, const auto* b) { return a->seq < b->seq; });
-  scans.erase(std::unique(scans.begin(), scans.end(),
-                          [](const auto* a, const auto* b) { return a->seq == b->seq; }),
-              scans.end());
+namespace {
 
-  // Grid rows by scan number, so that lost scans leave empty rows.
-  std::int64_t first_seq = scans.front()->seq;
-  if (sweep_msg && sweep_msg->first_scan_seq >= 0 && sweep_msg->first_scan_seq <= first_seq &&
-      first_seq - sweep_msg->first_scan_seq < 1000)
-    first_seq = sweep_msg->first_scan_seq;
+// Limits of a sweep's data, from what a sane log holds.
+constexpr std::int64_t kScanSpanUs = 100000;  // a scan's time span, generously
+// The SWEEP message's first scan number is taken when it is this few scans before the first
+// one kept; rows go by scan number while the numbers span at most 2 x scans + kLostScansSlack.
+constexpr std::int64_t kMaxLeadingLostScans = 1000;
+constexpr std::uint64_t kLostScansSlack = 1000;
+constexpr float kMaxRangeM = 1000.0f;  // a valid beam's range is below this
+
+// Step 1: the sweep's sane scans, by scan number, each number once.
+struct UsableScans {
+  std::vector<const lasercam::laser_scan_t*> scans;
+  std::uint64_t insane = 0;
+};
+UsableScans usable_scans(const std::vector<const lasercam::laser_scan_t*>& scans_in) {
+  UsableScans u;
+  u.scans.reserve(scans_in.size());
+  for (const auto* s : scans_in) {
+    if (scan_sane(*s)) u.scans.push_back(s);
+    else ++u.insane;
+  }
+  std::stable_sort(u.scans.begin(), u.scans.end(), [](const auto* a, const auto* b) { return a->seq < b->seq; });
+  u.scans.erase(std::unique(u.scans.begin(), u.scans.end(),
+                            [](const auto* a, const auto* b) { return a->seq == b->seq; }),
+                u.scans.end());
+  return u;
+}
+
+// Step 2: the grid's rows, by scan number so that lost scans leave empty rows (unless the
+// numbers are too far apart for that), and columns (the most beams of a scan).
+struct GridLayout {
+  std::int64_t first_seq = 0;
+  bool by_seq = false;
+  int rows = 0;
+  int cols = 0;
+  [[nodiscard]] int row_of(const lasercam::laser_scan_t& s, std::size_t k) const {
+    return by_seq ? static_cast<int>(s.seq - first_seq) : static_cast<int>(k);
+  }
+};
+GridLayout grid_layout(const std::vector<const lasercam::laser_scan_t*>& scans, const lasercam::sweep_t* sweep_msg) {
+  GridLayout g;
+  g.first_seq = scans.front()->seq;
+  if (sweep_msg && sweep_msg->first_scan_seq >= 0 && sweep_msg->first_scan_seq <= g.first_seq &&
+      g.first_seq - sweep_msg->first_scan_seq < kMaxLeadingLostScans)
+    g.first_seq = sweep_msg->first_scan_seq;
   // Sorted, so back >= first_seq; a damaged log may hold any seq, so the difference is taken
   // in unsigned arithmetic (exact for any two int64 in order, where signed would overflow).
   const std::uint64_t seq_span = static_cast<std::uint64_t>(scans.back()->seq) -
-                                 static_cast<std::uint64_t>(first_seq) + 1;
-  const bool by_seq = seq_span <= 65535 && seq_span <= 2 * scans.size() + 1000;
-  const int rows = by_seq ? static_cast<int>(seq_span) : static_cast<int>(scans.size());
-  if (rows > 65535) return fail(name, ": ", std::to_string(rows), " scans: more than a grid holds");
-  int cols = 0;
-  for (const auto* s : scans) cols = std::max<int>(cols, s->nbeams);
+                                 static_cast<std::uint64_t>(g.first_seq) + 1;
+  g.by_seq = seq_span <= 65535 && seq_span <= 2 * scans.size() + kLostScansSlack;
+  g.rows = g.by_seq ? static_cast<int>(seq_span) : static_cast<int>(scans.size());
+  for (const auto* s : scans) g.cols = std::max<int>(g.cols, s->nbeams);
+  return g;
+}
 
-  Sweep out;
-  out.id = id;
-  out.rig = rig;
-  out.time_origin_utime = scans.front()->utime;
-  out.closed = sweep_msg != nullptr;
-  out.start_utime = sweep_msg ? sweep_msg->start_utime : scans.front()->utime;
-  out.end_utime = sweep_msg ? sweep_msg->end_utime : scans.back()->utime;
-  out.stats.scans = scans.size();
-  out.stats.bad_scans = insane;
-  out.stats.missing_scans = by_seq ? static_cast<std::uint64_t>(rows) - scans.size() : 0;
-
-  // Tilt readings must cover the sweep.
-  const std::int64_t t_begin = scans.front()->utime;
-  const std::int64_t t_end = scans.back()->utime + 100000;  // + a scan's span, generously
-  const auto margin = static_cast<std::int64_t>(1e6 * opt.max_tilt_extrapolation_s);
-  if (tilt.empty() || tilt.count_between(t_begin - margin, t_end + margin) == 0) {
-    return fail(name, ": no TILT_STATE readings between utime ", utime_str(t_begin), " and ",
-                utime_str(t_end), " (", std::to_string(scans.size()), " scans)");
-  }
-  out.stats.max_tilt_gap_s = tilt.max_gap_s(t_begin, scans.back()->utime);
-  out.start_tilt_rad = sweep_msg && std::isfinite(sweep_msg->start_tilt_rad)
-                           ? sweep_msg->start_tilt_rad
-                           : tilt.at(static_cast<double>(t_begin));
-  out.end_tilt_rad = sweep_msg && std::isfinite(sweep_msg->end_tilt_rad)
-                         ? sweep_msg->end_tilt_rad
-                         : tilt.at(static_cast<double>(scans.back()->utime));
+// Step 3: the sweep's image and its reference tilt: the arm's angle at the image, else at the
+// sweep's start.
+void set_reference(Sweep& out, const lasercam::image_t* image, const TiltTrack& tilt, const Rig& rig,
+                   std::int64_t t_begin, const SweepOptions& opt) {
   if (image) {
     SweepImage im;
     im.pixelformat = image->pixelformat;
@@ -353,43 +355,41 @@ Result<Sweep> assemble_sweep(int id, const std::vector<const lasercam::laser_sca
   } else {
     out.reference_tilt_rad = rig.arm_angle(out.start_tilt_rad, tilt.direction(static_cast<double>(t_begin)));
   }
+}
 
-  // Pass 1: the range grid, with the beams' codes counted.
-  const std::size_t cells = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
-  // Scratch grids reused across calls on a thread: fresh pages for every sweep would cost
-  // more (page faults) than the arithmetic.
-  thread_local std::vector<float> range;
-  thread_local std::vector<std::uint8_t> mixed;
-  range.assign(cells, 0.0f);
-  std::vector<int> row_of(scans.size());
+// Step 4 (pass 1): the range grid, with the beams' codes counted; row_of gets each scan's row.
+void fill_range_grid(const std::vector<const lasercam::laser_scan_t*>& scans, const GridLayout& g,
+                     std::vector<float>& range, std::vector<int>& row_of, SweepStats& stats) {
+  range.assign(static_cast<std::size_t>(g.rows) * static_cast<std::size_t>(g.cols), 0.0f);
+  row_of.resize(scans.size());
   const auto valid = static_cast<std::int8_t>(lasercam::laser_scan_t::CODE_VALID);
   for (std::size_t k = 0; k < scans.size(); ++k) {
     const auto& s = *scans[k];
-    const int row = by_seq ? static_cast<int>(s.seq - first_seq) : static_cast<int>(k);
+    const int row = g.row_of(s, k);
     row_of[k] = row;
-    float* R = range.data() + static_cast<std::size_t>(row) * static_cast<std::size_t>(cols);
-    out.stats.beams += static_cast<std::uint64_t>(s.nbeams);
+    float* R = range.data() + static_cast<std::size_t>(row) * static_cast<std::size_t>(g.cols);
+    stats.beams += static_cast<std::uint64_t>(s.nbeams);
     for (int j = 0; j < s.nbeams; ++j) {
       const float r = s.range_m[static_cast<std::size_t>(j)];
       const std::int8_t code = s.code[static_cast<std::size_t>(j)];
-      if (code == valid && std::isfinite(r) && r > 0.0f && r < 1000.0f) {
+      if (code == valid && std::isfinite(r) && r > 0.0f && r < kMaxRangeM) {
         R[j] = r;
       } else {
         const int idx = code == valid ? 0 : std::clamp<int>(code, 1, 7);
-        ++out.stats.dropped_code[static_cast<std::size_t>(idx)];
+        ++stats.dropped_code[static_cast<std::size_t>(idx)];
       }
     }
   }
+}
 
-  // Pass 2: the mixed-pixel filter on the grid.
-  out.stats.mixed_removed = mark_mixed_pixels(range, rows, cols, opt.mixed, mixed, scans.front()->interlace);
-
-  // Pass 3: points.
+// Step 6 (pass 3): the points of the grid's kept cells in the arm frame at the reference
+// tilt, each beam at its own tilt (or its scan's mid tilt).
+void project_points(const std::vector<const lasercam::laser_scan_t*>& scans, const std::vector<int>& row_of,
+                    const std::vector<float>& range, const std::vector<std::uint8_t>& mixed, int cols,
+                    const TiltTrack& tilt, const Rig& rig, const SweepOptions& opt, Sweep& out) {
   Cloud& cloud = out.cloud;
-  cloud.grid_rows = rows;
-  cloud.grid_cols = cols;
   std::size_t kept = 0;
-  for (std::size_t i = 0; i < cells; ++i) kept += (range[i] > 0.0f && mixed[i] == 0) ? 1 : 0;
+  for (std::size_t i = 0; i < range.size(); ++i) kept += (range[i] > 0.0f && mixed[i] == 0) ? 1 : 0;
   // Sized once and written by index (this loop is the hot one: see bench/sweeps).
   cloud.xyz.resize(kept);
   cloud.intensity.resize(kept);
@@ -406,12 +406,13 @@ Result<Sweep> assemble_sweep(int id, const std::vector<const lasercam::laser_sca
   const Eigen::Matrix3d R_al = rig.T_arm_laser.linear();
   const Eigen::Vector3d t_al = rig.T_arm_laser.translation();
   const Eigen::Vector3d axis = rig.tilt_axis.normalized();
-  const auto& T = tilt.times();
-  const auto& P = tilt.positions();
-  const auto& S = tilt.slopes();
-  const std::size_t nT = T.size();
+  const auto& tilt_utimes = tilt.times();
+  const auto& tilt_rad = tilt.positions();
+  const auto& tilt_slope = tilt.slopes();
+  const std::size_t n_tilts = tilt_utimes.size();
   const double ext_us = 1e6 * opt.max_tilt_extrapolation_s;
-  const double t_first = static_cast<double>(T.front()), t_last = static_cast<double>(T.back());
+  const double t_first = static_cast<double>(tilt_utimes.front());
+  const double t_last = static_cast<double>(tilt_utimes.back());
   double phi_min = std::numeric_limits<double>::infinity(), phi_max = -phi_min;
 
   BeamTable table;
@@ -430,12 +431,12 @@ Result<Sweep> assemble_sweep(int id, const std::vector<const lasercam::laser_sca
     phi.resize(static_cast<std::size_t>(n));
     const double t_mid = t0 + table.mid_us;
     auto tilt_at = [&](double t, std::size_t& seg) -> double {
-      if (t < t_first) return t_first - t <= ext_us ? P.front() : std::numeric_limits<double>::quiet_NaN();
-      if (t >= t_last) return t - t_last <= ext_us ? P.back() : std::numeric_limits<double>::quiet_NaN();
-      while (seg + 2 < nT && static_cast<double>(T[seg + 1]) <= t) ++seg;
-      return P[seg] + S[seg] * (t - static_cast<double>(T[seg]));
+      if (t < t_first) return t_first - t <= ext_us ? tilt_rad.front() : std::numeric_limits<double>::quiet_NaN();
+      if (t >= t_last) return t - t_last <= ext_us ? tilt_rad.back() : std::numeric_limits<double>::quiet_NaN();
+      while (seg + 2 < n_tilts && static_cast<double>(tilt_utimes[seg + 1]) <= t) ++seg;
+      return tilt_rad[seg] + tilt_slope[seg] * (t - static_cast<double>(tilt_utimes[seg]));
     };
-    const std::size_t seg0 = nT >= 2 ? tilt.segment(t0) : 0;
+    const std::size_t seg0 = n_tilts >= 2 ? tilt.segment(t0) : 0;
     std::size_t seg_mid = seg0;
     double phi_mid = tilt_at(t_mid, seg_mid);
     if (opt.per_beam_tilt) {
@@ -467,6 +468,9 @@ Result<Sweep> assemble_sweep(int id, const std::vector<const lasercam::laser_sca
       }
       phi_min = std::min(phi_min, ph);
       phi_max = std::max(phi_max, ph);
+      // The rotation about the tilt axis by the beam's tilt less the reference, which
+      // Rig::T_base_arm gives too, written out here: the cos and sin from the scan's mid tilt
+      // by a short series (rotate_small) rather than an angle-axis matrix per beam.
       double c, sn;
       rotate_small(c_mid, s_mid, ph - out.reference_tilt_rad - d_mid, c, sn);
       // Rodrigues: v' = v cos + (k x v) sin + k (k.v)(1 - cos).
@@ -493,6 +497,65 @@ Result<Sweep> assemble_sweep(int id, const std::vector<const lasercam::laser_sca
   out.stats.points = cloud.size();
   out.stats.tilt_min_rad = std::isfinite(phi_min) ? phi_min : out.start_tilt_rad;
   out.stats.tilt_max_rad = std::isfinite(phi_max) ? phi_max : out.start_tilt_rad;
+}
+
+}  // namespace
+
+// 1. the sane scans; 2. the grid's layout; 3. the sweep's times, tilts, image and reference
+// tilt (failing when no tilt reading covers it); 4. the range grid (pass 1); 5. the
+// mixed-pixel filter (pass 2); 6. the points (pass 3).
+Result<Sweep> assemble_sweep(int id, const std::vector<const lasercam::laser_scan_t*>& scans_in,
+                             const lasercam::sweep_t* sweep_msg, const lasercam::image_t* image,
+                             const TiltTrack& tilt, const Rig& rig, const SweepOptions& opt) {
+  const std::string name = "sweep " + std::to_string(id);
+  // 1. Scans.
+  const UsableScans usable = usable_scans(scans_in);
+  const std::vector<const lasercam::laser_scan_t*>& scans = usable.scans;
+  if (scans.empty()) return fail(name, ": no usable LASER_SCAN message");
+  // 2. Grid.
+  const GridLayout grid = grid_layout(scans, sweep_msg);
+  if (grid.rows > 65535) return fail(name, ": ", std::to_string(grid.rows), " scans: more than a grid holds");
+
+  // 3. Times, tilts and the reference.
+  Sweep out;
+  out.id = id;
+  out.rig = rig;
+  out.time_origin_utime = scans.front()->utime;
+  out.closed = sweep_msg != nullptr;
+  out.start_utime = sweep_msg ? sweep_msg->start_utime : scans.front()->utime;
+  out.end_utime = sweep_msg ? sweep_msg->end_utime : scans.back()->utime;
+  out.stats.scans = scans.size();
+  out.stats.bad_scans = usable.insane;
+  out.stats.missing_scans = grid.by_seq ? static_cast<std::uint64_t>(grid.rows) - scans.size() : 0;
+  // Tilt readings must cover the sweep.
+  const std::int64_t t_begin = scans.front()->utime;
+  const std::int64_t t_end = scans.back()->utime + kScanSpanUs;
+  const auto margin = static_cast<std::int64_t>(1e6 * opt.max_tilt_extrapolation_s);
+  if (tilt.empty() || tilt.count_between(t_begin - margin, t_end + margin) == 0) {
+    return fail(name, ": no TILT_STATE readings between utime ", utime_str(t_begin), " and ",
+                utime_str(t_end), " (", std::to_string(scans.size()), " scans)");
+  }
+  out.stats.max_tilt_gap_s = tilt.max_gap_s(t_begin, scans.back()->utime);
+  out.start_tilt_rad = sweep_msg && std::isfinite(sweep_msg->start_tilt_rad)
+                           ? sweep_msg->start_tilt_rad
+                           : tilt.at(static_cast<double>(t_begin));
+  out.end_tilt_rad = sweep_msg && std::isfinite(sweep_msg->end_tilt_rad)
+                         ? sweep_msg->end_tilt_rad
+                         : tilt.at(static_cast<double>(scans.back()->utime));
+  set_reference(out, image, tilt, rig, t_begin, opt);
+
+  // 4.-5. The range grid and the mixed-pixel filter. Scratch grids reused across calls on a
+  // thread: fresh pages for every sweep would cost more (page faults) than the arithmetic.
+  thread_local std::vector<float> range;
+  thread_local std::vector<std::uint8_t> mixed;
+  std::vector<int> row_of;
+  fill_range_grid(scans, grid, range, row_of, out.stats);
+  out.stats.mixed_removed = mark_mixed_pixels(range, grid.rows, grid.cols, opt.mixed, mixed, scans.front()->interlace);
+
+  // 6. Points.
+  out.cloud.grid_rows = grid.rows;
+  out.cloud.grid_cols = grid.cols;
+  project_points(scans, row_of, range, mixed, grid.cols, tilt, rig, opt, out);
   return out;
 }
 
