@@ -69,16 +69,19 @@ std::vector<std::pair<std::string, std::string>> render_views(const Cloud& cloud
   const std::vector<View> views = {{"top", "from above"},
                                    {"persp:225:35", "perspective from the south-west"},
                                    {"persp:45:35", "perspective from the north-east"}};
-  // Ceilings hide everything from above: clip at a height that keeps walls legible.
+  // Ceilings hide everything from above: clip at a height that keeps walls legible, above
+  // the floor (the heights' kFloorPercentile-th percentile).
+  constexpr std::size_t kFloorPercentile = 5;
+  constexpr double kClipAboveFloorM = 1.8;
   std::vector<float> zs;
   zs.reserve(cloud.size());
   for (const auto& p : cloud.xyz) zs.push_back(p.z());
   double clip = std::numeric_limits<double>::quiet_NaN();
   if (!zs.empty()) {
-    std::nth_element(zs.begin(), zs.begin() + static_cast<std::ptrdiff_t>(zs.size() * 5 / 100),
-                     zs.end());
-    const double floor_z = zs[zs.size() * 5 / 100];
-    clip = floor_z + 1.8;
+    const std::size_t at = zs.size() * kFloorPercentile / 100;
+    std::nth_element(zs.begin(), zs.begin() + static_cast<std::ptrdiff_t>(at), zs.end());
+    const double floor_z = zs[at];
+    clip = floor_z + kClipAboveFloorM;
   }
   for (std::size_t i = 0; i < views.size(); ++i) {
     RenderOptions base;
@@ -99,16 +102,10 @@ std::vector<std::pair<std::string, std::string>> render_views(const Cloud& cloud
   return out;
 }
 
-}  // namespace
-
-Result<ReportFigures> write_report(const ReportInputs& in) {
+// Step 1 of write_report: the camera calibration and its error against the truth, and the
+// calibration report's images (copied into img/) and summary.
+void gather_calibration(const ReportInputs& in, ReportFigures& f, std::string& calib_html) {
   std::error_code ec;
-  fs::create_directories(fs::path(in.out_dir) / "img", ec);
-  if (ec) return fail(in.out_dir, ": cannot create: ", ec.message());
-  ReportFigures f;
-  std::string calib_html, map_html, traj_html, logs_html;
-
-  // Calibration, and its error against the truth.
   std::optional<Calibration> calib;
   if (in.calib) {
     auto c = read_calibration(*in.calib);
@@ -156,11 +153,13 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
       }
     }
   }
+}
 
-  // The map: before and after fusion, and the trajectory over it.
+// Step 2: the map before and after fusion, and the trajectory over it and against the truth.
+// The fused map and the viewer's paths are kept for the steps after.
+void gather_map(const ReportInputs& in, ReportFigures& f, Result<Cloud>& fused, ViewerScene& viewer,
+                std::string& map_html, std::string& traj_html) {
   Trajectory est;
-  Result<Cloud> fused = fail("no map");  // the fused map: its views, the plots, the viewer
-  ViewerScene viewer;
   if (in.map_dir) {
     const fs::path dir(*in.map_dir);
     fused = read_cloud((dir / "map.pcd").string());
@@ -275,9 +274,12 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
       }
     }
   }
+}
 
-  // The pose graph over the map (graph.tsv): sequential and window edges grey, loop
-  // closures green, rejected edges magenta, flagged poses orange.
+// Step 3: the pose graph over the map (graph.tsv): sequential and window edges grey, loop
+// closures green, rejected edges magenta, flagged poses orange.
+void gather_graph(const ReportInputs& in, ReportFigures& f, const Result<Cloud>& fused, ViewerScene& viewer,
+                  std::string& traj_html) {
   if (in.map_dir && fs::exists(fs::path(*in.map_dir) / "graph.tsv")) {
     std::vector<GraphPose>& poses = viewer.poses;
     std::vector<GraphEdge>& edges = viewer.edges;
@@ -358,9 +360,12 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
       traj_html += "</ul>\n";
     }
   }
+}
 
-  // The 3D viewer over all of it, at the head of the map section; the static renders stay
-  // below it (and are its fallback without WebGL).
+// Step 4: the 3D viewer over all of it, at the head of the map section; the static renders
+// stay below it (and are its fallback without WebGL).
+void add_viewer(const ReportInputs& in, ReportFigures& f, const Result<Cloud>& fused, ViewerScene& viewer,
+                std::string& map_html) {
   if (fused && in.viewer) {
     viewer.map = &*fused;
     ViewerOptions vo;
@@ -375,12 +380,10 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
       f.viewer_voxel_m = vf.voxel_m;
     }
   }
+}
 
-  // The rig's calibration, after the calibration and trajectory figures it sets beside the
-  // nominal rig's.
-  const std::string rig_html = detail::rig_section(in, f);
-
-  // Logs.
+// Step 6: the logs' message counts by channel, and their problems.
+void gather_logs(const ReportInputs& in, ReportFigures& f, std::string& logs_html) {
   for (const auto& path : in.logs) {
     LogReadOptions o;
     o.keep_image_data = false;
@@ -399,8 +402,10 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
     logs_html += "</table>\n";
     for (const auto& p : log->problems) logs_html += "<p class=\"note\">" + html_escape(describe(p)) + "</p>\n";
   }
+}
 
-  // The figures table.
+// The figures table, from the figures alone.
+std::vector<Row> figure_rows(const ReportFigures& f, const ReportInputs& in) {
   std::vector<Row> rows;
   for (const auto& [path, n] : f.log_messages) {
     rows.push_back({"messages recorded", std::to_string(n), fs::path(path).filename().string()});
@@ -464,6 +469,15 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
                         fmt(*f.rpe_rot_rmse_deg, 3) + " deg"});
   }
 
+  return rows;
+}
+
+// The page, from the figures and the sections' HTML.
+struct Sections {
+  std::string calib, map, traj, rig, logs;
+};
+std::string page_html(const ReportInputs& in, const ReportFigures& f, const std::vector<Row>& rows,
+                      const Sections& sec) {
   std::string page;
   page += "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>" +
           html_escape(in.title) + "</title>\n<style>\n"
@@ -479,24 +493,48 @@ Result<ReportFigures> write_report(const ReportInputs& in) {
           "</style></head>\n<body>\n<h1>" +
           html_escape(in.title) + "</h1>\n<h2>Figures</h2>\n" + table(rows);
   for (const auto& n : f.notes) page += "<p class=\"note\">" + html_escape(n) + "</p>\n";
-  if (!map_html.empty()) page += "<h2>Map</h2>\n" + map_html;
-  if (!traj_html.empty()) page += "<h2>Trajectory</h2>\n" + traj_html;
-  if (!rig_html.empty()) {
+  if (!sec.map.empty()) page += "<h2>Map</h2>\n" + sec.map;
+  if (!sec.traj.empty()) page += "<h2>Trajectory</h2>\n" + sec.traj;
+  if (!sec.rig.empty()) {
     page += "<h2>Rig</h2>\n<p>The laser's mount on the arm, the tilt encoder's offset and the gears' backlash, "
             "from the sweeps' planes (lasercam calibrate-rig, docs/rig-calibration.md), and what they change.</p>\n" +
-            rig_html;
+            sec.rig;
   }
-  if (!calib_html.empty()) {
+  if (!sec.calib.empty()) {
     page += "<h2>Calibration</h2>\n<p>Detected targets, matches, reprojected 3D centroids and "
-            "their residuals; the laser intensity image.</p>\n" + calib_html;
+            "their residuals; the laser intensity image.</p>\n" + sec.calib;
   }
-  if (!logs_html.empty()) page += "<h2>Logs</h2>\n" + logs_html;
+  if (!sec.logs.empty()) page += "<h2>Logs</h2>\n" + sec.logs;
   // Marks the page once every image has loaded (the browser test reads it).
   page += "<script>\nwindow.addEventListener('load',function(){var im=document.images,ok=0;"
           "for(var i=0;i<im.length;i++){if(im[i].complete&&im[i].naturalWidth>0)ok++;}"
           "document.body.setAttribute('data-images',ok+'/'+im.length);});\n</script>\n";
   page += "</body></html>\n";
 
+  return page;
+}
+
+}  // namespace
+
+// 1. the calibration; 2. the map and trajectory; 3. the pose graph; 4. the 3D viewer; 5. the
+// rig's calibration (after the figures it sets beside the nominal rig's); 6. the logs; then
+// the figures table and the page from the figures, written last.
+Result<ReportFigures> write_report(const ReportInputs& in) {
+  std::error_code ec;
+  fs::create_directories(fs::path(in.out_dir) / "img", ec);
+  if (ec) return fail(in.out_dir, ": cannot create: ", ec.message());
+  ReportFigures f;
+  Sections sec;
+  gather_calibration(in, f, sec.calib);
+  Result<Cloud> fused = fail("no map");  // the fused map: its views, the plots, the viewer
+  ViewerScene viewer;
+  gather_map(in, f, fused, viewer, sec.map, sec.traj);
+  gather_graph(in, f, fused, viewer, sec.traj);
+  add_viewer(in, f, fused, viewer, sec.map);
+  sec.rig = detail::rig_section(in, f);
+  gather_logs(in, f, sec.logs);
+
+  const std::string page = page_html(in, f, figure_rows(f, in), sec);
   const fs::path html = fs::path(in.out_dir) / "report.html";
   std::ofstream out(html);
   out << page;
