@@ -98,12 +98,12 @@ int run(const GlobalOptions& g) {
   // The rig first (lasercam::load_rig, the one rig reader), so that a bad --rig fails before
   // anything else; then the camera intrinsics, which the log does not carry: --camera, else
   // the --rig TOML's [camera] table.
-  ws::SessionOptions so;
+  ws::SessionOptions session_options;
   std::optional<ws::CameraModel> camera;
   if (!opts.rig.empty()) {
     auto rig = ws::load_rig(opts.rig);
     if (!rig) throw CommandError(exit_code::kBadInput, rig.error().message);
-    so.sweeps.rig = *rig;
+    session_options.sweeps.rig = *rig;
     auto rig_camera = ws::read_rig_camera(opts.rig);
     if (!rig_camera) throw CommandError(exit_code::kBadInput, rig_camera.error().message);
     camera = *rig_camera;
@@ -121,7 +121,7 @@ int run(const GlobalOptions& g) {
                        "width, height, distortion)");
   }
 
-  auto session = ws::open_session(opts.log, so);
+  auto session = ws::open_session(opts.log, session_options);
   if (!session) throw CommandError(exit_code::kBadInput, session.error().message);
   const ws::Log& log = session->log;
   const ws::SweepSet& set = session->sweeps;
@@ -162,13 +162,13 @@ int run(const GlobalOptions& g) {
                                                 "needs at least one sweep whose image shows the targets");
   }
 
-  const ws::calib::Options co = calib_options();
-  // The virtual image's resolution: the laser's angular step.
-  ws::calib::Options o2 = co;
-  o2.virtual_image.angular_res_rad = deg_to_rad(set.rig.resolution_cdeg / 100.0);
-  o2.virtual_image.origin_arm = set.rig.T_arm_laser.translation();
-  const ws::calib::Solution s = opts.method == "pnp" ? ws::calib::calibrate_pnp(captures, *camera, o2)
-                                                     : ws::calib::calibrate_homography(captures, camera, o2);
+  // The command line's options, with the virtual image at the laser's angular step, centred
+  // on the laser.
+  ws::calib::Options options = calib_options();
+  options.virtual_image.angular_res_rad = deg_to_rad(set.rig.resolution_cdeg / 100.0);
+  options.virtual_image.origin_arm = set.rig.T_arm_laser.translation();
+  const ws::calib::Solution s = opts.method == "pnp" ? ws::calib::calibrate_pnp(captures, *camera, options)
+                                                     : ws::calib::calibrate_homography(captures, camera, options);
   if (!opts.report.empty()) {
     auto r = ws::write_files(opts.report, ws::calib::report_files(s, captures));
     if (!r) std::fprintf(stderr, "report: %s\n", r.error().message.c_str());
