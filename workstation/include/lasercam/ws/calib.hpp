@@ -9,7 +9,8 @@
 //  - the full one: 3D reflector centroids, 2D blob centroids, correspondences found by a
 //    robust search over assignments, T_camera_arm by PnP with the intrinsics and
 //    distortion, refined over all captures together, with a held-out error.
-// Images are plain 8-bit arrays here, so that the public interface needs no OpenCV.
+// Images are the workstation's own (lasercam/ws/image.hpp: RGB captures, a grey virtual
+// image), so that the public interface needs no OpenCV.
 #pragma once
 
 #include <cstdint>
@@ -23,22 +24,10 @@
 #include "lasercam/transform.hpp"
 #include "lasercam/ws/calibration.hpp"
 #include "lasercam/ws/cloud.hpp"
+#include "lasercam/ws/image.hpp"
+#include "lasercam/ws/image_io.hpp"
 
 namespace lasercam::ws::calib {
-
-// 8-bit image, row-major, interleaved: 1 channel (grey) or 3 (B, G, R, as OpenCV).
-struct Image {
-  int width = 0;
-  int height = 0;
-  int channels = 0;
-  std::vector<std::uint8_t> data;
-  [[nodiscard]] bool empty() const { return data.empty(); }
-};
-
-// Decodes a JPEG (or PNG) byte buffer into a BGR image; errors say why.
-Result<Image> decode_image(const std::vector<std::uint8_t>& bytes);
-Result<Image> read_image(const std::string& path);
-Result<void> write_png(const Image& img, const std::string& path);
 
 // ---- Segmentation (the paper: HSV thresholds, opening and closing, blobs of a minimum size,
 // centroids). -------------------------------------------------------------------------------
@@ -69,9 +58,9 @@ struct Blob {
   int min_x = 0, min_y = 0, max_x = 0, max_y = 0;
 };
 
-std::vector<Blob> segment_colour(const Image& bgr, const HsvThresholds& hsv, const BlobParams& p);
+std::vector<Blob> segment_colour(const RgbImage& rgb, const HsvThresholds& hsv, const BlobParams& p);
 // Grey image: pixels >= threshold are targets.
-std::vector<Blob> segment_grey(const Image& grey, int threshold, const BlobParams& p);
+std::vector<Blob> segment_grey(const GreyImage& grey, int threshold, const BlobParams& p);
 
 // ---- The paper's virtual image of a sweep. ---------------------------------------------------
 
@@ -87,7 +76,7 @@ struct VirtualImageParams {
 };
 
 struct VirtualImage {
-  Image grey;  // 1 channel
+  GreyImage grey;
   HomographyModel model;  // focal_px, size, centre (H left identity)
   Eigen::Matrix3d R_virtual_arm = Eigen::Matrix3d::Identity();
   Eigen::Vector3d origin_arm = Eigen::Vector3d::Zero();
@@ -127,7 +116,7 @@ Eigen::Vector2d apply_homography(const Eigen::Matrix3d& H, const Eigen::Vector2d
 
 struct Capture {
   Cloud cloud_arm;  // the sweep, arm frame at the tilt of the image, with intensity
-  Image image;      // the camera image (BGR)
+  RgbImage image;   // the camera image
   std::string label;  // e.g. "sweep 3"
 };
 
@@ -143,6 +132,15 @@ struct Options {
   int max_targets_per_capture = 12;   // for the assignment search (largest first)
   double outlier_min_px = 3.0;        // pnp: a match is an outlier above this and ...
   double outlier_factor = 5.0;        // ... this times the median residual
+  // homography with intrinsics: a reflector the full method matched pairs with the laser blob
+  // within this distance of its virtual projection (virtual pixels)
+  double laser_pair_tolerance_px = 3.0;
+  // Warnings about weak geometry (pnp): fewer matched targets than recommended_targets (both
+  // methods), matched blobs spanning less than min_spread_frac of the image's width or
+  // height, and targets whose second principal spread is below min_spread_ratio of the first.
+  int recommended_targets = 6;
+  double min_spread_frac = 0.4;
+  double min_spread_ratio = 0.1;
 };
 
 enum class Failure { kNone, kNoTargets, kTooFewMatched, kDegenerate };
@@ -187,6 +185,11 @@ struct Solution {
   [[nodiscard]] bool ok() const { return failure == Failure::kNone; }
 };
 
+// The detection step both methods share: a capture's 3D reflectors, its virtual image and the
+// target blobs in its camera image, and with laser_blobs (the homography's) the reflector
+// blobs in the virtual image, at sub-pixel centroids.
+CaptureFindings detect_targets(const Capture& capture, const Options& opts, bool laser_blobs);
+
 // The full method. The camera model must carry intrinsics and distortion.
 Solution calibrate_pnp(const std::vector<Capture>& captures, const CameraModel& camera,
                        const Options& opts = {});
@@ -201,9 +204,10 @@ Solution calibrate_homography(const std::vector<Capture>& captures,
 std::optional<Eigen::Vector2d> project(const CameraModel& camera, const Isometry& T_camera_arm,
                                        const Eigen::Vector3d& p_arm);
 
-// The report: PNGs per capture (laser_<i>.png, camera_<i>.png) and summary.json.
-Result<void> write_report(const Solution& s, const std::vector<Capture>& captures,
-                          const std::string& dir);
+// The report's files (written by write_files, lasercam/ws/image_io.hpp): per capture the
+// laser's virtual image (laser_<i>.png) and the camera image (camera_<i>.png) with what was
+// found drawn on them, then summary.json.
+OutputFiles report_files(const Solution& s, const std::vector<Capture>& captures);
 std::string summary_json(const Solution& s);
 
 // Camera intrinsics from chessboard images.
@@ -213,11 +217,14 @@ struct IntrinsicsResult {
   std::vector<std::string> used;
   std::vector<std::pair<std::string, std::string>> rejected;  // image, why
 };
-// camera.yaml (OpenCV FileStorage: camera_matrix, distortion_coefficients, image_width,
-// image_height, rms_px). The reader also takes a calib.yaml or the simulator's rig.yaml.
-Result<CameraModel> read_camera_model(const std::string& path);
-Result<void> write_camera_model(const CameraModel& camera, double rms_px, const std::string& path);
-Result<IntrinsicsResult> calibrate_intrinsics(const std::vector<std::string>& image_paths,
+// A chessboard image: its name (its file, in IntrinsicsResult) and its pixels as grey; an
+// empty image is one that could not be read, and is rejected as such.
+struct ChessboardImage {
+  std::string name;
+  GreyImage grey;
+};
+// The camera files are lasercam/ws/calibration.hpp's (read_camera_model, write_camera_model).
+Result<IntrinsicsResult> calibrate_intrinsics(const std::vector<ChessboardImage>& images,
                                               int cols, int rows, double square_m);
 
 }  // namespace lasercam::ws::calib

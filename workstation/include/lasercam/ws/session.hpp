@@ -4,6 +4,7 @@
 //
 //   open_session      the rig (a --rig TOML, or the log's own LASERCAM_RIG), the log, its sweeps
 //   decode_rgb        a sweep's (or a file's) image, decoded once into the one RGB image type
+//                     (lasercam/ws/image_io.hpp, the images' I/O edge)
 //   colour_cloud      a cloud coloured with a calibration: one dispatch on CalibrationMethod
 //   colour_sweep      a sweep of a session coloured from its own image
 //   summarise_log     what a log holds: channels and rates, sequence and time gaps, sweeps
@@ -28,6 +29,7 @@
 #include "lasercam/ws/cloud.hpp"
 #include "lasercam/ws/colour.hpp"
 #include "lasercam/ws/image.hpp"
+#include "lasercam/ws/image_io.hpp"
 #include "lasercam/ws/log.hpp"
 #include "lasercam/ws/sweeps.hpp"
 
@@ -55,13 +57,6 @@ struct Session {
 // assembles its sweeps. Errors name the rig TOML or the log (ws::read_log, assemble_sweeps);
 // a session holds at least one sweep (assemble_sweeps fails when none can be assembled).
 Result<Session> open_session(const std::string& log_path, const SessionOptions& options = {});
-
-// ---- Images -------------------------------------------------------------------------------
-
-// A JPEG or PNG byte buffer (a CAMERA_IMAGE's data) decoded into RGB; errors say why.
-Result<RgbImage> decode_rgb(const std::vector<std::uint8_t>& encoded);
-// An image file (JPEG, PNG) as RGB; errors name the file.
-Result<RgbImage> read_rgb(const std::string& path);
 
 // ---- Colour with a calibration ------------------------------------------------------------
 
