@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <limits>
 #include <string>
 #include <filesystem>
 #include <fstream>
@@ -180,6 +181,24 @@ TEST(Corridor, PlanesFlagTheFreeDirection) {
   EXPECT_LT(std::hypot(e.y(), e.z()), 0.05);
   const std::string json = ws::to_json(r);
   EXPECT_NE(json.find("\"degenerate\":true"), std::string::npos);
+}
+
+// The diagnostics are JSON: a number that is not finite is null (never 0, never "nan"), the
+// free directions arrays of three numbers.
+TEST(RegistrationJson, NonFiniteNumbersAreNullAndDirectionsAreArrays) {
+  ws::RegistrationResult r;
+  r.method = "planes";
+  r.message = "a \"quoted\" note";
+  r.plane_rms_angle_deg = std::numeric_limits<double>::quiet_NaN();
+  r.translation_eigenvalues = Eigen::Vector3d(std::numeric_limits<double>::infinity(), 0.5, 1.0);
+  r.unconstrained_translation.push_back(Eigen::Vector3d::UnitX());
+  const std::string json = ws::to_json(r);
+  EXPECT_NE(json.find("\"plane_rms_angle_deg\":null"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"translation_eigenvalues\":[null,0.5,1]"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"unconstrained_translation\":[[1,0,0]]"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"message\":\"a \\\"quoted\\\" note\""), std::string::npos) << json;
+  EXPECT_EQ(json.find("nan"), std::string::npos) << json;
+  EXPECT_EQ(json.find('\n'), std::string::npos) << json;
 }
 
 // --- Real pairs ---------------------------------------------------------------------------

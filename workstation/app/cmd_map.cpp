@@ -243,9 +243,15 @@ int run(const GlobalOptions& g) {
     std::ofstream pj(dir + "/pairs.jsonl");
     for (const auto& e : graph.edges) {
       if (e.kind == ws::EdgeKind::kOdometry || e.kind == ws::EdgeKind::kInjected) continue;
-      pj << "{\"source_sweep\":" << ids[static_cast<std::size_t>(e.to)] << ",\"target_sweep\":"
-         << ids[static_cast<std::size_t>(e.from)] << ",\"kind\":\"" << ws::edge_kind_name(e.kind)
-         << "\",\"verdict\":\"" << ws::verdict_name(e.verdict) << "\",\"result\":" << ws::to_json(e.registration) << "}\n";
+      ws::JsonWriter line(pj, false);  // one object, then the writer's newline
+      line.begin_object()
+          .field("source_sweep", ids[static_cast<std::size_t>(e.to)])
+          .field("target_sweep", ids[static_cast<std::size_t>(e.from)])
+          .field("kind", ws::edge_kind_name(e.kind))
+          .field("verdict", ws::verdict_name(e.verdict));
+      line.key("result");
+      ws::write_json(line, e.registration);
+      line.end_object();
     }
   }
   {

@@ -75,37 +75,30 @@ int run(const GlobalOptions& g) {
   const std::string json_path = opts.json.empty() ? default_json(opts.out) : opts.json;
   std::ofstream js(json_path);
   if (!js) throw CommandError(exit_code::kFailure, json_path + ": cannot write");
-  js << "{\"method\":\"" << ws::method_name(ro.method) << "\",\"clouds\":[";
-  for (std::size_t k = 0; k < opts.clouds.size(); ++k) {
-    std::string s;
-    for (char ch : opts.clouds[k]) {
-      if (ch == '"' || ch == '\\') s += '\\';
-      s += ch;
-    }
-    js << (k ? "," : "") << '"' << s << '"';
-  }
-  js << "],\"pairs\":[\n";
   std::size_t failed = 0;
-  for (std::size_t k = 0; k < pairs.size(); ++k) {
-    const auto& e = *pairs[k];
-    if (!e.registration.converged) ++failed;
-    js << "{\"source\":" << e.to << ",\"target\":" << e.from << ",\"verdict\":\"" << ws::verdict_name(e.verdict)
-       << "\",\"result\":" << ws::to_json(e.registration) << "}" << (k + 1 < pairs.size() ? ",\n" : "\n");
-  }
-  js << "],\n";
   {
+    // One writer for the whole document: the clouds, each pair's verdict and diagnostics, then
+    // the graph (write_graph_json's key).
+    ws::JsonWriter j(js, false);
+    j.begin_object();
+    j.field("method", ws::method_name(ro.method));
+    j.key("clouds").begin_array();
+    for (const auto& c : opts.clouds) j.value(c);
+    j.end_array();
+    j.key("pairs").begin_array();
+    for (const auto* p : pairs) {
+      if (!p->registration.converged) ++failed;
+      j.begin_object().field("source", p->to).field("target", p->from).field("verdict", ws::verdict_name(p->verdict));
+      j.key("result");
+      ws::write_json(j, p->registration);
+      j.end_object();
+    }
+    j.end_array();
     std::vector<int> ids(clouds.size());
     for (std::size_t k = 0; k < ids.size(); ++k) ids[k] = static_cast<int>(k);
-    std::ostringstream o;
-    ws::JsonWriter j(o, false);
-    j.begin_object();  // a wrapper so that the writer places the key; its braces are dropped
     ws::write_graph_json(j, graph, ids);
     j.end_object();
-    const std::string wrapped = o.str();
-    const auto open = wrapped.find('{'), close = wrapped.rfind('}');
-    js << wrapped.substr(open + 1, close - open - 1);
   }
-  js << "}\n";
   if (!js) throw CommandError(exit_code::kFailure, json_path + ": write failed");
 
   if (!g.quiet) {

@@ -3,12 +3,12 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <future>
 #include <memory>
 #include <sstream>
 
 #include "core/parallel.hpp"  // thread_count
+#include "lasercam/ws/json.hpp"
 
 namespace lasercam::ws {
 
@@ -216,31 +216,6 @@ RegistrationResult register_prepared(PreparedCloud& src, PreparedCloud& tgt,
   return r;
 }
 
-namespace {
-
-void put(std::ostringstream& o, const char* key, double v, bool comma = true) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.9g", std::isfinite(v) ? v : 0.0);
-  o << '"' << key << "\":" << buf << (comma ? "," : "");
-}
-
-void put_vec(std::ostringstream& o, const Eigen::Vector3d& v) {
-  char buf[96];
-  std::snprintf(buf, sizeof buf, "[%.6g,%.6g,%.6g]", v.x(), v.y(), v.z());
-  o << buf;
-}
-
-std::string escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    if (static_cast<unsigned char>(c) < 0x20) continue;
-    out += c;
-  }
-  return out;
-}
-
-}  // namespace
 
 RegistrationResult register_pair(const Cloud& source, const Cloud& target,
                                  const std::optional<Eigen::Isometry3d>& prior,
@@ -266,50 +241,43 @@ SequenceResult register_sequence(const std::vector<Cloud>& clouds, const Registr
   return out;
 }
 
+void write_json(JsonWriter& j, const RegistrationResult& r) {
+  const auto vec = [&j](const char* k, const Eigen::Vector3d& v) {
+    j.key(k).begin_array().value(v.x()).value(v.y()).value(v.z()).end_array();
+  };
+  const auto vecs = [&j](const char* k, const std::vector<Eigen::Vector3d>& vs) {
+    j.key(k).begin_array();
+    for (const auto& v : vs) j.begin_array().value(v.x()).value(v.y()).value(v.z()).end_array();
+    j.end_array();
+  };
+  j.begin_object();
+  j.field("method", r.method).field("converged", r.converged).field("message", r.message);
+  const Eigen::Matrix4d M = r.T_target_source.matrix();
+  j.key("T_target_source").begin_array();
+  for (int i = 0; i < 16; ++i) j.value(M(i / 4, i % 4));
+  j.end_array();
+  j.field("planes_source", r.planes_source).field("planes_target", r.planes_target);
+  j.field("planes_matched", r.planes_matched).field("hypotheses", r.hypotheses);
+  j.field("used_prior", r.used_prior);
+  j.field("plane_rms_angle_deg", r.plane_rms_angle_deg).field("plane_rms_offset_m", r.plane_rms_offset_m);
+  j.field("verified_by_points", r.verified_by_points).field("degenerate", r.degenerate);
+  vecs("unconstrained_translation", r.unconstrained_translation);
+  vecs("unconstrained_rotation", r.unconstrained_rotation);
+  vec("translation_eigenvalues", r.translation_eigenvalues);
+  j.field("iterations", r.iterations).field("icp_source_points", r.icp_source_points);
+  j.field("icp_inliers", r.icp_inliers).field("icp_rmse_m", r.icp_rmse_m);
+  j.field("inlier_distance_m", r.inlier_distance_m).field("inlier_rmse_m", r.inlier_rmse_m);
+  j.field("overlap", r.overlap).field("seconds_planes", r.seconds_planes).field("seconds_icp", r.seconds_icp);
+  j.end_object();
+}
+
 std::string to_json(const RegistrationResult& r) {
   std::ostringstream o;
-  o << "{\"method\":\"" << escape(r.method) << "\",\"converged\":" << (r.converged ? "true" : "false")
-    << ",\"message\":\"" << escape(r.message) << "\",";
-  const Eigen::Matrix4d M = r.T_target_source.matrix();
-  o << "\"T_target_source\":[";
-  for (int i = 0; i < 16; ++i) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.9g", M(i / 4, i % 4));
-    o << buf << (i < 15 ? "," : "");
-  }
-  o << "],";
-  put(o, "planes_source", static_cast<double>(r.planes_source));
-  put(o, "planes_target", static_cast<double>(r.planes_target));
-  put(o, "planes_matched", static_cast<double>(r.planes_matched));
-  put(o, "hypotheses", static_cast<double>(r.hypotheses));
-  o << "\"used_prior\":" << (r.used_prior ? "true" : "false") << ",";
-  put(o, "plane_rms_angle_deg", r.plane_rms_angle_deg);
-  put(o, "plane_rms_offset_m", r.plane_rms_offset_m);
-  o << "\"verified_by_points\":" << (r.verified_by_points ? "true" : "false") << ",";
-  o << "\"degenerate\":" << (r.degenerate ? "true" : "false") << ",\"unconstrained_translation\":[";
-  for (std::size_t i = 0; i < r.unconstrained_translation.size(); ++i) {
-    if (i) o << ",";
-    put_vec(o, r.unconstrained_translation[i]);
-  }
-  o << "],\"unconstrained_rotation\":[";
-  for (std::size_t i = 0; i < r.unconstrained_rotation.size(); ++i) {
-    if (i) o << ",";
-    put_vec(o, r.unconstrained_rotation[i]);
-  }
-  o << "],\"translation_eigenvalues\":";
-  put_vec(o, r.translation_eigenvalues);
-  o << ",";
-  put(o, "iterations", r.iterations);
-  put(o, "icp_source_points", static_cast<double>(r.icp_source_points));
-  put(o, "icp_inliers", static_cast<double>(r.icp_inliers));
-  put(o, "icp_rmse_m", r.icp_rmse_m);
-  put(o, "inlier_distance_m", r.inlier_distance_m);
-  put(o, "inlier_rmse_m", r.inlier_rmse_m);
-  put(o, "overlap", r.overlap);
-  put(o, "seconds_planes", r.seconds_planes);
-  put(o, "seconds_icp", r.seconds_icp, false);
-  o << "}";
-  return o.str();
+  JsonWriter j(o, false);
+  write_json(j, r);
+  std::string s = o.str();
+  if (!s.empty() && s.back() == '\n') s.pop_back();  // the writer ends a top-level value with one
+  return s;
 }
 
 }  // namespace lasercam::ws

@@ -287,7 +287,11 @@ struct SequenceResult {
 [[nodiscard]] SequenceResult register_sequence(const std::vector<Cloud>& clouds,
                                                const RegistrationOptions& opt = {});
 
-// Diagnostics of one pair as a JSON object (no trailing newline).
+// Diagnostics of one pair as a JSON object: into a writer (as a value: after a key, in an
+// array or at the top), or as one compact line (no trailing newline). Non-finite numbers are
+// null (JsonWriter).
+class JsonWriter;
+void write_json(JsonWriter& j, const RegistrationResult& r);
 [[nodiscard]] std::string to_json(const RegistrationResult& r);
 
 }  // namespace lasercam::ws
