@@ -32,18 +32,7 @@ timespec to_timespec(std::int64_t us) {
 Daemon::Daemon(const DaemonConfig& cfg, Publisher& pub)
     : cfg_(cfg), pub_(pub), sweeps_(cfg.sweep, clock_, *this, *this) {
   status_.sick_state.reserve(32);
-  const auto m = lasercam::transform_to_row_major(cfg.rig.T_arm_laser);
-  std::copy(m.begin(), m.end(), rig_.T_arm_laser);
-  for (int i = 0; i < 3; ++i) rig_.tilt_axis[i] = cfg.rig.tilt_axis[i];
-  rig_.fov_deg = static_cast<std::int16_t>(cfg.rig.fov_deg);
-  rig_.resolution_cdeg = static_cast<std::int16_t>(cfg.rig.resolution_cdeg);
-  rig_.measuring_mode = static_cast<std::int8_t>(cfg.rig.measuring_mode);
-  rig_.units_mm = cfg.rig.units_mm ? 1 : 0;
-  rig_.tilt_min_rad = static_cast<float>(cfg.rig.tilt_min_rad);
-  rig_.tilt_max_rad = static_cast<float>(cfg.rig.tilt_max_rad);
-  rig_.laser_model = cfg.rig.laser_model;
-  rig_.encoder_offset_rad = static_cast<float>(cfg.rig.encoder_offset_rad);
-  rig_.backlash_rad = static_cast<float>(cfg.rig.backlash_rad);
+  rig_ = lasercam::rig_message(cfg.rig);
   started_us_ = lasercam::monotonic_us();
 }
 

@@ -16,7 +16,7 @@
 #include "daemon_config.hpp"
 #include "device.hpp"
 #include "lasercam/clock.hpp"
-#include "lasercam/rig_t.hpp"
+#include "lasercam/rig_message.hpp"
 #include "lasercam/status_t.hpp"
 #include "publisher.hpp"
 #include "rate_meter.hpp"

@@ -8,6 +8,7 @@
 
 #include "lasercam/image_t.hpp"
 #include "lasercam/laser_scan_t.hpp"
+#include "lasercam/rig_message.hpp"
 #include "lasercam/rig_t.hpp"
 #include "lasercam/status_t.hpp"
 #include "lasercam/sweep_t.hpp"
@@ -215,6 +216,47 @@ TEST(LcmTypes, RigRoundTrip) {
   EXPECT_EQ(out.tilt_min_rad, m.tilt_min_rad);
   EXPECT_EQ(out.tilt_max_rad, m.tilt_max_rad);
   EXPECT_EQ(out.laser_model, m.laser_model);
+}
+
+// The one conversion (lasercam/rig_message.hpp): a rig through its message and back is the
+// same rig (floats where the message holds floats), and a message with a bad field is refused
+// by name.
+TEST(RigMessage, ARigThroughItsMessageIsTheSameRigAndBadFieldsAreNamed) {
+  lasercam::Rig rig;
+  rig.T_arm_laser = lasercam::make_transform_rpy(0.01, -0.02, 0.03, Eigen::Vector3d(0.05, -0.01, 0.12));
+  rig.tilt_axis = Eigen::Vector3d(0.0, 1.0, 0.0);
+  rig.fov_deg = 100;
+  rig.resolution_cdeg = 25;
+  rig.measuring_mode = 3;
+  rig.units_mm = true;
+  rig.tilt_min_rad = -0.6;
+  rig.tilt_max_rad = 0.4;
+  rig.laser_model = "LMS200-30106";
+  rig.encoder_offset_rad = 0.004;
+  rig.backlash_rad = 0.0017;
+  const auto back = lasercam::rig_from_message(round_trip(lasercam::rig_message(rig)));
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_LT((back->T_arm_laser.matrix() - rig.T_arm_laser.matrix()).norm(), 1e-12);
+  EXPECT_EQ(back->tilt_axis, rig.tilt_axis);
+  EXPECT_EQ(back->fov_deg, rig.fov_deg);
+  EXPECT_EQ(back->resolution_cdeg, rig.resolution_cdeg);
+  EXPECT_EQ(back->measuring_mode, rig.measuring_mode);
+  EXPECT_EQ(back->units_mm, rig.units_mm);
+  EXPECT_NEAR(back->tilt_min_rad, rig.tilt_min_rad, 1e-7);
+  EXPECT_NEAR(back->tilt_max_rad, rig.tilt_max_rad, 1e-7);
+  EXPECT_EQ(back->laser_model, rig.laser_model);
+  EXPECT_NEAR(back->encoder_offset_rad, rig.encoder_offset_rad, 1e-9);
+  EXPECT_NEAR(back->backlash_rad, rig.backlash_rad, 1e-9);
+
+  lasercam::rig_t m = lasercam::rig_message(rig);
+  m.T_arm_laser[0] = 2.0;  // not a rotation
+  EXPECT_NE(lasercam::rig_from_message(m).error().message.find("T_arm_laser"), std::string::npos);
+  m = lasercam::rig_message(rig);
+  m.resolution_cdeg = 30;
+  EXPECT_NE(lasercam::rig_from_message(m).error().message.find("resolution_cdeg"), std::string::npos);
+  m = lasercam::rig_message(rig);
+  m.backlash_rad = -0.1f;
+  EXPECT_NE(lasercam::rig_from_message(m).error().message.find("backlash_rad"), std::string::npos);
 }
 
 TEST(LcmTypes, TruncatedBufferDoesNotDecode) {

@@ -90,38 +90,6 @@ std::string utime_str(std::int64_t u) { return std::to_string(u); }
 
 }  // namespace
 
-// ---- rig -------------------------------------------------------------------------------
-
-Result<Rig> rig_from_message(const lasercam::rig_t& m) {
-  Rig r;
-  Eigen::Matrix4d M;
-  for (int i = 0; i < 16; ++i) M(i / 4, i % 4) = m.T_arm_laser[i];
-  if (!M.allFinite() || !is_rigid(M, 1e-4))
-    return fail("LASERCAM_RIG: field T_arm_laser is not a rigid transform");
-  r.T_arm_laser.matrix() = M;
-  const Eigen::Vector3d axis(m.tilt_axis[0], m.tilt_axis[1], m.tilt_axis[2]);
-  if (!axis.allFinite() || axis.norm() < 1e-9) return fail("LASERCAM_RIG: field tilt_axis is zero");
-  r.tilt_axis = axis.normalized();
-  r.fov_deg = m.fov_deg;
-  r.resolution_cdeg = m.resolution_cdeg;
-  if (auto g = scan_geometry(r.fov_deg, r.resolution_cdeg); !g)
-    return fail("LASERCAM_RIG: fields fov_deg/resolution_cdeg: ", g.error().message);
-  r.measuring_mode = m.measuring_mode;
-  r.units_mm = m.units_mm != 0;
-  r.tilt_min_rad = m.tilt_min_rad;
-  r.tilt_max_rad = m.tilt_max_rad;
-  if (!std::isfinite(r.tilt_min_rad) || !std::isfinite(r.tilt_max_rad))
-    return fail("LASERCAM_RIG: fields tilt_min_rad/tilt_max_rad are not finite");
-  r.laser_model = m.laser_model;
-  if (!std::isfinite(m.encoder_offset_rad) || std::abs(m.encoder_offset_rad) > deg_to_rad(10.0))
-    return fail("LASERCAM_RIG: field encoder_offset_rad is not within +-10 degrees");
-  if (!std::isfinite(m.backlash_rad) || m.backlash_rad < 0.0f || m.backlash_rad > deg_to_rad(5.0))
-    return fail("LASERCAM_RIG: field backlash_rad is not within 0 to 5 degrees");
-  r.encoder_offset_rad = m.encoder_offset_rad;
-  r.backlash_rad = m.backlash_rad;
-  return r;
-}
-
 // ---- tilt --------------------------------------------------------------------------------
 
 TiltTrack::TiltTrack(const std::vector<lasercam::tilt_state_t>& readings) {

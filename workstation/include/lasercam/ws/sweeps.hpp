@@ -27,6 +27,7 @@
 
 #include "lasercam/result.hpp"
 #include "lasercam/rig.hpp"
+#include "lasercam/rig_message.hpp"
 #include "lasercam/ws/cloud.hpp"
 #include "lasercam/ws/log.hpp"
 
@@ -102,8 +103,7 @@ struct SweepSet {
   std::vector<std::string> notes;     // worth knowing, not damage (a last sweep the log's end cut)
 };
 
-// The rig a rig_t message describes; errors name the field.
-Result<Rig> rig_from_message(const lasercam::rig_t& m);
+// The rig a rig_t message describes: lasercam::rig_from_message (lasercam/rig_message.hpp).
 
 // A rig TOML (--rig): lasercam::load_rig (lasercam/rig.hpp).
 using lasercam::load_rig;
