@@ -16,7 +16,7 @@
 #include "lasercam/image_t.hpp"
 #include "lasercam/laser_scan_t.hpp"
 #include "lasercam/powercube.hpp"
-#include "lasercam/rig_t.hpp"
+#include "lasercam/rig_message.hpp"
 #include "lasercam/sick.hpp"
 #include "lasercam/sim/beam_geometry.hpp"
 #include "lasercam/sim/camera_render.hpp"
@@ -422,21 +422,7 @@ Result<RecordSummary> record_offline(const Scene& scene, const RecordOptions& o)
       }
     }
   }
-  lasercam::rig_t rig_msg{};
-  {
-    const auto M = transform_to_row_major(rig.T_arm_laser);
-    std::copy(M.begin(), M.end(), rig_msg.T_arm_laser);
-    for (int i = 0; i < 3; ++i) rig_msg.tilt_axis[i] = rig.tilt_axis[i];
-    rig_msg.fov_deg = static_cast<std::int16_t>(rig.fov_deg);
-    rig_msg.resolution_cdeg = static_cast<std::int16_t>(rig.resolution_cdeg);
-    rig_msg.measuring_mode = static_cast<std::int8_t>(rig.measuring_mode);
-    rig_msg.units_mm = rig.units_mm ? 1 : 0;
-    rig_msg.tilt_min_rad = static_cast<float>(rig.tilt_min_rad);
-    rig_msg.tilt_max_rad = static_cast<float>(rig.tilt_max_rad);
-    rig_msg.laser_model = rig.laser_model;
-    rig_msg.encoder_offset_rad = static_cast<float>(rig.encoder_offset_rad);
-    rig_msg.backlash_rad = static_cast<float>(rig.backlash_rad);
-  }
+  lasercam::rig_t rig_msg = lasercam::rig_message(rig);
   auto count_by = [](const auto& times, double from, double to) {
     return static_cast<std::int64_t>(std::count_if(times.begin(), times.end(), [&](double x) {
       return x > from && x <= to;

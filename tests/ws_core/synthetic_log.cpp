@@ -11,6 +11,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "lasercam/rig_message.hpp"
 #include "lasercam/transform.hpp"
 
 namespace lasercam::testing {
@@ -248,22 +249,8 @@ SynthLog make_synthetic(const SynthConfig& cfg) {
   // Rig and status once a second.
   int i = 0;
   for (double u = t0; u <= t_end; u += 1e6, ++i) {
-    lasercam::rig_t rm{};
+    lasercam::rig_t rm = lasercam::rig_message(rig);
     rm.utime = static_cast<std::int64_t>(u);
-    const auto M = transform_to_row_major(rig.T_arm_laser);
-    std::copy(M.begin(), M.end(), rm.T_arm_laser);
-    rm.tilt_axis[0] = rig.tilt_axis.x();
-    rm.tilt_axis[1] = rig.tilt_axis.y();
-    rm.tilt_axis[2] = rig.tilt_axis.z();
-    rm.fov_deg = static_cast<std::int16_t>(rig.fov_deg);
-    rm.resolution_cdeg = static_cast<std::int16_t>(rig.resolution_cdeg);
-    rm.measuring_mode = static_cast<std::int8_t>(rig.measuring_mode);
-    rm.units_mm = rig.units_mm ? 1 : 0;
-    rm.tilt_min_rad = static_cast<float>(rig.tilt_min_rad);
-    rm.tilt_max_rad = static_cast<float>(rig.tilt_max_rad);
-    rm.laser_model = rig.laser_model;
-    rm.encoder_offset_rad = static_cast<float>(rig.encoder_offset_rad);
-    rm.backlash_rad = static_cast<float>(rig.backlash_rad);
     L.rigs.push_back(rm);
 
     lasercam::status_t st{};
