@@ -19,6 +19,15 @@ RgbImage rgb_of_bgr(const cv::Mat& bgr) {
   return out;
 }
 
+// An image file as OpenCV reads it with `flags`; errors name the file.
+Result<cv::Mat> read_mat(const std::string& path, int flags) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return fail(path, ": no such file");
+  cv::Mat m = cv::imread(path, flags);
+  if (m.empty()) return fail(path, ": not a readable image");
+  return m;
+}
+
 }  // namespace
 
 Result<RgbImage> decode_rgb(const std::vector<std::uint8_t>& encoded) {
@@ -36,18 +45,15 @@ Result<RgbImage> decode_rgb(const std::vector<std::uint8_t>& encoded) {
 }
 
 Result<RgbImage> read_rgb(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) return fail(path, ": no such file");
-  const cv::Mat m = cv::imread(path, cv::IMREAD_COLOR);
-  if (m.empty()) return fail(path, ": not a readable image");
-  return rgb_of_bgr(m);
+  auto m = read_mat(path, cv::IMREAD_COLOR);
+  if (!m) return fail(m.error().message);
+  return rgb_of_bgr(*m);
 }
 
 Result<GreyImage> read_grey(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) return fail(path, ": no such file");
-  const cv::Mat m = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  if (m.empty()) return fail(path, ": not a readable image");
+  auto r = read_mat(path, cv::IMREAD_GRAYSCALE);
+  if (!r) return fail(r.error().message);
+  const cv::Mat& m = *r;
   GreyImage out(m.cols, m.rows);
   cv::Mat view(m.rows, m.cols, CV_8UC1, out.data.data());
   m.copyTo(view);

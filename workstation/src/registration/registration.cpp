@@ -216,7 +216,6 @@ RegistrationResult register_prepared(PreparedCloud& src, PreparedCloud& tgt,
   return r;
 }
 
-
 RegistrationResult register_pair(const Cloud& source, const Cloud& target,
                                  const std::optional<Eigen::Isometry3d>& prior,
                                  const RegistrationOptions& opt) {
@@ -242,12 +241,10 @@ SequenceResult register_sequence(const std::vector<Cloud>& clouds, const Registr
 }
 
 void write_json(JsonWriter& j, const RegistrationResult& r) {
-  const auto vec = [&j](const char* k, const Eigen::Vector3d& v) {
-    j.key(k).begin_array().value(v.x()).value(v.y()).value(v.z()).end_array();
-  };
-  const auto vecs = [&j](const char* k, const std::vector<Eigen::Vector3d>& vs) {
+  const auto xyz = [&j](const Eigen::Vector3d& v) { j.begin_array().value(v.x()).value(v.y()).value(v.z()).end_array(); };
+  const auto vecs = [&](const char* k, const std::vector<Eigen::Vector3d>& vs) {
     j.key(k).begin_array();
-    for (const auto& v : vs) j.begin_array().value(v.x()).value(v.y()).value(v.z()).end_array();
+    for (const auto& v : vs) xyz(v);
     j.end_array();
   };
   j.begin_object();
@@ -263,7 +260,8 @@ void write_json(JsonWriter& j, const RegistrationResult& r) {
   j.field("verified_by_points", r.verified_by_points).field("degenerate", r.degenerate);
   vecs("unconstrained_translation", r.unconstrained_translation);
   vecs("unconstrained_rotation", r.unconstrained_rotation);
-  vec("translation_eigenvalues", r.translation_eigenvalues);
+  j.key("translation_eigenvalues");
+  xyz(r.translation_eigenvalues);
   j.field("iterations", r.iterations).field("icp_source_points", r.icp_source_points);
   j.field("icp_inliers", r.icp_inliers).field("icp_rmse_m", r.icp_rmse_m);
   j.field("inlier_distance_m", r.inlier_distance_m).field("inlier_rmse_m", r.inlier_rmse_m);
