@@ -16,8 +16,8 @@ if(TARGET lasercam_sim)
                                                 GTest::gtest_main lasercam::warnings)
   target_compile_definitions(test_colour_e2e PRIVATE
     LASERCAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" LASERCAM_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  gtest_discover_tests(test_colour_e2e DISCOVERY_TIMEOUT 60
-                       PROPERTIES FIXTURES_REQUIRED log_corridor_loop LABELS "colour;e2e")
+  lasercam_discover_gtests(test_colour_e2e LABELS colour e2e
+                           PROPERTIES FIXTURES_REQUIRED log_corridor_loop)
 endif()
 
 # The commands on files (needs the lasercam tool).

@@ -20,8 +20,8 @@ if(TARGET lasercam_sim AND TARGET lasercam)
   target_compile_definitions(test_corridor_loop PRIVATE
     LASERCAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" LASERCAM_BINARY_DIR="${PROJECT_BINARY_DIR}"
     LASERCAM_EXE="$<TARGET_FILE:lasercam>")
-  gtest_discover_tests(test_corridor_loop DISCOVERY_TIMEOUT 60
-                       PROPERTIES FIXTURES_REQUIRED log_corridor_loop LABELS "registration;e2e")
+  lasercam_discover_gtests(test_corridor_loop LABELS registration e2e
+                           PROPERTIES FIXTURES_REQUIRED log_corridor_loop)
 endif()
 
 # The corridor-loop scene under eight noise seeds, recorded offline by each case (seconds):

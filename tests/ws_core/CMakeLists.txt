@@ -27,8 +27,8 @@ if(TARGET lasercam_sim)
                         lasercam_ws_synthetic GTest::gtest_main lasercam::warnings)
   target_compile_definitions(test_ws_sweeps_sim PRIVATE
     LASERCAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" LASERCAM_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  gtest_discover_tests(test_ws_sweeps_sim DISCOVERY_TIMEOUT 60
-                       PROPERTIES FIXTURES_REQUIRED log_calibration_room LABELS "ws_core;e2e")
+  lasercam_discover_gtests(test_ws_sweeps_sim LABELS ws_core e2e
+                           PROPERTIES FIXTURES_REQUIRED log_calibration_room)
 endif()
 
 # The commands as a user runs them (exit codes, outputs).
