@@ -89,6 +89,40 @@ void print_edges(const MapGraph& g) {
   }
 }
 
+// ---- The rule for a window edge overruling a sequential one ------------------------------
+
+// Window pair 16->19 of the loop scene (docs/registration.md, "Verdicts"): no point within
+// 5 cm of the other sweep at the true motion, a good result 4.78 m along the next leg that
+// displaced the right sequential edges. The rule: such a window edge may overrule only when
+// it sees the sequential edge's choice.
+TEST(WindowRule, OverrulesOnlyWhatItCanSee) {
+  const MappingOptions opt;
+  VisibilityCheck none;
+  none.sampled = 4000;
+  none.tested = 3000;
+  none.violations = 0;
+  // Seen by overlap: at least the usable overlap under the sequential choice.
+  EXPECT_TRUE(window_sees_sequential_choice(opt.min_overlap_to_use, none, 0.0, opt));
+  EXPECT_TRUE(window_sees_sequential_choice(0.6, none, 0.0, opt));
+  // Not seen: little overlap there, and free space does not contradict the choice.
+  EXPECT_FALSE(window_sees_sequential_choice(0.0, none, 0.0, opt));
+  EXPECT_FALSE(window_sees_sequential_choice(0.099, none, 0.0, opt));
+  // Seen by free space: enough points, and a share above the window result's own.
+  VisibilityCheck through = none;
+  through.violations = 300;  // 10 % of the tested points
+  EXPECT_TRUE(window_sees_sequential_choice(0.0, through, 0.02, opt));
+  // ... but not when the window's own result is as contradicted (no margin over it),
+  EXPECT_FALSE(window_sees_sequential_choice(0.0, through, 0.1, opt));
+  // ... nor on fewer points than the contradiction needs, whatever their share.
+  VisibilityCheck few;
+  few.tested = 20;
+  few.violations = opt.contradiction_min_points - 1;
+  EXPECT_FALSE(window_sees_sequential_choice(0.0, few, 0.0, opt));
+  few.violations = opt.contradiction_min_points;
+  few.tested = opt.contradiction_min_points;
+  EXPECT_TRUE(window_sees_sequential_choice(0.0, few, 0.0, opt));
+}
+
 // ---- The pose graph alone ----------------------------------------------------------------
 
 TEST(PoseGraph, RecoversAChainAndRejectsAFalseLoopClosure) {

@@ -713,6 +713,13 @@ double place_distance(const PlaceDescriptor& a, const PlaceDescriptor& b, double
   return best;
 }
 
+bool window_sees_sequential_choice(double score_under_choice, const VisibilityCheck& under_choice,
+                                   double window_violations, const MappingOptions& opt) {
+  if (score_under_choice >= opt.min_overlap_to_use) return true;
+  return under_choice.violations >= opt.contradiction_min_points &&
+         under_choice.violation_fraction() > window_violations + opt.contradiction_margin;
+}
+
 MapGraph build_map_graph(const std::vector<Cloud>& clouds,
                          const std::vector<std::optional<OdometryPose>>& odometry,
                          const MappingOptions& opt, MappingProgress progress, void* user) {
@@ -782,14 +789,11 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
       const Eigen::Isometry3d implied = T[k - 1].inverse() * (T[ju] * w.T_from_to);
       if (same_basin(seq.T_from_to, implied, opt)) return false;
       const Eigen::Isometry3d T_seq = T[ju].inverse() * T[k - 1] * seq.T_from_to;
-      if (point_score(prepared[k].cloud(), prepared[ju].fine(), T_seq, opt.score_gate_m, opt.score_samples) >=
-          opt.min_overlap_to_use)
-        return false;
+      const double score = point_score(prepared[k].cloud(), prepared[ju].fine(), T_seq, opt.score_gate_m, opt.score_samples);
+      if (score >= opt.min_overlap_to_use) return false;  // seen: the free-space test is not needed
       const VisibilityCheck c = check_visibility_both(prepared[k].cloud(), views[k], prepared[ju].cloud(), views[ju],
                                                       T_seq, opt.score_samples);
-      const bool contradicted = c.violations >= opt.contradiction_min_points &&
-                                c.violation_fraction() > w.evidence.violations + opt.contradiction_margin;
-      return !contradicted;
+      return !window_sees_sequential_choice(score, c, w.evidence.violations, opt);
     };
     const GraphEdge* good_window = nullptr;
     for (auto& w : window)

@@ -241,6 +241,20 @@ using MappingProgress = void (*)(void* user, const char* stage, std::size_t done
                                        const MappingOptions& opt = {},
                                        MappingProgress progress = nullptr, void* user = nullptr);
 
+// The rule for a good window edge k-j -> k that disagrees with the flagged sequential edge
+// k-1 -> k it would overrule (exposed for tests): the window pair must see the sequential
+// edge's choice, that is under that choice it scores at least `min_overlap_to_use`
+// (`score_under_choice`), or free space contradicts that choice (at least
+// `contradiction_min_points` of `under_choice` in the other sweep's free space, and a share
+// above the window result's own `window_violations` by more than `contradiction_margin`).
+// A window pair that does neither does not overlap at the sequential choice (a corner
+// between the sweeps); its good result is an alias that nothing competed with, so it does
+// not place the sweep and is flagged "unconfirmed".
+[[nodiscard]] bool window_sees_sequential_choice(double score_under_choice,
+                                                 const VisibilityCheck& under_choice,
+                                                 double window_violations,
+                                                 const MappingOptions& opt);
+
 // The place-recognition descriptor of a sweep in its base frame: a polar grid (rings of
 // range x sectors of bearing) of the highest point above the lowest, in the spirit of Scan
 // Context (Kim and Kim, IROS 2018), and its rotation-invariant ring key.
