@@ -22,3 +22,15 @@ if(TARGET lasercamd)
   target_compile_definitions(test_lasercamd_process PRIVATE LASERCAMD_BIN="$<TARGET_FILE:lasercamd>")
   add_dependencies(test_lasercamd_process lasercamd)
 endif()
+
+# The golden SICK stream (tests/data/sick_stream_golden.bin) through a pty into the real
+# lasercamd, its published scans diffed against sick_stream_golden.expected (the pty from the
+# simulator's library, the published messages from LCM's file provider).
+if(TARGET lasercamd AND TARGET lasercam::sim)
+  lasercam_add_gtest(test_lasercamd_replay
+    SOURCES test_lasercamd_replay.cpp
+    LIBS lasercam::sim lasercam::common lasercam::lcmtypes PkgConfig::LCM
+    LABELS daemon)
+  target_compile_definitions(test_lasercamd_replay PRIVATE LASERCAMD_BIN="$<TARGET_FILE:lasercamd>")
+  add_dependencies(test_lasercamd_replay lasercamd)
+endif()

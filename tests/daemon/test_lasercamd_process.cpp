@@ -27,6 +27,8 @@
 
 #include <gtest/gtest.h>
 
+#include "lasercamd_child.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -100,31 +102,15 @@ class NotifySocket {
 
 // Starts lasercamd with the notify environment; returns its pid.
 pid_t start_daemon(const fs::path& dir, const fs::path& sock, long long watchdog_usec, int stall_ms) {
-  const pid_t pid = ::fork();
-  if (pid != 0) return pid;
-  ::setenv("NOTIFY_SOCKET", sock.c_str(), 1);
-  ::setenv("WATCHDOG_USEC", std::to_string(watchdog_usec).c_str(), 1);
-  ::unsetenv("WATCHDOG_PID");
-  if (stall_ms > 0) ::setenv("LASERCAMD_TEST_STALL_ON_USR1_MS", std::to_string(stall_ms).c_str(), 1);
-  const std::string cfg = (dir / "lasercamd.toml").string();
-  const std::string log = (dir / "lasercamd.log").string();
-  std::freopen(log.c_str(), "w", stderr);
-  ::execl(kBin.c_str(), kBin.c_str(), "--config", cfg.c_str(), static_cast<char*>(nullptr));
-  std::_Exit(127);
+  return lasercamd_test::start_lasercamd(kBin, dir / "lasercamd.toml", dir / "lasercamd.log", [&] {
+    ::setenv("NOTIFY_SOCKET", sock.c_str(), 1);
+    ::setenv("WATCHDOG_USEC", std::to_string(watchdog_usec).c_str(), 1);
+    ::unsetenv("WATCHDOG_PID");
+    if (stall_ms > 0) ::setenv("LASERCAMD_TEST_STALL_ON_USR1_MS", std::to_string(stall_ms).c_str(), 1);
+  });
 }
 
-// The exit status, or -1 if the daemon is still running after `seconds`.
-int wait_exit(pid_t pid, double seconds) {
-  const auto end = Clock::now() + std::chrono::duration<double>(seconds);
-  while (Clock::now() < end) {
-    int st = 0;
-    if (::waitpid(pid, &st, WNOHANG) == pid) return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  ::kill(pid, SIGKILL);
-  ::waitpid(pid, nullptr, 0);
-  return -1;
-}
+using lasercamd_test::wait_exit;
 
 std::vector<double> times_of(const std::vector<Datagram>& d, const std::string& what) {
   std::vector<double> t;
