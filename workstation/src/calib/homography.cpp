@@ -11,8 +11,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
-#include "cv_util.hpp"
-#include "matching.hpp"
+#include "pairing.hpp"
 
 namespace lasercam::ws::calib {
 namespace {
@@ -128,8 +127,8 @@ struct BlobPoints {
   std::vector<std::vector<Eigen::Vector2d>> laser, camera;
 };
 
-// Pairs from the full method's correspondences: each matched reflector goes with the laser
-// blob nearest its virtual projection within laser_pair_tolerance_px.
+// Pairs from the shared pairing's correspondences (pairing.hpp): each matched reflector goes
+// with the laser blob nearest its virtual projection within laser_pair_tolerance_px.
 std::vector<detail::Pair2d> pairs_of(const std::vector<detail::Correspondence>& cs,
                                      const std::vector<CaptureFindings>& findings, const BlobPoints& pts,
                                      const Options& opts) {
@@ -158,14 +157,15 @@ std::vector<detail::Pair2d> pairs_of(const std::vector<detail::Correspondence>& 
 // Step 4 of calibrate_homography, the held-out error, as in the full method: each capture
 // predicted by a map fitted on the other captures alone (each target by the map fitted
 // without it when there is one capture). Seeded (with intrinsics), a fold's pairs are picked
-// again by the full method's fit on the data the fold keeps (its own search and outlier
+// again by the shared pairing on the data the fold keeps (its own search and outlier
 // rejection: nothing decided with the held-out data), and the held-out capture's by that
-// fit's pose, as a new capture's would be. Otherwise the 2D matching is done capture by
+// pairing's pose, as a new capture's would be. Otherwise the 2D matching is done capture by
 // capture, so a fold keeps the other captures' pairs. Returns the error per pair (< 0 where
 // not measured) and every held-out error.
 std::pair<std::vector<double>, std::vector<double>> held_out_errors(
     const std::vector<detail::Pair2d>& pairs, bool seeded, const std::vector<CaptureFindings>& findings,
-    const BlobPoints& pts, const std::optional<CameraModel>& camera, const Options& opts) {
+    const std::vector<detail::TargetView>& views, const BlobPoints& pts, const std::optional<CameraModel>& camera,
+    const Options& opts) {
   std::vector<double> heldout(pairs.size(), -1.0);
   std::vector<double> herr;
   const auto same = [](const detail::Pair2d& x, const detail::Pair2d& y) {
@@ -195,8 +195,10 @@ std::pair<std::vector<double>, std::vector<double>> held_out_errors(
   if (caps_used.size() >= 2) {
     for (const int c : caps_used) {
       if (seeded) {
-        const detail::PnpFold fold = detail::pnp_fold(findings, *camera, opts, {c, -1, -1});
-        if (fold.ok) evaluate(pairs_of(fold.kept, findings, pts, opts), pairs_of(fold.held, findings, pts, opts));
+        const detail::Pairing fold = detail::pair_targets(views, *camera, opts, {c, -1, -1});
+        if (fold.ok()) {
+          evaluate(pairs_of(fold.matches, findings, pts, opts), pairs_of(fold.held, findings, pts, opts));
+        }
         continue;
       }
       std::vector<detail::Pair2d> train, test;
@@ -206,9 +208,9 @@ std::pair<std::vector<double>, std::vector<double>> held_out_errors(
   } else {
     for (std::size_t k = 0; k < pairs.size(); ++k) {
       if (seeded) {
-        const detail::PnpFold fold =
-            detail::pnp_fold(findings, *camera, opts, {pairs[k].capture, pairs[k].reflector, pairs[k].j});
-        if (fold.ok) evaluate(pairs_of(fold.kept, findings, pts, opts), {pairs[k]});
+        const detail::Pairing fold =
+            detail::pair_targets(views, *camera, opts, {pairs[k].capture, pairs[k].reflector, pairs[k].j});
+        if (fold.ok()) evaluate(pairs_of(fold.matches, findings, pts, opts), {pairs[k]});
         continue;
       }
       std::vector<detail::Pair2d> train;
@@ -240,38 +242,38 @@ Isometry T_camera_arm_of(const Eigen::Matrix3d& H, const HomographyModel& model,
 }  // namespace
 
 // 1. detect the targets in every capture (with the laser image's blobs); 2. pair laser and
-// camera blobs: with intrinsics by the full method's correspondences, else by the paper's 2D
-// layout matching capture by capture; 3. fit the homography; 4. the held-out error; 5. the
-// calibration (with intrinsics, an approximate T_camera_arm); 6. residuals and warnings.
+// camera blobs: with intrinsics by the pairing both methods share (pairing.hpp), else by the
+// paper's 2D layout matching capture by capture; 3. fit the homography; 4. the held-out
+// error; 5. the calibration (with intrinsics, an approximate T_camera_arm); 6. residuals and
+// warnings.
 Solution calibrate_homography(const std::vector<Capture>& captures,
                               const std::optional<CameraModel>& camera, const Options& opts) {
   Solution sol;
   sol.method = "homography";
-  const bool have_camera = camera && camera->K(0, 0) > 0 && camera->width > 0;
-  // 1. Detection.
-  int laser_total = 0, camera_total = 0;
+  const bool have_camera = camera && detail::has_intrinsics(*camera);
+  // 1. Detection (shared with the full method), and the points the homography maps.
+  detail::Detections detected = detail::detect_all(captures, have_camera ? &*camera : nullptr, opts, true);
+  sol.captures = std::move(detected.findings);
+  const std::vector<detail::TargetView>& views = detected.views;
+  const int laser_total = detected.laser_blobs, camera_total = detected.blobs;
   BlobPoints pts;
   pts.laser.resize(captures.size());
   pts.camera.resize(captures.size());
   for (std::size_t c = 0; c < captures.size(); ++c) {
-    CaptureFindings f = detect_targets(captures[c], opts, true);
-    laser_total += static_cast<int>(f.laser_blobs.size());
-    camera_total += static_cast<int>(f.blobs.size());
+    const CaptureFindings& f = sol.captures[c];
     for (const Blob& bl : f.laser_blobs) pts.laser[c].push_back(bl.centroid);
     for (const Blob& bl : f.blobs) pts.camera[c].push_back(bl.centroid);
     if (have_camera) pts.camera[c] = detail::ideal_pixels(*camera, pts.camera[c]);
-    sol.captures.push_back(std::move(f));
   }
-  // 2. Pairs: with intrinsics, the full method's correspondences (its robust fit over all
-  // captures) pick them; the 2D layout matching of the paper, capture by capture, is the
-  // fallback.
+  // 2. Pairs: with intrinsics, the shared pairing (its robust fit over all captures) picks
+  // them; the 2D layout matching of the paper, capture by capture, is the fallback.
   std::vector<detail::Pair2d> pairs;  // all captures
   bool seeded = false;
   if (have_camera) {
-    const detail::PnpFold full = detail::pnp_fold(sol.captures, *camera, opts, {});
-    if (full.ok) {
+    const detail::Pairing full = detail::pair_targets(views, *camera, opts);
+    if (full.ok()) {
       seeded = true;
-      pairs = pairs_of(full.kept, sol.captures, pts, opts);
+      pairs = pairs_of(full.matches, sol.captures, pts, opts);
     }
   }
   if (!seeded) {
@@ -308,7 +310,7 @@ Solution calibrate_homography(const std::vector<Capture>& captures,
     return sol;
   }
   // 4. Held out.
-  const auto [heldout, herr] = held_out_errors(pairs, seeded, sol.captures, pts, camera, opts);
+  const auto [heldout, herr] = held_out_errors(pairs, seeded, sol.captures, views, pts, camera, opts);
   // 5. The calibration.
   HomographyModel model = sol.captures.front().virtual_image.model;
   model.H = *H;

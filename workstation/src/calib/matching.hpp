@@ -17,37 +17,8 @@ struct Pair2d {
   int j = 0;  // index in the second set
   Eigen::Vector2d a = Eigen::Vector2d::Zero();
   Eigen::Vector2d b = Eigen::Vector2d::Zero();
-  int reflector = -1;  // the full method's reflector (CaptureFindings::reflectors), if it chose the pair
+  int reflector = -1;  // the pairing's reflector (CaptureFindings::reflectors), if it chose the pair
 };
-
-// One correspondence of the full method: reflector i (CaptureFindings::reflectors) of a
-// capture to its camera blob j (CaptureFindings::blobs).
-struct Correspondence {
-  int capture = 0;
-  int i = 0;
-  int j = 0;
-};
-
-// What a held-out fold leaves out: nothing (capture < 0), capture `capture` (i < 0), or one
-// target of it, reflector i with blob j.
-struct LeaveOut {
-  int capture = -1;
-  int i = -1;
-  int j = -1;
-};
-
-// The full method's fit, made from scratch on the findings less `out` (the assignment search,
-// refinement, outlier rejection: pnp.cpp's fit, as calibrate_pnp makes it and each of its
-// folds), and what it predicts for `out`. The homography method picks its pairs with it.
-struct PnpFold {
-  bool ok = false;
-  std::vector<Correspondence> kept;  // the fit's correspondences, indices into the findings
-  // A left-out capture's reflectors matched to its blobs by the fit's pose (mutual nearest
-  // within match_tolerance_px), as a new capture's would be; a left-out target as it is.
-  std::vector<Correspondence> held;
-};
-PnpFold pnp_fold(const std::vector<CaptureFindings>& findings, const CameraModel& camera,
-                 const Options& opts, const LeaveOut& out);
 
 // Distorted pixels to the pixels of the ideal (undistorted) pinhole camera with the same K.
 std::vector<Eigen::Vector2d> ideal_pixels(const CameraModel& cam, const std::vector<Eigen::Vector2d>& px);
