@@ -81,12 +81,21 @@ Result<void> write_files(const std::string& dir, const OutputFiles& files) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) return fail(dir, ": cannot create report directory (", ec.message(), ")");
+  // A name with a folder (img/map.png) gets its folder.
+  const auto folder = [&](const std::string& name) -> Result<void> {
+    const std::filesystem::path parent = std::filesystem::path(dir) / std::filesystem::path(name).parent_path();
+    std::filesystem::create_directories(parent, ec);
+    if (ec) return fail(parent.string(), ": cannot create (", ec.message(), ")");
+    return ok();
+  };
   for (const auto& [name, image] : files.images) {
+    if (auto f = folder(name); !f) return f;
     if (auto w = write_png(image, dir + "/" + name); !w) return w;
   }
   for (const auto& [name, text] : files.texts) {
+    if (auto f = folder(name); !f) return f;
     const std::string path = dir + "/" + name;
-    std::ofstream out(path);
+    std::ofstream out(path, std::ios::binary);
     out << text;
     if (!out) return fail(path, ": cannot write");
   }

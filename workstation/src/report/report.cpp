@@ -27,12 +27,8 @@ using detail::figure;
 using detail::fmt;
 using detail::html_escape;
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+// A text input (a JSON summary, graph.tsv); empty when it cannot be read.
+std::string read_text(const fs::path& p) { return detail::read_bytes(p).value_or(std::string()); }
 
 // The map from above, coloured by height: what the trajectory and the graph are drawn on.
 RgbImage top_view(const Cloud& map, const ReportInputs& in, RenderStats& stats) {
@@ -56,12 +52,13 @@ std::string table(const std::vector<Row>& rows) {
   return h + "</table>\n";
 }
 
-// Renders a cloud in the three views; returns the image paths (relative to out_dir).
+// Renders a cloud in the three views into `files`; returns the images' paths (relative to
+// out_dir) and captions.
 std::vector<std::pair<std::string, std::string>> render_views(const Cloud& cloud,
                                                               const std::string& stem,
                                                               const std::string& label,
                                                               const ReportInputs& in,
-                                                              std::vector<std::string>& notes) {
+                                                              OutputFiles& files) {
   std::vector<std::pair<std::string, std::string>> out;
   struct View {
     std::string spec, name;
@@ -91,20 +88,16 @@ std::vector<std::pair<std::string, std::string>> render_views(const Cloud& cloud
     base.colour = ColourMode::kRgb;  // uncoloured points grey, not a colour they do not have
     auto o = parse_view(views[i].spec, base);
     if (!o) continue;
-    const RgbImage img = render_cloud(cloud, *o);
     const std::string rel = "img/" + stem + "_" + std::to_string(i) + ".png";
-    if (auto w = write_png(img, (fs::path(in.out_dir) / rel).string()); !w) {
-      notes.push_back(w.error().message);
-      continue;
-    }
+    files.images.emplace_back(rel, render_cloud(cloud, *o));
     out.emplace_back(rel, label + ", " + views[i].name);
   }
   return out;
 }
 
 // Step 1 of write_report: the camera calibration and its error against the truth, and the
-// calibration report's images (copied into img/) and summary.
-void gather_calibration(const ReportInputs& in, ReportFigures& f, std::string& calib_html) {
+// calibration report's images (to be copied into img/) and summary.
+void gather_calibration(const ReportInputs& in, ReportFigures& f, std::string& calib_html, OutputFiles& files) {
   std::error_code ec;
   std::optional<Calibration> calib;
   if (in.calib) {
@@ -138,11 +131,12 @@ void gather_calibration(const ReportInputs& in, ReportFigures& f, std::string& c
     std::sort(pngs.begin(), pngs.end());
     for (const auto& p : pngs) {
       const std::string rel = "img/calib_" + p.filename().string();
-      fs::copy_file(p, fs::path(in.out_dir) / rel, fs::copy_options::overwrite_existing, ec);
-      if (ec) {
-        f.notes.push_back(p.string() + ": cannot copy: " + ec.message());
+      auto bytes = detail::read_bytes(p);
+      if (!bytes) {
+        f.notes.push_back("cannot copy " + bytes.error().message);
         continue;
       }
+      files.texts.emplace_back(rel, std::move(*bytes));
       f.images.push_back(rel);
       calib_html += figure(rel, p.stem().string());
     }
@@ -158,7 +152,7 @@ void gather_calibration(const ReportInputs& in, ReportFigures& f, std::string& c
 // Step 2: the map before and after fusion, and the trajectory over it and against the truth.
 // The fused map and the viewer's paths are kept for the steps after.
 void gather_map(const ReportInputs& in, ReportFigures& f, Result<Cloud>& fused, ViewerScene& viewer,
-                std::string& map_html, std::string& traj_html) {
+                std::string& map_html, std::string& traj_html, OutputFiles& files) {
   Trajectory est;
   if (in.map_dir) {
     const fs::path dir(*in.map_dir);
@@ -170,7 +164,7 @@ void gather_map(const ReportInputs& in, ReportFigures& f, Result<Cloud>& fused, 
       std::size_t coloured = 0;
       for (std::size_t i = 0; i < fused->size(); ++i) coloured += fused->coloured(i) ? 1 : 0;
       f.map_coloured_points = coloured;
-      for (const auto& [rel, cap] : render_views(*fused, "map_fused", "after fusion", in, f.notes)) {
+      for (const auto& [rel, cap] : render_views(*fused, "map_fused", "after fusion", in, files)) {
         f.images.push_back(rel);
         map_html += figure(rel, "Coloured map " + cap);
         // Without WebGL the viewer shows the render of its own default view (south-west).
@@ -186,7 +180,7 @@ void gather_map(const ReportInputs& in, ReportFigures& f, Result<Cloud>& fused, 
         f.notes.push_back(raw.error().message);
         break;
       }
-      for (const auto& [rel, cap] : render_views(*raw, "map_unfused", "before fusion", in, f.notes)) {
+      for (const auto& [rel, cap] : render_views(*raw, "map_unfused", "before fusion", in, files)) {
         f.images.push_back(rel);
         map_html += figure(rel, "Coloured map " + cap);
       }
@@ -244,12 +238,11 @@ void gather_map(const ReportInputs& in, ReportFigures& f, Result<Cloud>& fused, 
       }
       path_px(est, Isometry::Identity(), Rgb{220, 30, 30}, 3.0f, viewer.trajectory);
       const std::string rel = "img/trajectory.png";
-      if (auto w = write_png(img, (fs::path(in.out_dir) / rel).string()); w) {
-        f.images.push_back(rel);
-        traj_html += figure(rel, truth.empty()
-                                     ? "Estimated trajectory (red) over the map"
-                                     : "Estimated trajectory (red) and the truth (blue)");
-      }
+      files.images.emplace_back(rel, std::move(img));
+      f.images.push_back(rel);
+      traj_html += figure(rel, truth.empty()
+                                   ? "Estimated trajectory (red) over the map"
+                                   : "Estimated trajectory (red) and the truth (blue)");
       if (!truth.empty()) {
         auto e = compare_trajectories(est, truth);
         if (!e) {
@@ -279,7 +272,7 @@ void gather_map(const ReportInputs& in, ReportFigures& f, Result<Cloud>& fused, 
 // Step 3: the pose graph over the map (graph.tsv): sequential and window edges grey, loop
 // closures green, rejected edges magenta, flagged poses orange.
 void gather_graph(const ReportInputs& in, ReportFigures& f, const Result<Cloud>& fused, ViewerScene& viewer,
-                  std::string& traj_html) {
+                  std::string& traj_html, OutputFiles& files) {
   if (in.map_dir && fs::exists(fs::path(*in.map_dir) / "graph.tsv")) {
     std::vector<GraphPose>& poses = viewer.poses;
     std::vector<GraphEdge>& edges = viewer.edges;
@@ -348,11 +341,10 @@ void gather_graph(const ReportInputs& in, ReportFigures& f, const Result<Cloud>&
                   poses[i].flagged ? Rgb{255, 140, 0} : Rgb{30, 30, 30});
       }
       const std::string rel = "img/graph.png";
-      if (auto w = write_png(img, (fs::path(in.out_dir) / rel).string()); w) {
-        f.images.push_back(rel);
-        traj_html += figure(rel, "The pose graph over the map: edges in the graph grey (sequential thick, window thin), "
-                                 "loop closures green, rejected edges magenta, flagged poses orange");
-      }
+      files.images.emplace_back(rel, std::move(img));
+      f.images.push_back(rel);
+      traj_html += figure(rel, "The pose graph over the map: edges in the graph grey (sequential thick, window thin), "
+                               "loop closures green, rejected edges magenta, flagged poses orange");
     }
     if (!f.flagged_poses.empty()) {
       traj_html += "<p class=\"note\">Flagged poses (their place in the map is uncertain):</p><ul>\n";
@@ -365,17 +357,18 @@ void gather_graph(const ReportInputs& in, ReportFigures& f, const Result<Cloud>&
 // Step 4: the 3D viewer over all of it, at the head of the map section; the static renders
 // stay below it (and are its fallback without WebGL).
 void add_viewer(const ReportInputs& in, ReportFigures& f, const Result<Cloud>& fused, ViewerScene& viewer,
-                std::string& map_html) {
+                std::string& map_html, OutputFiles& files) {
   if (fused && in.viewer) {
     viewer.map = &*fused;
     ViewerOptions vo;
     vo.max_points = in.viewer_max_points;
     vo.three_dir = in.three_js_dir;
     ViewerFigures vf;
-    if (auto v = write_viewer(viewer, in.out_dir, vo, &vf); !v) {
+    if (auto v = make_viewer(viewer, vo, &vf); !v) {
       f.notes.push_back("3D viewer: " + v.error().message);
     } else {
-      map_html = *v + map_html;
+      map_html = v->html + map_html;
+      for (auto& file : v->files.texts) files.texts.push_back(std::move(file));
       f.viewer_points = vf.shown_points;
       f.viewer_voxel_m = vf.voxel_m;
     }
@@ -516,29 +509,28 @@ std::string page_html(const ReportInputs& in, const ReportFigures& f, const std:
 
 }  // namespace
 
-// 1. the calibration; 2. the map and trajectory; 3. the pose graph; 4. the 3D viewer; 5. the
-// rig's calibration (after the figures it sets beside the nominal rig's); 6. the logs; then
-// the figures table and the page from the figures, written last.
+// Gathering, in memory: 1. the calibration; 2. the map and trajectory; 3. the pose graph;
+// 4. the 3D viewer; 5. the rig's calibration (after the figures it sets beside the nominal
+// rig's); 6. the logs. Then 7. the figures table and the page from the figures, and 8. one
+// step that writes every file. The output folder is checked first, before the work.
 Result<ReportFigures> write_report(const ReportInputs& in) {
   std::error_code ec;
   fs::create_directories(fs::path(in.out_dir) / "img", ec);
   if (ec) return fail(in.out_dir, ": cannot create: ", ec.message());
   ReportFigures f;
   Sections sec;
-  gather_calibration(in, f, sec.calib);
+  OutputFiles files;  // relative to out_dir: img/*.png, viewer/*, report.html
+  gather_calibration(in, f, sec.calib, files);
   Result<Cloud> fused = fail("no map");  // the fused map: its views, the plots, the viewer
   ViewerScene viewer;
-  gather_map(in, f, fused, viewer, sec.map, sec.traj);
-  gather_graph(in, f, fused, viewer, sec.traj);
-  add_viewer(in, f, fused, viewer, sec.map);
-  sec.rig = detail::rig_section(in, f);
+  gather_map(in, f, fused, viewer, sec.map, sec.traj, files);
+  gather_graph(in, f, fused, viewer, sec.traj, files);
+  add_viewer(in, f, fused, viewer, sec.map, files);
+  sec.rig = detail::rig_section(in, f, files);
   gather_logs(in, f, sec.logs);
 
-  const std::string page = page_html(in, f, figure_rows(f, in), sec);
-  const fs::path html = fs::path(in.out_dir) / "report.html";
-  std::ofstream out(html);
-  out << page;
-  if (!out) return fail(html.string(), ": cannot write");
+  files.texts.emplace_back("report.html", page_html(in, f, figure_rows(f, in), sec));
+  if (auto w = write_files(in.out_dir, files); !w) return tl::unexpected(w.error());
   return f;
 }
 

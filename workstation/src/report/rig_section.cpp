@@ -86,7 +86,7 @@ std::string diff_rows(const std::optional<RigDifference>& a, const std::optional
 
 }  // namespace
 
-std::string rig_section(const ReportInputs& in, ReportFigures& f) {
+std::string rig_section(const ReportInputs& in, ReportFigures& f, OutputFiles& files) {
   std::string html;
   if (in.rig_calibration) {
     auto r = read_rig_calibration(*in.rig_calibration);
@@ -122,12 +122,12 @@ std::string rig_section(const ReportInputs& in, ReportFigures& f) {
   if (in.rig_report_dir) {
     const fs::path src = fs::path(*in.rig_report_dir) / "rig_section.png";
     const std::string rel = "img/rig_section.png";
-    std::error_code ec;
     if (!fs::exists(src)) {
       f.notes.push_back(src.string() + ": no such file (calibrate-rig --report writes it)");
-    } else if (fs::copy_file(src, fs::path(in.out_dir) / rel, fs::copy_options::overwrite_existing, ec); ec) {
-      f.notes.push_back(rel + ": " + ec.message());
+    } else if (auto bytes = read_bytes(src); !bytes) {
+      f.notes.push_back("cannot copy " + bytes.error().message);
     } else {
+      files.texts.emplace_back(rel, std::move(*bytes));
       f.images.push_back(rel);
       html += figure(rel, "The floor (top: 1.2 m along, 8 cm high) and a wall (below: 8 cm deep, 1.2 m high) in a "
                           "1 m wide vertical slab through the first log's sweeps, 1 mm a pixel, one colour per "

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
+#include <sstream>
 
 #include "lasercam/ws/render.hpp"
 #include "registration/voxel_key.hpp"
@@ -117,15 +118,15 @@ ViewerDecimation decimate_for_viewer(const Cloud& cloud, std::size_t max_points)
   return d;
 }
 
-Result<std::string> write_viewer(const ViewerScene& scene, const std::string& out_dir,
-                                 const ViewerOptions& opts, ViewerFigures* figures) {
+Result<ViewerOutput> make_viewer(const ViewerScene& scene, const ViewerOptions& opts, ViewerFigures* figures) {
   if (scene.map == nullptr) return fail("viewer: no map");
   const Cloud& map = *scene.map;
-  const fs::path dir = fs::path(out_dir) / "viewer";
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) return fail(dir.string(), ": cannot create: ", ec.message());
+  ViewerOutput out;
   ViewerFigures f;
+  const auto add = [&](const std::string& name, std::string bytes) {
+    out.files.texts.emplace_back("viewer/" + name, std::move(bytes));
+    f.files.push_back("viewer/" + name);
+  };
 
   // three.js and its orbit controls, from libjs-three (the classic builds: a page opened from
   // file:// cannot load ES modules).
@@ -136,16 +137,13 @@ Result<std::string> write_viewer(const ViewerScene& scene, const std::string& ou
     if (!fs::exists(from)) {
       return fail(from.string(), ": missing (the 3D viewer needs three.js: apt-get install libjs-three)");
     }
-    fs::copy_file(from, dir / to, fs::copy_options::overwrite_existing, ec);
-    if (ec) return fail(from.string(), ": cannot copy to ", dir.string(), ": ", ec.message());
-    f.files.push_back(std::string("viewer/") + to);
+    std::ifstream in(from, std::ios::binary);
+    std::ostringstream bytes;
+    bytes << in.rdbuf();
+    if (!in) return fail(from.string(), ": cannot read");
+    add(to, bytes.str());
   }
-  {
-    std::ofstream js(dir / "viewer.js");
-    js << kViewerJs;
-    if (!js) return fail((dir / "viewer.js").string(), ": cannot write");
-    f.files.emplace_back("viewer/viewer.js");
-  }
+  add("viewer.js", kViewerJs);
 
   const ViewerDecimation d = decimate_for_viewer(map, opts.max_points);
   f.total_points = map.size();
@@ -178,8 +176,7 @@ Result<std::string> write_viewer(const ViewerScene& scene, const std::string& ou
     if (!intensity.empty()) put(intensity, ColourMode::kIntensity);
   }
   static_assert(sizeof(float) == 4);
-  const fs::path data_path = dir / "viewer_data.js";
-  std::ofstream js(data_path, std::ios::binary);
+  std::ostringstream js;
   js << "// lasercam report: the 3D viewer's scene (see lasercam/ws/viewer.hpp)\n"
         "window.LASERCAM_VIEWER_DATA = {\n"
      << "total_points: " << f.total_points << ", shown_points: " << n
@@ -219,9 +216,7 @@ Result<std::string> write_viewer(const ViewerScene& scene, const std::string& ou
     first = false;
   }
   js << "]\n};\n";
-  js.close();
-  if (!js) return fail(data_path.string(), ": cannot write");
-  f.files.emplace_back("viewer/viewer_data.js");
+  add("viewer_data.js", js.str());
 
   // The section: the canvas's box, the controls, the fallback, then the scripts (the
   // viewer's last: it starts when the others have run).
@@ -259,8 +254,17 @@ Result<std::string> write_viewer(const ViewerScene& scene, const std::string& ou
        "<script src=\"viewer/OrbitControls.js\"></script>\n"
        "<script src=\"viewer/viewer_data.js\"></script>\n"
        "<script src=\"viewer/viewer.js\"></script>\n";
+  out.html = std::move(h);
   if (figures != nullptr) *figures = f;
-  return h;
+  return out;
+}
+
+Result<std::string> write_viewer(const ViewerScene& scene, const std::string& out_dir,
+                                 const ViewerOptions& opts, ViewerFigures* figures) {
+  auto v = make_viewer(scene, opts, figures);
+  if (!v) return tl::unexpected(v.error());
+  if (auto w = write_files(out_dir, v->files); !w) return tl::unexpected(w.error());
+  return std::move(v->html);
 }
 
 }  // namespace lasercam::ws

@@ -24,14 +24,14 @@ Result<GreyImage> read_grey(const std::string& path);
 // A PNG file of the image; errors name the file.
 Result<void> write_png(const RgbImage& image, const std::string& path);
 
-// The files of an output directory (a report's), each by its name in the directory: PNG
-// images, then text files.
+// The files of an output directory (a report's), each by its name in the directory (a name
+// may have a folder: img/map.png): PNG images, then other files (text, or bytes as they are).
 struct OutputFiles {
   std::vector<std::pair<std::string, RgbImage>> images;
   std::vector<std::pair<std::string, std::string>> texts;
 };
-// Creates dir (and its parents) and writes the files in order; the first failure stops it,
-// its error naming the directory or the file.
+// Creates dir (and its parents, and the folders in the files' names) and writes the files in
+// order; the first failure stops it, its error naming the directory or the file.
 Result<void> write_files(const std::string& dir, const OutputFiles& files);
 
 }  // namespace lasercam::ws

@@ -2,7 +2,8 @@
 // report so that report.html works from file:// with no network) over the fused map, the
 // trajectory and the pose graph.
 //
-// write_viewer() writes OUT/viewer/:
+// make_viewer() gives the viewer's section and its files, write_viewer() writes them into
+// OUT/viewer/:
 //   three.min.js, OrbitControls.js  copied from libjs-three (ViewerOptions::three_dir)
 //   viewer.js                       the viewer (this project's own code)
 //   viewer_data.js                  the scene as one global, window.LASERCAM_VIEWER_DATA:
@@ -30,6 +31,7 @@
 
 #include "lasercam/result.hpp"
 #include "lasercam/ws/cloud.hpp"
+#include "lasercam/ws/image_io.hpp"
 
 namespace lasercam::ws {
 
@@ -70,12 +72,21 @@ struct ViewerOptions {
 struct ViewerFigures {
   std::size_t total_points = 0, shown_points = 0;
   double voxel_m = 0.0;
-  std::vector<std::string> files;  // written, relative to out_dir
+  std::vector<std::string> files;  // the viewer's files, relative to out_dir
 };
 
-// Writes out_dir/viewer/ and returns the HTML of the viewer's section (a div, its controls,
-// the fallback image and the script tags); the error names the file that could not be read
-// or written (a missing three.js names libjs-three).
+// The HTML of the viewer's section (a div, its controls, the fallback image and the script
+// tags) and its files, named relative to the report (viewer/...), in memory; the error names
+// the file that could not be read (a missing three.js names libjs-three).
+struct ViewerOutput {
+  std::string html;
+  OutputFiles files;
+};
+Result<ViewerOutput> make_viewer(const ViewerScene& scene, const ViewerOptions& opts,
+                                 ViewerFigures* figures = nullptr);
+
+// make_viewer, its files written into out_dir (viewer/...); returns the section's HTML. The
+// error names the file that could not be read or written.
 Result<std::string> write_viewer(const ViewerScene& scene, const std::string& out_dir,
                                  const ViewerOptions& opts, ViewerFigures* figures = nullptr);
 
