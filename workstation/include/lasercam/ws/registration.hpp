@@ -13,6 +13,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -48,6 +49,17 @@ struct PlaneMatchOptions {
   double prior_accept_fraction = 0.5;  // the prior is taken, without a search, when it matches
                                        // this fraction of the smaller cloud's plane area
   std::size_t alternatives = 6;        // runner-up hypotheses returned for verification
+  // The search's constants (register_planes, its numbered steps).
+  double alternative_distinct_m = 0.2;    // runners-up nearer than this in translation ...
+  double alternative_distinct_deg = 2.0;  // ... and this in rotation are one (the better kept)
+  std::size_t max_rotations = 12;      // step 2: the best rotations searched for translations
+  double small_motion_bias = 0.05;     // scores x (1 - this x angle / pi): of equal scores
+                                       // (symmetric rooms), the smaller rotation wins
+  double good_enough_fraction = 0.97;  // step 3: a rotation's search stops at this share of
+                                       // its score (the bound of its hypotheses' scores)
+  std::uint32_t draw_seed = 12345;     // step 3: the random triplet draws (deterministic)
+  double refine_angle_floor_deg = 2.0;  // step 4: the rounds halve the normal and offset
+  double refine_offset_floor_m = 0.05;  // gates down to these
 };
 
 struct IcpOptions {
