@@ -21,11 +21,14 @@ foreach(stage core calib colour registration report session)
   add_library(lasercam::ws_${stage} ALIAS ${target})
   target_include_directories(${target} PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
                                        PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
-  target_include_directories(${target} SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
-  target_link_libraries(${target}
-    PUBLIC lasercam::common lasercam::lcmtypes Eigen3::Eigen ${PCL_LIBRARIES} ${OpenCV_LIBS}
-           Threads::Threads
-    PRIVATE lasercam::warnings)
+  target_link_libraries(${target} PUBLIC lasercam::common lasercam::lcmtypes Eigen3::Eigen
+                                  PRIVATE lasercam::warnings)
+  # The session layer includes neither PCL nor OpenCV: what it needs of them comes with the
+  # stages it links.
+  if(NOT stage STREQUAL "session")
+    target_include_directories(${target} SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
+    target_link_libraries(${target} PUBLIC ${PCL_LIBRARIES} ${OpenCV_LIBS} Threads::Threads)
+  endif()
   if(NOT stage STREQUAL "core")
     target_link_libraries(${target} PUBLIC lasercam_ws_core)
   endif()
@@ -47,9 +50,10 @@ if(TARGET lasercam_ws_report)
   endforeach()
 endif()
 
-# The session layer sits on the stages it opens logs and colours with.
+# The session layer sits on the stages it opens logs and colours with (core, above, and
+# colour, whose types are in its interface); calibrating is not its business.
 if(TARGET lasercam_ws_session)
-  target_link_libraries(lasercam_ws_session PUBLIC lasercam_ws_calib lasercam_ws_colour)
+  target_link_libraries(lasercam_ws_session PUBLIC lasercam_ws_colour)
 endif()
 
 add_library(lasercam_workstation INTERFACE)
