@@ -32,8 +32,16 @@ add_library(lasercam::warnings ALIAS lasercam_warnings)
 target_compile_options(lasercam_warnings INTERFACE -Wall -Wextra -Wpedantic -Werror)
 
 if(LASERCAM_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
-                      -fno-sanitize-recover=undefined)
+  # -O1: ASan's own advice for usable speed. At -O0 the simulator-driven unit tests took
+  # over 15 minutes each (docs/figures.md, "Sanitizers in CI"); -O1 keeps every check.
+  # EIGEN_MALLOC_ALREADY_ALIGNED=1: under ASan Eigen switches to its own aligned allocator,
+  # which stores an offset before each block, while Debian's static libceres.a (built
+  # without ASan) carries template copies that use plain malloc. The linker keeps one copy
+  # of each, so a matrix allocated by Ceres' copy was freed by ours: ASan reported a
+  # heap-buffer-overflow in Eigen's handmade_aligned_free (calibrate_pnp's SVD). glibc's
+  # malloc on x86-64 is 16-byte aligned, what Eigen needs here, and Eigen asserts it.
+  add_compile_options(-O1 -fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined -DEIGEN_MALLOC_ALREADY_ALIGNED=1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 # Fuzzing: every library gets coverage instrumentation and the sanitizers; the fuzz targets

@@ -4,10 +4,10 @@
 //
 // The issues' figures, asserted: calibration within 1 cm / 0.2 deg with held-out
 // reprojection <= 1 px, registration within 2 cm / 0.3 deg for every pair (RMS and worst).
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <set>
 
 #include <unistd.h>
@@ -137,11 +137,14 @@ TEST(Pipeline, ReportOpensInChromiumWithEveryImageAndTheMap) {
                          shot.string() + " " + url + " >/dev/null 2>&1").c_str()),
             0);
   const std::string html = slurp(dom);
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(html, m, std::regex("data-images=\"(\\d+)/(\\d+)\"")))
+  // The load marker, data-images="LOADED/ON_PAGE".
+  const std::size_t marker = html.find("data-images=\"");
+  int loaded = -1, on_page = -1;
+  ASSERT_TRUE(marker != std::string::npos &&
+              std::sscanf(html.c_str() + marker, "data-images=\"%d/%d\"", &loaded, &on_page) == 2)
       << "the page's load marker is missing: the page did not finish loading";
-  EXPECT_EQ(m[1].str(), m[2].str()) << "images loaded / on the page";
-  EXPECT_GE(std::stoi(m[2].str()), 8) << "calibration overlays, 6 map renders, trajectory";
+  EXPECT_EQ(loaded, on_page) << "images loaded / on the page";
+  EXPECT_GE(on_page, 8) << "calibration overlays, 6 map renders, trajectory";
   for (const char* figure : {"calibration translation error", "trajectory ATE",
                              "points in the map", "messages recorded"}) {
     EXPECT_NE(html.find(figure), std::string::npos) << figure;

@@ -36,6 +36,9 @@ if(TARGET lasercam-sim)
   gtest_discover_tests(test_corridor_seeds DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "registration")
 endif()
 
+# Label `long`: the simulator-driven tests that take minutes (the mapping scenes' fixture and
+# cases, calibrate-rig on simulated logs), left out of the sanitizer stage (scripts/test).
+
 # The mapping scenes (repeated hall, long corridor, loop, floor): the map graph against their
 # truth, on logs from the simulator's offline recorder. Issue 15's aims on them are not all met
 # yet (docs/registration.md, "Maps of new buildings"), so the whole set is an evaluation run by
@@ -55,19 +58,20 @@ if(TARGET lasercam-sim)
   add_test(NAME record_mapping_scenes
            COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/record_scenes.sh" "${PROJECT_SOURCE_DIR}"
                    "$<TARGET_FILE:lasercam-sim>" "${PROJECT_BINARY_DIR}/offline" repeated-hall loop)
-  set_tests_properties(record_mapping_scenes PROPERTIES FIXTURES_SETUP mapping_scenes LABELS "registration")
+  set_tests_properties(record_mapping_scenes PROPERTIES FIXTURES_SETUP mapping_scenes
+                       LABELS "registration;long")
   foreach(scene repeated_hall loop)
     add_test(NAME MappingScene.NoSilentFailure/${scene}
              COMMAND eval_mapping_scenes
                      --gtest_filter=Scenes/MappingScene.WithoutOdometryNoSilentFailureAndAteWithin5cm/${scene})
     set_tests_properties(MappingScene.NoSilentFailure/${scene} PROPERTIES
-      FIXTURES_REQUIRED mapping_scenes LABELS "registration" SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+      FIXTURES_REQUIRED mapping_scenes LABELS "registration;long" SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
   endforeach()
   add_test(NAME MappingScene.NoSilentFailureWithPlaneTerms/loop
            COMMAND eval_mapping_scenes
                    --gtest_filter=Scenes/MappingScene.WithoutOdometryNoSilentFailureAndAteWithin5cm/loop)
   set_tests_properties(MappingScene.NoSilentFailureWithPlaneTerms/loop PROPERTIES
-    ENVIRONMENT "LASERCAM_EVAL_PLANE_TERMS=1" FIXTURES_REQUIRED mapping_scenes LABELS "registration"
+    ENVIRONMENT "LASERCAM_EVAL_PLANE_TERMS=1" FIXTURES_REQUIRED mapping_scenes LABELS "registration;long"
     SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endif()
 
@@ -85,5 +89,5 @@ if(TARGET lasercam-sim AND TARGET lasercam)
   target_compile_definitions(test_rig_calibration_sim PRIVATE
     LASERCAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" LASERCAM_BINARY_DIR="${PROJECT_BINARY_DIR}"
     LASERCAM_EXE="$<TARGET_FILE:lasercam>" LASERCAM_SIM="$<TARGET_FILE:lasercam-sim>")
-  gtest_discover_tests(test_rig_calibration_sim DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "registration")
+  lasercam_discover_gtests(test_rig_calibration_sim LABELS registration long)
 endif()

@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <regex>
 
 #include "lasercam/ws/watch.hpp"
 #include "synthetic_log.hpp"
@@ -395,7 +394,7 @@ TEST(Watch, FramesFitTheTerminal) {
   const auto coloured = render_frame(s, mon.top_view(), o);
   EXPECT_TRUE(coloured.starts_with("\x1b[H"));
   // The LOST warning in bold red.
-  EXPECT_TRUE(std::regex_search(coloured, std::regex("\x1b\\[31;1m  LOST LASER_SCAN")));
+  EXPECT_NE(coloured.find("\x1b[31;1m  LOST LASER_SCAN"), std::string::npos);
 }
 
 }  // namespace
