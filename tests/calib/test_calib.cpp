@@ -10,6 +10,7 @@
 #include "lasercam/ws/image_io.hpp"
 #include "doc_row.hpp"
 #include "synthetic.hpp"
+#include "../scratch_dir.hpp"
 
 namespace lasercam::ws::calib {
 namespace {
@@ -314,8 +315,7 @@ TEST(Report, WritesImagesAndSummary) {
   const auto caps = captures(rig, 2, 6, 2.0, 5.0, 500);
   const Solution s = calibrate_pnp(caps, rig.camera);
   ASSERT_TRUE(s.ok()) << s.error;
-  const auto dir = std::filesystem::temp_directory_path() / "lasercam_test_calib_report";
-  std::filesystem::remove_all(dir);
+  const auto dir = ::lasercam::test::scratch_dir("calib-report");
   ASSERT_TRUE(write_files(dir.string(), report_files(s, caps)));
   for (const char* f : {"laser_0.png", "laser_1.png", "camera_0.png", "camera_1.png", "summary.json"}) {
     EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;

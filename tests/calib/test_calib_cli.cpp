@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include <gtest/gtest.h>
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -19,6 +20,7 @@
 #include "doc_row.hpp"
 #include "synthetic.hpp"
 #include "synthetic_log.hpp"
+#include "../scratch_dir.hpp"
 
 namespace lasercam::ws::calib {
 namespace {
@@ -29,7 +31,8 @@ const std::string kLasercam = std::string(LASERCAM_BINARY_DIR) + "/workstation/l
 const std::string kSim = std::string(LASERCAM_BINARY_DIR) + "/sim/lasercam-sim";
 
 fs::path work_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / "lasercam_test_calib_cli" / name;
+  static const fs::path root = ::lasercam::test::scratch_dir("calib-cli");
+  const fs::path d = root / name;
   fs::remove_all(d);
   fs::create_directories(d);
   return d;

@@ -11,6 +11,7 @@
 #include <random>
 
 #include <gtest/gtest.h>
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -21,11 +22,18 @@
 #include "lasercam/ws/calib.hpp"
 #include "lasercam/ws/image_io.hpp"
 #include "doc_row.hpp"
+#include "../scratch_dir.hpp"
 
 namespace lasercam::ws::calib {
 namespace {
 
 namespace fs = std::filesystem;
+
+// This test's scratch folder (the truth's rig.yaml; the report when a calibration fails).
+const fs::path& sim_dir() {
+  static const fs::path dir = ::lasercam::test::scratch_dir("calib-sim");
+  return dir;
+}
 
 const std::string kScene = std::string(LASERCAM_SOURCE_DIR) + "/sim/scenes/calibration-room.toml";
 
@@ -80,8 +88,7 @@ SimData simulate() {
     c.image = *decode_rgb(jpeg);
     out.captures.push_back(std::move(c));
   }
-  const fs::path dir = fs::temp_directory_path() / "lasercam_test_calib_sim";
-  fs::create_directories(dir);
+  const fs::path dir = sim_dir();
   const std::string rig_yaml = (dir / "rig.yaml").string();
   EXPECT_TRUE(sim::write_rig_yaml(rig_yaml, *scene));
   auto truth = read_calibration(rig_yaml);
@@ -89,7 +96,6 @@ SimData simulate() {
   if (truth) out.truth = *truth;
   return out;
 }
-
 
 TEST(CalibSim, CalibrationRoomAgainstTruth) {
   if (!fs::exists(kScene)) GTEST_SKIP() << "no " << kScene;
@@ -100,7 +106,7 @@ TEST(CalibSim, CalibrationRoomAgainstTruth) {
   o.virtual_image.origin_arm = d.rig.T_arm_laser.translation();
   const Solution s = calibrate_pnp(d.captures, d.truth.camera, o);
   if (!s.ok()) {
-    (void)write_files((fs::temp_directory_path() / "lasercam_test_calib_sim" / "report").string(),
+    (void)write_files((sim_dir() / "report").string(),
                       report_files(s, d.captures));
   }
   ASSERT_TRUE(s.ok()) << s.error;

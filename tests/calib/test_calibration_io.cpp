@@ -8,13 +8,13 @@
 #include <gtest/gtest.h>
 
 #include "lasercam/ws/calibration.hpp"
+#include "../scratch_dir.hpp"
 
 namespace lasercam::ws {
 namespace {
 
 std::string temp_path(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / "lasercam_test_calibration_io";
-  std::filesystem::create_directories(dir);
+  static const auto dir = ::lasercam::test::scratch_dir("calibration-io");
   return (dir / name).string();
 }
 

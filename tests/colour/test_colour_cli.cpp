@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include <gtest/gtest.h>
+
 #include <opencv2/imgcodecs.hpp>
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
@@ -12,6 +13,7 @@
 #include "lasercam/ws/calibration.hpp"
 #include "lasercam/ws/cloud_io.hpp"
 #include "scene.hpp"
+#include "../scratch_dir.hpp"
 
 namespace lasercam::ws {
 namespace {
@@ -22,8 +24,7 @@ int run(const std::string& args) {
 }
 
 TEST(ColourCli, ColorizeThenFuse) {
-  const auto dir = std::filesystem::temp_directory_path() / "lasercam_test_colour_cli";
-  std::filesystem::create_directories(dir);
+  const auto dir = ::lasercam::test::scratch_dir("colour-cli");
   const test::WallBoxScene scene;
   const test::ScannedCloud sc = test::scan(scene, 25, 18, 0.5);
   const CameraModel cam = test::simple_camera(320, 240, 260.0);

@@ -2,6 +2,7 @@
 #include <filesystem>
 
 #include <gtest/gtest.h>
+
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
 #include <pcl/point_types.h>
@@ -9,6 +10,7 @@
 #include "lasercam/ws/cloud_io.hpp"
 #include "lasercam/ws/colour.hpp"
 #include "scene.hpp"
+#include "../scratch_dir.hpp"
 
 namespace lasercam::ws {
 namespace {
@@ -25,8 +27,7 @@ Cloud coloured_scene() {
 }
 
 std::string temp_path(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / "lasercam_test_colour";
-  std::filesystem::create_directories(dir);
+  static const auto dir = ::lasercam::test::scratch_dir("colour-io");
   return (dir / name).string();
 }
 

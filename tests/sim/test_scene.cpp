@@ -10,6 +10,7 @@
 #include "lasercam/config.hpp"
 #include "lasercam/rig.hpp"
 #include "lasercam/sim/scene.hpp"
+#include "../scratch_dir.hpp"
 
 using lasercam::sim::parse_scene;
 
@@ -133,8 +134,7 @@ TEST(Scene, NonFiniteVectorsAreErrors) {
 }
 
 TEST(Scene, RigFileErrorsNameTheRigFile) {
-  const auto dir = std::filesystem::temp_directory_path() / "lasercam-scene-test";
-  std::filesystem::create_directories(dir);
+  const auto dir = ::lasercam::test::scratch_dir("scene");
   std::ofstream(dir / "rig.toml") << "[rig]\nfov_deg = 90\n[camera]\nfx = 500\nfy = 500\ncx = 320\ncy = 240\n"
                                      "T_arm_camera = { translation = [0, 0, 0.2], rpy_deg = [-90, 0, -90] }\n";
   auto r = parse_scene(with_pose("").replace(0, 18, "rig = \"rig.toml\"\n"), "s.toml", dir.string());
