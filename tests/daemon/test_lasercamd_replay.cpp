@@ -41,6 +41,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "lasercamd_child.hpp"
+#include "../scratch_dir.hpp"
 #include "lasercam/laser_scan_t.hpp"
 #include "lasercam/sick.hpp"
 #include "lasercam/sim/pty.hpp"
@@ -128,10 +129,7 @@ std::string slurp(const fs::path& p) {
 // A scratch folder of the test's own (mkdtemp), removed when the test passed.
 struct Scratch {
   fs::path dir;
-  Scratch() {
-    std::string tmpl = (fs::temp_directory_path() / "lasercamd-replay-XXXXXX").string();
-    if (::mkdtemp(tmpl.data()) != nullptr) dir = tmpl;
-  }
+  Scratch() : dir(::lasercam::test::scratch_dir("lasercamd-replay")) {}
   ~Scratch() {
     if (!dir.empty() && !::testing::Test::HasFailure()) fs::remove_all(dir);
   }
