@@ -10,6 +10,11 @@ lasercam_add_gtest(test_visibility SOURCES test_visibility.cpp
                    LIBS lasercam::ws_registration LABELS registration)
 lasercam_add_gtest(test_rig_calibration SOURCES test_rig_calibration.cpp
                    LIBS lasercam::ws_registration LABELS registration)
+# The rig calibration's residual: its closed-form Jacobian against autodiff (the private
+# registration/rig_cost.hpp).
+lasercam_add_gtest(test_rig_cost SOURCES test_rig_cost.cpp
+                   LIBS lasercam::ws_registration LABELS registration)
+target_include_directories(test_rig_cost PRIVATE ${PROJECT_SOURCE_DIR}/workstation/src)
 
 # The corridor-loop scene through the real chain (tests/e2e fixture log_corridor_loop): poses
 # against the truth, the map against the scene's surfaces, and `lasercam map`.

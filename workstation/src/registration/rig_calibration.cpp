@@ -5,6 +5,7 @@
 #include "lasercam/ws/rig_calibration.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -22,6 +23,7 @@
 #include <Eigen/LU>
 
 #include "lasercam/ws/planes.hpp"
+#include "rig_cost.hpp"
 
 namespace lasercam::ws {
 namespace {
@@ -64,9 +66,11 @@ struct PointSample {
   std::size_t plane = 0;
 };
 
+// The residual as a template, for Ceres's automatic differentiation: the reference the
+// closed form below is tested against (rig_cost.hpp, tests/registration).
 class PointPlaneCost {
  public:
-  PointPlaneCost(const PointSample& p, const Eigen::Vector3d& axis, const Eigen::Vector3d& u,
+  PointPlaneCost(const rig_cost::Point& p, const Eigen::Vector3d& axis, const Eigen::Vector3d& u,
                  const Eigen::Vector3d& v)
       : p_(p), k_(axis.normalized()), u_(u), v_(v) {}
 
@@ -95,7 +99,100 @@ class PointPlaneCost {
   }
 
  private:
-  PointSample p_;
+  rig_cost::Point p_;
+  Eigen::Vector3d k_, u_, v_;
+};
+
+// J_r(w)^T x, J_r the right Jacobian of SO(3): R(w + dw) = R(w) Exp(J_r(w) dw) to first
+// order, so d(R(w) x)/dw = -R(w) [x]_x J_r(w). With t = |w| and W = [w]_x,
+// J_r = I - (1 - cos t)/t^2 W + (t - sin t)/t^3 W^2. Both coefficients lose their digits to
+// cancellation as t -> 0 and are 0/0 at t = 0 (where the mount's rotation starts), so below
+// t = 0.01 they come from their series (the first term left off is under 3e-17).
+Eigen::Vector3d right_jacobian_transpose_times(const Eigen::Vector3d& w, const Eigen::Vector3d& x) {
+  const double t2 = w.squaredNorm();
+  double a = 0.0, b = 0.0;
+  if (t2 < 1e-4) {
+    a = 0.5 - t2 / 24.0 + t2 * t2 / 720.0;
+    b = 1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0;
+  } else {
+    const double t = std::sqrt(t2);
+    a = (1.0 - std::cos(t)) / t2;
+    b = (t - std::sin(t)) / (t2 * t);
+  }
+  const Eigen::Vector3d wx = w.cross(x);
+  return x + a * wx + b * w.cross(wx);
+}
+
+// The same residual with its Jacobian in closed form (a sixth of autodiff's time: its jets
+// carry 16 derivatives through every operation). The residual is computed as the template
+// computes it; the chain back from the plane:
+//   h = R_pose^T n        dr/dpose_rot = (J_r(pose_rot)^T (p_b x h))^T,  dr/dpose_t = n^T
+//   dr/dphi = h . (k x p_b)   (d p_b / d phi = k x p_b)
+//   e = R_k(phi)^T h      dr/dtrans = (e.u, e.v)
+//   m = R(w)^T e          dr/dw = (J_r(w)^T (q x m))^T, dr/drot = (dr/dw . u, dr/dw . v)
+//   dr/dn = p_w^T, dr/dd = -1.
+class PointPlaneClosedForm final : public ceres::SizedCostFunction<1, 2, 2, 1, 1, 6, 3, 1> {
+ public:
+  PointPlaneClosedForm(const rig_cost::Point& p, const Eigen::Vector3d& axis,
+                       const Eigen::Vector3d& u, const Eigen::Vector3d& v)
+      : p_(p), k_(axis.normalized()), u_(u), v_(v) {}
+
+  bool Evaluate(double const* const* x, double* residual, double** jacobians) const override {
+    const double *rot = x[0], *trans = x[1], *offset = x[2], *backlash = x[3], *pose = x[4],
+                 *n = x[5], *d = x[6];
+    double w[3], pa[3];
+    for (int i = 0; i < 3; ++i) w[i] = rot[0] * u_[i] + rot[1] * v_[i];
+    ceres::AngleAxisRotatePoint(w, p_.q.data(), pa);
+    for (int i = 0; i < 3; ++i) pa[i] += trans[0] * u_[i] + trans[1] * v_[i];
+    const double phi = p_.reported - offset[0] - 0.5 * p_.direction * backlash[0];
+    const double c = std::cos(phi), s = std::sin(phi);
+    const double kp = k_[0] * pa[0] + k_[1] * pa[1] + k_[2] * pa[2];
+    const double kx[3] = {k_[1] * pa[2] - k_[2] * pa[1], k_[2] * pa[0] - k_[0] * pa[2],
+                          k_[0] * pa[1] - k_[1] * pa[0]};
+    double pb[3], pw[3];
+    for (int i = 0; i < 3; ++i) pb[i] = pa[i] * c + kx[i] * s + k_[i] * kp * (1.0 - c);
+    ceres::AngleAxisRotatePoint(pose, pb, pw);
+    for (int i = 0; i < 3; ++i) pw[i] += pose[3 + i];
+    residual[0] = n[0] * pw[0] + n[1] * pw[1] + n[2] * pw[2] - d[0];
+    if (jacobians == nullptr) return true;
+
+    const Eigen::Vector3d nv(n[0], n[1], n[2]), pbv(pb[0], pb[1], pb[2]);
+    const Eigen::Vector3d pose_rot(pose[0], pose[1], pose[2]), wv(w[0], w[1], w[2]);
+    Eigen::Vector3d h;
+    const Eigen::Vector3d minus_pose_rot = -pose_rot;
+    ceres::AngleAxisRotatePoint(minus_pose_rot.data(), nv.data(), h.data());  // R(-a) = R(a)^T
+    const double dphi = h.dot(k_.cross(pbv));
+    const Eigen::Vector3d e = c * h - s * k_.cross(h) + (1.0 - c) * k_.dot(h) * k_;
+    if (double* J = jacobians[0]) {
+      Eigen::Vector3d m;
+      const Eigen::Vector3d minus_w = -wv;
+      ceres::AngleAxisRotatePoint(minus_w.data(), e.data(), m.data());
+      const Eigen::Vector3d g = right_jacobian_transpose_times(wv, p_.q.cross(m));
+      J[0] = g.dot(u_);
+      J[1] = g.dot(v_);
+    }
+    if (double* J = jacobians[1]) {
+      J[0] = e.dot(u_);
+      J[1] = e.dot(v_);
+    }
+    if (double* J = jacobians[2]) J[0] = -dphi;
+    if (double* J = jacobians[3]) J[0] = -0.5 * p_.direction * dphi;
+    if (double* J = jacobians[4]) {
+      const Eigen::Vector3d g = right_jacobian_transpose_times(pose_rot, pbv.cross(h));
+      for (int i = 0; i < 3; ++i) {
+        J[i] = g[i];
+        J[3 + i] = n[i];
+      }
+    }
+    if (double* J = jacobians[5]) {
+      for (int i = 0; i < 3; ++i) J[i] = pw[i];
+    }
+    if (double* J = jacobians[6]) J[0] = -1.0;
+    return true;
+  }
+
+ private:
+  rig_cost::Point p_;
   Eigen::Vector3d k_, u_, v_;
 };
 
@@ -303,8 +400,7 @@ Solved solve(const Association& as, const std::vector<int>& first_of_group,
   ceres::SphereManifold<3> sphere;
   ceres::SubsetManifold planar(6, {0, 1, 5});
   for (const PointSample& s : as.samples) {
-    auto* cost = new ceres::AutoDiffCostFunction<PointPlaneCost, 1, 2, 2, 1, 1, 6, 3, 1>(
-        new PointPlaneCost(s, nominal.tilt_axis, u, v));
+    auto* cost = new PointPlaneClosedForm({s.q, s.reported, s.direction}, nominal.tilt_axis, u, v);
     problem.AddResidualBlock(cost, &loss, out.state.rot, out.state.trans, out.state.offset,
                              out.state.backlash, out.poses[s.sweep].data(), &plane_n[3 * s.plane],
                              &plane_d[s.plane]);
@@ -473,6 +569,37 @@ std::vector<int> first_of_groups(const std::vector<RigSweepBeams>& sweeps) {
 }
 
 }  // namespace
+
+namespace rig_cost {
+namespace {
+
+Evaluation evaluate(const ceres::CostFunction& cost,
+                    const std::array<const double*, kBlocks>& blocks) {
+  Evaluation out;
+  std::array<double*, kBlocks> rows{};
+  for (int b = 0; b < kBlocks; ++b)
+    rows[static_cast<std::size_t>(b)] = out.jacobian[static_cast<std::size_t>(b)].data();
+  cost.Evaluate(blocks.data(), &out.residual, rows.data());
+  return out;
+}
+
+}  // namespace
+
+Evaluation evaluate_closed_form(const Point& p, const Eigen::Vector3d& axis,
+                                const Eigen::Vector3d& u, const Eigen::Vector3d& v,
+                                const std::array<const double*, kBlocks>& blocks) {
+  return evaluate(PointPlaneClosedForm(p, axis, u, v), blocks);
+}
+
+Evaluation evaluate_autodiff(const Point& p, const Eigen::Vector3d& axis, const Eigen::Vector3d& u,
+                             const Eigen::Vector3d& v,
+                             const std::array<const double*, kBlocks>& blocks) {
+  const ceres::AutoDiffCostFunction<PointPlaneCost, 1, 2, 2, 1, 1, 6, 3, 1> cost(
+      new PointPlaneCost(p, axis, u, v));
+  return evaluate(cost, blocks);
+}
+
+}  // namespace rig_cost
 
 RigSweepBeams sweep_beams(const Sweep& sweep, const TiltTrack& tilt) {
   RigSweepBeams b;
