@@ -77,6 +77,36 @@ TEST(Planes, UnorganisedRoomGivesTheSamePlanes) {
   expect_room_planes(ex, 1.0, 0.03);
 }
 
+// A "plane" through the sensor is the laser's own scan plane (scans repeated at one tilt where
+// the arm turns at the end of a nod), not a surface: it is dropped with its normals, and the
+// room's planes stay.
+TEST(Planes, APlaneThroughTheSensorIsDroppedAsAScanPlane) {
+  const auto scene = test::room();
+  ws::Cloud c = test::unorganised(test::sweep(scene, pose(0, 0, 1, 0, 0, 0), {}));
+  // The fan: points of the plane z = 0.27 x through the sensor (the origin), 1-4 m ahead,
+  // across 2 m, 2 cm apart, as a wall-to-floor scan repeated at a 15-degree tilt lies.
+  const std::size_t fan_first = c.size();
+  for (double x = 1.0; x <= 4.0; x += 0.02)
+    for (double y = -1.0; y <= 1.0; y += 0.02) c.xyz.emplace_back(x, y, 0.27 * x);
+  const auto through_sensor = [](const ws::PlaneExtraction& ex) {
+    std::size_t n = 0;
+    for (const auto& p : ex.patches) n += std::abs(p.offset) < 0.15;
+    return n;
+  };
+  // Without a viewpoint (the default: the caller does not know where the sensor is) the fan
+  // is a patch.
+  ASSERT_GE(through_sensor(ws::extract_planes(c)), 1u);
+  ws::PlaneOptions at_origin;
+  at_origin.viewpoint = Eigen::Vector3d::Zero();
+  const ws::PlaneExtraction ex = ws::extract_planes(c, at_origin);
+  EXPECT_EQ(through_sensor(ex), 0u);
+  expect_room_planes(ex, 1.0, 0.03);
+  std::size_t fan_normals = 0;
+  for (std::size_t i = fan_first; i < c.size(); ++i)
+    fan_normals += ex.normals[i].squaredNorm() > 0.5f;
+  EXPECT_LT(fan_normals, (c.size() - fan_first) / 10);  // the fan's points keep no normal
+}
+
 TEST(PlaneMotion, ClosedFormRecoversAnExactMotion) {
   // Three orthogonal planes and a fourth oblique one, moved by a known T.
   std::vector<ws::PlanePatch> src;

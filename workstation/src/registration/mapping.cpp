@@ -738,7 +738,10 @@ MapGraph build_map_graph(const std::vector<Cloud>& clouds,
   g.odometry = std::any_of(odometry.begin(), odometry.end(), [](const auto& o) { return o.has_value(); });
   std::vector<PreparedCloud> prepared;
   prepared.reserve(n);
-  for (const auto& c : clouds) prepared.emplace_back(c, opt.registration);
+  // The planes know where the laser is (their scan-plane test, PlaneOptions::viewpoint).
+  RegistrationOptions prepared_options = opt.registration;
+  prepared_options.planes.viewpoint = opt.viewpoint;
+  for (const auto& c : clouds) prepared.emplace_back(c, prepared_options);
   if (progress) progress(user, "register", 0, n);  // the range images are this stage's too
   std::vector<RangeImage> views;
   views.reserve(n);

@@ -512,10 +512,39 @@ std::vector<Eigen::Vector3f> estimate_normals(const Cloud& cloud, const PlaneOpt
   return normals;
 }
 
+// Drops the patches whose plane passes near the sensor (PlaneOptions::viewpoint, when set), and
+// their points' normals. The laser cannot see a surface that contains it; the patches that do are
+// made of scans repeated at one tilt (the arm slowing, turning and dwelling at the end of a
+// nod), whose points all lie in that scan's plane: across a wall and the floor they form a
+// "plane" with the tilt's normal, which matches the same artefact of the next sweep.
+void drop_scan_planes(PlaneExtraction& ex, const PlaneOptions& opt) {
+  const std::size_t np = ex.patches.size();
+  if (np == 0 || !opt.viewpoint || !(opt.min_viewpoint_distance_m > 0.0)) return;
+  std::vector<std::int32_t> remap(np, -1);
+  std::vector<PlanePatch> kept;
+  kept.reserve(np);
+  for (std::size_t k = 0; k < np; ++k) {
+    if (std::abs(ex.patches[k].signed_distance(*opt.viewpoint)) < opt.min_viewpoint_distance_m)
+      continue;
+    remap[k] = static_cast<std::int32_t>(kept.size());
+    kept.push_back(ex.patches[k]);
+  }
+  if (kept.size() == np) return;
+  for (std::size_t i = 0; i < ex.label.size(); ++i) {
+    if (ex.label[i] < 0) continue;
+    const std::int32_t l = remap[static_cast<std::size_t>(ex.label[i])];
+    if (l < 0 && i < ex.normals.size()) ex.normals[i] = Eigen::Vector3f::Zero();
+    ex.label[i] = l;
+  }
+  ex.patches = std::move(kept);
+}
+
 PlaneExtraction extract_planes(const Cloud& cloud, const PlaneOptions& opt) {
-  if (cloud.has_grid() && cloud.grid_rows > 0 && cloud.grid_cols > 0)
-    return extract_organised(cloud, opt);
-  return extract_unorganised(cloud, opt);
+  PlaneExtraction ex = cloud.has_grid() && cloud.grid_rows > 0 && cloud.grid_cols > 0
+                           ? extract_organised(cloud, opt)
+                           : extract_unorganised(cloud, opt);
+  drop_scan_planes(ex, opt);
+  return ex;
 }
 
 }  // namespace lasercam::ws

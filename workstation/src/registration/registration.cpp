@@ -1,6 +1,7 @@
 // Pairs and sequences: planes, ICP (coarse then fine), or planes then fine ICP; diagnostics.
 #include "lasercam/ws/registration.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <future>
@@ -155,9 +156,30 @@ RegistrationResult register_prepared(PreparedCloud& src, PreparedCloud& tgt,
     if (prior) starts.push_back(*prior);
     std::vector<double> overlap(starts.size());
     const IcpTarget& fine = tgt.fine();
-    detail::parallel_chunks(starts.size(), 1, threads, [&](std::size_t b, std::size_t e, int) {
-      for (std::size_t k = b; k < e; ++k) overlap[k] = point_score(src.cloud(), fine, starts[k], 0.1, 1500);
-    });
+    const auto score_starts = [&](std::size_t first) {
+      detail::parallel_chunks(starts.size() - first, 1, threads,
+                              [&](std::size_t b, std::size_t e, int) {
+                                for (std::size_t k = first + b; k < first + e; ++k)
+                                  overlap[k] = point_score(src.cloud(), fine, starts[k], 0.1, 1500);
+                              });
+    };
+    score_starts(0);
+    // A prior that the planes took without a search, whose planes then do not hold (fewer
+    // than three match once the gates close) and under which almost no source point lands on
+    // the target (a change of step that constant motion does not know) is contradicted by the
+    // points: the search from nothing joins the starts. A prior that the points merely rate
+    // below an alias keeps the starts to itself: in a hall repeating at about the step, the
+    // alias scores higher than the truth (docs/registration.md, "Scan-plane patches").
+    const double prior_overlap = *std::max_element(overlap.begin(), overlap.end());
+    if (prior && r.used_prior && !r.converged && prior_overlap < opt.prior_contradicted_overlap) {
+      const RegistrationResult free = register_planes(ps, pt, std::nullopt, opt.match);
+      r.hypotheses += free.hypotheses;
+      const std::size_t first = starts.size();
+      if (free.converged) starts.push_back(free.T_target_source);
+      for (const auto& a : free.alternatives) starts.push_back(a);
+      overlap.resize(starts.size());
+      score_starts(first);
+    }
     std::size_t best = 0;
     double best_overlap = -1.0;
     for (std::size_t k = 0; k < starts.size(); ++k) {

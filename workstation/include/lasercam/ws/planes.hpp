@@ -9,6 +9,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -51,6 +52,13 @@ struct PlaneOptions {
   double min_extent_m = 0.25;          // both in-plane half-lengths summed
   double max_rms_m = 0.04;
   std::size_t max_patches = 200;       // largest first
+  // The sensor in the cloud's frame, when the caller knows it (mapping sets it from the rig).
+  // A patch whose plane passes within min_viewpoint_distance_m of it is then dropped, with its
+  // points' normals: a surface through the sensor is seen edge-on, so such a patch is the
+  // laser's own scan plane, repeated at one tilt where the arm turns at the end of a nod
+  // (docs/registration.md, "Scan-plane patches"). Unset, or a distance of 0, keeps every patch.
+  std::optional<Eigen::Vector3d> viewpoint;
+  double min_viewpoint_distance_m = 0.15;
   int threads = 0;                     // normals: 0 = all cores
 };
 

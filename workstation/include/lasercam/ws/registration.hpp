@@ -91,6 +91,10 @@ struct RegistrationOptions {
   bool plane_terms = false;
   double inlier_distance_m = 0.1;  // for the reported inlier RMSE and overlap
   bool measure = true;             // compute them (a full nearest-neighbour pass)
+  // The planes took the prior without a search and then lost it, and under the prior (and
+  // the planes' starts) fewer than this share of source points land within 10 cm of the
+  // target: the prior is contradicted, and the planes search from nothing beside it.
+  double prior_contradicted_overlap = 0.1;
 };
 
 struct PlaneMatch {
