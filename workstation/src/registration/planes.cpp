@@ -512,6 +512,8 @@ std::vector<Eigen::Vector3f> estimate_normals(const Cloud& cloud, const PlaneOpt
   return normals;
 }
 
+namespace {
+
 // Drops the patches whose plane passes near the sensor (PlaneOptions::viewpoint, when set), and
 // their points' normals. The laser cannot see a surface that contains it; the patches that do are
 // made of scans repeated at one tilt (the arm slowing, turning and dwelling at the end of a
@@ -538,6 +540,8 @@ void drop_scan_planes(PlaneExtraction& ex, const PlaneOptions& opt) {
   }
   ex.patches = std::move(kept);
 }
+
+}  // namespace
 
 PlaneExtraction extract_planes(const Cloud& cloud, const PlaneOptions& opt) {
   PlaneExtraction ex = cloud.has_grid() && cloud.grid_rows > 0 && cloud.grid_cols > 0
