@@ -6,7 +6,8 @@
 #
 # LOG        an lcm-logger file (tests/e2e/run_chain.sh or lasercam-sim record writes one)
 # TRUTH_DIR  the simulator's truth folder for that log (rig.yaml, poses.tum)
-# OUT_DIR    written anew: sweeps/ (lasercam sweeps --frame base), map/ (lasercam map),
+# OUT_DIR    written anew: sweeps/ (lasercam sweeps --frame base), map/ (lasercam map;
+#            map-no-odometry/ too when the log's ODOMETRY was used, which the peers never get),
 #            trajectories/ (each peer's TUM), peers.json, table.md, run.txt
 # LASERCAM   the lasercam binary (default: build/release/workstation/lasercam of this tree)
 #
@@ -18,7 +19,7 @@ set -uo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 root=$(cd "$here/../../.." && pwd)
 if [ $# -lt 3 ] || [ $# -gt 4 ]; then
-  sed -n '4,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2
+  sed -n '4,16p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2
   exit 2
 fi
 log=$1 truth=$2 out=$3
@@ -73,11 +74,33 @@ case $map_rc in
 esac
 [ -f "$out/map/trajectory.tum" ] || fail "lasercam map wrote no $out/map/trajectory.tum"
 
+# 2b. The peers never see the log's ODOMETRY; when ours used it, ours again without it (the
+# row that compares like with like).
+ours=(--ours "lasercam map=$out/map/trajectory.tum:$out/map/pairs.jsonl" --ours-seconds "lasercam map=$map_s")
+rm -rf "$out/map-no-odometry"
+if "$python" -c 'import json, sys; sys.exit(0 if json.load(open(sys.argv[1])).get("odometry_used") else 1)' \
+    "$out/map/map.json" 2>/dev/null; then
+  cmd=("$lasercam" map "$log" --calib "$truth/rig.yaml" --no-odometry --out "$out/map-no-odometry")
+  echo "+ ${cmd[*]}" | tee -a "$record" >&2
+  t0=$(date +%s%N)
+  "${cmd[@]}" > "$out/map-no-odometry.log" 2>&1
+  rc=$?
+  t1=$(date +%s%N)
+  ms=$(( (t1 - t0) / 1000000 ))
+  s=$(printf '%d.%03d' $((ms / 1000)) $((ms % 1000)))
+  echo "exit: $rc, wall $s s" >> "$record"
+  case $rc in
+    0|6) ;;
+    *) cat "$out/map-no-odometry.log" >&2; fail "lasercam map --no-odometry failed (exit $rc)" ;;
+  esac
+  ours+=(--ours "lasercam map, no odometry=$out/map-no-odometry/trajectory.tum:$out/map-no-odometry/pairs.jsonl"
+         --ours-seconds "lasercam map, no odometry=$s")
+fi
+
 # 3. The peers, and every trajectory scored by the same code.
 cmd=("$python" "$here/peers.py" "$out/sweeps" "$truth/poses.tum" --json "$out/peers.json"
      --tum-dir "$out/trajectories"
-     --ours "lasercam map=$out/map/trajectory.tum:$out/map/pairs.jsonl"
-     --ours-seconds "lasercam map=$map_s")
+     "${ours[@]}")
 echo "+ ${cmd[*]}" | tee -a "$record" >&2
 "${cmd[@]}" > "$out/table.md" 2> "$out/peers.log"
 peers_rc=$?
