@@ -57,44 +57,40 @@ case $rc in
   *) cat "$out/sweeps.log" >&2; fail "lasercam sweeps failed (exit $rc)" ;;
 esac
 
-# 2. Ours: the whole chain, timed.
-cmd=("$lasercam" map "$log" --calib "$truth/rig.yaml" --out "$out/map")
-echo "+ ${cmd[*]}" | tee -a "$record" >&2
-t0=$(date +%s%N)
-"${cmd[@]}" > "$out/map.log" 2>&1
-map_rc=$?
-t1=$(date +%s%N)
-map_ms=$(( (t1 - t0) / 1000000 ))
-map_s=$(printf '%d.%03d' $((map_ms / 1000)) $((map_ms % 1000)))
-echo "exit: $map_rc, wall $map_s s" >> "$record"
-case $map_rc in
-  0) ;;
-  6) echo "run.sh: lasercam map exit 6 (it flagged poses; see $out/map.log): recorded, going on" >&2 ;;
-  *) cat "$out/map.log" >&2; fail "lasercam map failed (exit $map_rc)" ;;
-esac
-[ -f "$out/map/trajectory.tum" ] || fail "lasercam map wrote no $out/map/trajectory.tum"
+# 2. Ours: the whole chain, timed. map_run NAME [OPTION...] maps into OUT_DIR/NAME and sets
+# map_rc and map_s (its exit status and wall seconds); exit 6 (poses flagged) is a result.
+map_run() {
+  local name=$1
+  shift
+  local cmd=("$lasercam" map "$log" --calib "$truth/rig.yaml" "$@" --out "$out/$name")
+  echo "+ ${cmd[*]}" | tee -a "$record" >&2
+  local t0 t1 ms
+  t0=$(date +%s%N)
+  "${cmd[@]}" > "$out/$name.log" 2>&1
+  map_rc=$?
+  t1=$(date +%s%N)
+  ms=$(( (t1 - t0) / 1000000 ))
+  map_s=$(printf '%d.%03d' $((ms / 1000)) $((ms % 1000)))
+  echo "exit: $map_rc, wall $map_s s" >> "$record"
+  case $map_rc in
+    0) ;;
+    6) echo "run.sh: lasercam map $* exit 6 (it flagged poses; see $out/$name.log): recorded, going on" >&2 ;;
+    *) cat "$out/$name.log" >&2; fail "lasercam map $* failed (exit $map_rc)" ;;
+  esac
+  [ -f "$out/$name/trajectory.tum" ] || fail "lasercam map wrote no $out/$name/trajectory.tum"
+}
+rm -rf "$out/map-no-odometry"
+map_run map
+ours=(--ours "lasercam map=$out/map/trajectory.tum:$out/map/pairs.jsonl" --ours-seconds "lasercam map=$map_s")
+first_rc=$map_rc first_s=$map_s
 
 # 2b. The peers never see the log's ODOMETRY; when ours used it, ours again without it (the
 # row that compares like with like).
-ours=(--ours "lasercam map=$out/map/trajectory.tum:$out/map/pairs.jsonl" --ours-seconds "lasercam map=$map_s")
-rm -rf "$out/map-no-odometry"
 if "$python" -c 'import json, sys; sys.exit(0 if json.load(open(sys.argv[1])).get("odometry_used") else 1)' \
     "$out/map/map.json" 2>/dev/null; then
-  cmd=("$lasercam" map "$log" --calib "$truth/rig.yaml" --no-odometry --out "$out/map-no-odometry")
-  echo "+ ${cmd[*]}" | tee -a "$record" >&2
-  t0=$(date +%s%N)
-  "${cmd[@]}" > "$out/map-no-odometry.log" 2>&1
-  rc=$?
-  t1=$(date +%s%N)
-  ms=$(( (t1 - t0) / 1000000 ))
-  s=$(printf '%d.%03d' $((ms / 1000)) $((ms % 1000)))
-  echo "exit: $rc, wall $s s" >> "$record"
-  case $rc in
-    0|6) ;;
-    *) cat "$out/map-no-odometry.log" >&2; fail "lasercam map --no-odometry failed (exit $rc)" ;;
-  esac
+  map_run map-no-odometry --no-odometry
   ours+=(--ours "lasercam map, no odometry=$out/map-no-odometry/trajectory.tum:$out/map-no-odometry/pairs.jsonl"
-         --ours-seconds "lasercam map, no odometry=$s")
+         --ours-seconds "lasercam map, no odometry=$map_s")
 fi
 
 # 3. The peers, and every trajectory scored by the same code.
@@ -110,7 +106,7 @@ cat "$out/peers.log" >&2
 
 echo
 cat "$record"
-echo "lasercam map: exit $map_rc, $map_s s for the whole chain (sweeps, colour, registration, fusion, map)"
+echo "lasercam map: exit $first_rc, $first_s s for the whole chain (sweeps, colour, registration, fusion, map)"
 echo
 cat "$out/table.md"
 if [ $peers_rc -eq 1 ]; then
