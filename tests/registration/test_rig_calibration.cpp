@@ -12,6 +12,8 @@
 
 #include "lasercam/ws/rig_calibration.hpp"
 
+#include "../scratch_dir.hpp"
+
 namespace lasercam::ws {
 namespace {
 
@@ -250,7 +252,7 @@ TEST(RigCalibration, RigTomlRoundTrips) {
   EXPECT_NE(text.find("encoder_offset_deg = 0.25"), std::string::npos) << text;
   EXPECT_NE(text.find("backlash_deg = 0.1"), std::string::npos) << text;
   // What every --rig option reads back.
-  const std::string path = ::testing::TempDir() + "/rig_roundtrip.toml";
+  const std::string path = (::lasercam::test::scratch_dir("rig-roundtrip") / "rig.toml").string();
   {
     std::FILE* f = std::fopen(path.c_str(), "w");
     ASSERT_NE(f, nullptr);

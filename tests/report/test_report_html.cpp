@@ -9,6 +9,8 @@
 #include "lasercam/ws/report.hpp"
 #include "lasercam/ws/trajectory.hpp"
 
+#include "../scratch_dir.hpp"
+
 namespace lasercam::ws {
 namespace {
 namespace fs = std::filesystem;
@@ -23,8 +25,7 @@ std::string slurp(const fs::path& p) {
 class ReportTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::path(::testing::TempDir()) / "lasercam_report_test";
-    fs::remove_all(dir_);
+    dir_ = ::lasercam::test::scratch_dir("report");  // each test its own: ctest runs them at once
     fs::create_directories(dir_ / "map");
     Cloud c;
     for (float x = 0; x < 4; x += 0.05f) {

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../scratch_dir.hpp"
+
 namespace lasercam::ws {
 namespace {
 
@@ -20,7 +22,7 @@ Trajectory square_path() {
 }
 
 TEST(Trajectory, TumRoundTrip) {
-  const std::string path = ::testing::TempDir() + "traj.tum";
+  const std::string path = (::lasercam::test::scratch_dir("trajectory") / "traj.tum").string();
   const Trajectory t = square_path();
   ASSERT_TRUE(write_tum(path, t));
   auto back = read_tum(path);
@@ -33,7 +35,7 @@ TEST(Trajectory, TumRoundTrip) {
 }
 
 TEST(Trajectory, BadLinesNameFileAndLine) {
-  const std::string path = ::testing::TempDir() + "bad.tum";
+  const std::string path = (::lasercam::test::scratch_dir("trajectory") / "bad.tum").string();
   std::ofstream(path) << "# header\n1 0 0 0 0 0 0 1\n2 0 0 0 0 0 1\n";
   auto r = read_tum(path);
   ASSERT_FALSE(r);

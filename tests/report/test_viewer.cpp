@@ -14,6 +14,8 @@
 
 #include "lasercam/ws/viewer.hpp"
 
+#include "../scratch_dir.hpp"
+
 namespace lasercam::ws {
 namespace {
 namespace fs = std::filesystem;
@@ -119,8 +121,7 @@ std::string field(const std::string& js, const std::string& key) {
 }
 
 TEST(Viewer, SceneFileDecodesToTheKeptPointsTheirColoursAndTheGraph) {
-  const fs::path out = fs::path(::testing::TempDir()) / "lasercam_viewer_test";
-  fs::remove_all(out);
+  const fs::path out = ::lasercam::test::scratch_dir("viewer");
   // A stand-in for libjs-three: write_viewer only copies its two files.
   const fs::path three = out / "three";
   fs::create_directories(three / "build");
@@ -191,7 +192,7 @@ TEST(Viewer, MissingThreeJsIsNamed) {
   s.map = &c;
   ViewerOptions o;
   o.three_dir = "/nonexistent/three";
-  auto r = write_viewer(s, (fs::path(::testing::TempDir()) / "lasercam_viewer_nothree").string(), o);
+  auto r = write_viewer(s, (::lasercam::test::scratch_dir("viewer-nothree") / "out").string(), o);
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("libjs-three"), std::string::npos) << r.error().message;
 }
