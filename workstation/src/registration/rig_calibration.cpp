@@ -59,9 +59,7 @@ Rig apply(const Rig& nominal, const RigState& s, const Eigen::Vector3d& u, const
 }
 
 struct PointSample {
-  Eigen::Vector3d q;  // T_arm_laser_nominal * p_laser (arm frame)
-  double reported = 0.0;
-  double direction = 0.0;
+  rig_cost::Point point;  // what the residual sees of it (q with the nominal mount)
   std::size_t sweep = 0;
   std::size_t plane = 0;
 };
@@ -123,9 +121,9 @@ Eigen::Vector3d right_jacobian_transpose_times(const Eigen::Vector3d& w, const E
   return x + a * wx + b * w.cross(wx);
 }
 
-// The same residual with its Jacobian in closed form (a sixth of autodiff's time: its jets
-// carry 16 derivatives through every operation). The residual is computed as the template
-// computes it; the chain back from the plane:
+// The same residual with its Jacobian in closed form (autodiff's jets carry 16 derivatives
+// through every operation; calibrate-rig takes half the time with this: docs/rig-calibration.md).
+// The residual is computed as the template computes it; the chain back from the plane:
 //   h = R_pose^T n        dr/dpose_rot = (J_r(pose_rot)^T (p_b x h))^T,  dr/dpose_t = n^T
 //   dr/dphi = h . (k x p_b)   (d p_b / d phi = k x p_b)
 //   e = R_k(phi)^T h      dr/dtrans = (e.u, e.v)
@@ -292,9 +290,9 @@ Association associate(const std::vector<RigSweepBeams>& sweeps, const std::vecto
       for (std::size_t i : idx) {
         PointSample s;
         const double r = b.range_m[i], ang = b.angle_rad[i];
-        s.q = rig.T_arm_laser * Eigen::Vector3d(r * std::cos(ang), r * std::sin(ang), 0.0);
-        s.reported = b.reported_rad[i];
-        s.direction = b.direction[i];
+        s.point.q = rig.T_arm_laser * Eigen::Vector3d(r * std::cos(ang), r * std::sin(ang), 0.0);
+        s.point.reported = b.reported_rad[i];
+        s.point.direction = b.direction[i];
         s.sweep = k;
         s.plane = best;
         a.samples.push_back(s);
@@ -400,7 +398,7 @@ Solved solve(const Association& as, const std::vector<int>& first_of_group,
   ceres::SphereManifold<3> sphere;
   ceres::SubsetManifold planar(6, {0, 1, 5});
   for (const PointSample& s : as.samples) {
-    auto* cost = new PointPlaneClosedForm({s.q, s.reported, s.direction}, nominal.tilt_axis, u, v);
+    auto* cost = new PointPlaneClosedForm(s.point, nominal.tilt_axis, u, v);
     problem.AddResidualBlock(cost, &loss, out.state.rot, out.state.trans, out.state.offset,
                              out.state.backlash, out.poses[s.sweep].data(), &plane_n[3 * s.plane],
                              &plane_d[s.plane]);
@@ -748,7 +746,7 @@ Result<RigCalibration> calibrate_rig(const std::vector<RigSweepBeams>& sweeps,
   // Samples are made with `nominal` mount (q = T_nominal p_laser): associate with rig1's
   // geometry, then rebuild q with the nominal mount.
   Association as2 = associate(sweeps, T1, rig1, opt, 0.5 * opt.max_plane_gate_m, 0.5 * opt.max_plane_angle_deg);
-  for (auto& smp : as2.samples) smp.q = nominal.T_arm_laser * (rig1.T_arm_laser.inverse() * smp.q);
+  for (auto& smp : as2.samples) smp.point.q = nominal.T_arm_laser * (rig1.T_arm_laser.inverse() * smp.point.q);
   if (auto r = check_planes(as2); !r) return tl::unexpected(r.error());
   Solved s2 = solve(as2, firsts, T1, nominal, s1.state, hold, opt, true);
   // Hold what the data cannot pin down, one parameter at a time: the worst determined
