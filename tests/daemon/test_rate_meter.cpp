@@ -39,6 +39,24 @@ TEST(RateMeter, ASilentPeriodIsZeroAndTheNextIsMeasuredAfresh) {
   EXPECT_NEAR(m.period(1.0), 100.0, 1e-9);
 }
 
+// The shutdown's status comes at any moment after the last periodic one: 6 ms after it, a
+// 25 Hz stream has had no reading yet, which is not a rate of zero (CI saw 0 Hz there).
+TEST(RateMeter, APeriodTooShortForTheNextMessageKeepsTheRate) {
+  RateMeter m;
+  for (int k = 0; k < 26; ++k) m.add(k * 40'000);  // 25 Hz
+  EXPECT_NEAR(m.period(1.0), 25.0, 1e-9);
+  EXPECT_NEAR(m.period(0.006), 25.0, 1e-9);
+  EXPECT_NEAR(m.period(0.079), 25.0, 1e-9);  // under two intervals: still nothing was due
+  EXPECT_EQ(m.period(0.081), 0.0);           // over two: the stream is silent
+  // A kept rate does not break the chain: the next period measures from the last stamp.
+  RateMeter n;
+  for (int k = 0; k < 26; ++k) n.add(k * 40'000);
+  (void)n.period(1.0);
+  (void)n.period(0.010);
+  n.add(26 * 40'000);
+  EXPECT_NEAR(n.period(0.030), 25.0, 1e-9);
+}
+
 TEST(RateMeter, OneMessageWithNothingBeforeItIsCountOverThePeriod) {
   RateMeter m;
   m.add(123);
