@@ -6,27 +6,31 @@
 # error against the simulator's truth, and the two aims of issue 19: the whole map within the
 # recording time, and within 2 GB.
 #
-#   bench/map/run_map_bench.sh SRC SIM LASERCAM WORK [RUNS] [--check]
+#   bench/map/run_map_bench.sh SRC SIM LASERCAM WORK [RUNS] [--check] [--true-rig]
 #     SRC       the source tree (for sim/scenes/building.toml)
 #     SIM       lasercam-sim;  LASERCAM  the workstation tool
 #     WORK      folder for the log (kept) and each run's map (run1, run2, ...)
 #     RUNS      how many times to map the same log (default 1)
 #     --check   exit 1 when an aim is missed in any run
+#     --true-rig  map with the simulator's true rig (truth/rig.toml) instead of the log's
+#               nominal one: registration alone, without the shipped robot's rig errors
 #
 # Not a ctest test (minutes per run): figures, the aims reported beside them.
 set -euo pipefail
 
 if [ $# -lt 4 ]; then
-  sed -n '2,15p' "$0" >&2
+  sed -n '2,17p' "$0" >&2
   exit 2
 fi
 src=$1 sim=$2 lasercam=$3 work=$4
 runs=1
 check=0
+true_rig=0
 shift 4
 for a in "$@"; do
   case "$a" in
     --check) check=1 ;;
+    --true-rig) true_rig=1 ;;
     ''|*[!0-9]*) echo "run_map_bench.sh: RUNS must be a number, got '$a'" >&2; exit 2 ;;
     *) runs=$a ;;
   esac
@@ -60,7 +64,14 @@ for r in $(seq 1 "$runs"); do
   rc=0
   load_before=$(cut -d' ' -f1 /proc/loadavg)
   # The simulator's rig.yaml is a calibration the map command takes (the truth's camera).
-  /usr/bin/time -v -o "$work/time$r.txt" "$lasercam" map -q "$log" --calib "$truth/rig.yaml" --out "$out" || rc=$?
+  rig_args=()
+  if [ "$true_rig" -eq 1 ]; then
+    rig_args=(--rig "$truth/rig.toml")
+    echo "run $r: mapping with the true rig ($truth/rig.toml)"
+  else
+    echo "run $r: mapping with the log's rig (the nominal one; the robot has the shipped errors)"
+  fi
+  /usr/bin/time -v -o "$work/time$r.txt" "$lasercam" map -q "$log" --calib "$truth/rig.yaml" "${rig_args[@]}" --out "$out" || rc=$?
   if [ "$rc" -ne 0 ] && [ "$rc" -ne 6 ]; then
     echo "run $r: lasercam map exited $rc" >&2
     status=1

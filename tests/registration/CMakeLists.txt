@@ -72,6 +72,16 @@ if(TARGET lasercam-sim)
     set_tests_properties(MappingScene.NoSilentFailure/${scene} PROPERTIES
       FIXTURES_REQUIRED mapping_scenes LABELS "registration;long" SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
   endforeach()
+  # With 2 % odometry every pair right (issue 15), on the same two logs: the hall passes
+  # since an odometry prior resolves within the gate that lets it choose (6 degrees of
+  # freedom: a right prior lies beyond 3 sigmas in 17 % of pairs; the hall's pair 3->4 sat at
+  # 3.02 with its alias at 72).
+  foreach(scene repeated_hall loop)
+    add_test(NAME MappingScene.EveryPairRightWithOdometry/${scene}
+             COMMAND eval_mapping_scenes --gtest_filter=Scenes/MappingSceneWithOdometry.EveryPairRight/${scene})
+    set_tests_properties(MappingScene.EveryPairRightWithOdometry/${scene} PROPERTIES
+      FIXTURES_REQUIRED mapping_scenes LABELS "registration;long" SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+  endforeach()
   add_test(NAME MappingScene.NoSilentFailureWithPlaneTerms/loop
            COMMAND eval_mapping_scenes
                    --gtest_filter=Scenes/MappingScene.WithoutOdometryNoSilentFailureAndAteWithin5cm/loop)

@@ -125,6 +125,19 @@ TEST(WindowRule, OverrulesOnlyWhatItCanSee) {
 
 // ---- The pose graph alone ----------------------------------------------------------------
 
+// An edge in the graph from pose `from` to `to`.
+GraphEdge graph_edge(int from, int to, EdgeKind kind, const Eigen::Isometry3d& T_from_to,
+                     const Matrix6d& info) {
+  GraphEdge e;
+  e.from = from;
+  e.to = to;
+  e.kind = kind;
+  e.T_from_to = T_from_to;
+  e.information = info;
+  e.in_graph = true;
+  return e;
+}
+
 TEST(PoseGraph, RecoversAChainAndRejectsAFalseLoopClosure) {
   std::mt19937 rng(5);
   std::normal_distribution<double> nt(0.0, 0.01), nr(0.0, 0.002);
@@ -141,22 +154,10 @@ TEST(PoseGraph, RecoversAChainAndRejectsAFalseLoopClosure) {
   Matrix6d info = Matrix6d::Zero();
   info.diagonal() << 1e4, 1e4, 1e4, 2.5e5, 2.5e5, 2.5e5;
   std::vector<GraphEdge> edges;
-  for (int k = 1; k < 12; ++k) {
-    GraphEdge e;
-    e.from = k - 1;
-    e.to = k;
-    e.T_from_to = noisy(truth[k - 1].inverse() * truth[k]);
-    e.information = info;
-    e.in_graph = true;
-    edges.push_back(e);
-  }
-  GraphEdge loop;
-  loop.from = 0;
-  loop.to = 11;
-  loop.kind = EdgeKind::kLoop;
-  loop.T_from_to = truth[0].inverse() * truth[11];
-  loop.information = info;
-  loop.in_graph = true;
+  for (int k = 1; k < 12; ++k)
+    edges.push_back(graph_edge(k - 1, k, EdgeKind::kSequential,
+                               noisy(truth[k - 1].inverse() * truth[k]), info));
+  const GraphEdge loop = graph_edge(0, 11, EdgeKind::kLoop, truth[0].inverse() * truth[11], info);
   edges.push_back(loop);
   GraphEdge wrong = loop;  // a false closure: 3 m and 20 degrees off
   wrong.from = 2;
@@ -176,6 +177,41 @@ TEST(PoseGraph, RecoversAChainAndRejectsAFalseLoopClosure) {
   EXPECT_LT(edges[11].chi2, 22.46);     // while the true closure's does not
   ASSERT_EQ(r.sigma.size(), 12u);
   EXPECT_GT(r.sigma[6].head<3>().norm(), r.sigma[1].head<3>().norm());  // furthest from the fixed pose
+}
+
+// A wrong window edge (2.5 m off, as sure of itself as a registration is) that the estimate
+// so far took, against the odometry alone: under a robust loss on both, the Cauchy loss flattens
+// the odometry's 62-sigma residual and the wrong edge wins at no cost, its own chi-square near
+// zero, so no rejection round can see it (the simulated building, window edge 95->98, before the
+// fix). Odometry edges are therefore not robustified: the pose follows the odometry and the wrong
+// edge stands out to be rejected.
+TEST(PoseGraph, OdometryIsNotOutvotedByAWrongEdge) {
+  std::vector<Eigen::Isometry3d> truth;
+  for (int k = 0; k < 6; ++k) truth.push_back(pose(2.0 * k, 0, 0, 0, 0, 0));
+  Matrix6d odo_info = Matrix6d::Zero();  // 4 cm and 0.5 degree a step: 2 % drift
+  odo_info.diagonal() << 625, 625, 625, 13131, 13131, 13131;
+  Matrix6d reg_info = Matrix6d::Zero();  // 1 cm and 0.1 degree: a registration
+  reg_info.diagonal() << 1e4, 1e4, 1e4, 3.3e5, 3.3e5, 3.3e5;
+  std::vector<GraphEdge> edges;
+  for (int k = 1; k < 6; ++k) {
+    const Eigen::Isometry3d step = truth[k - 1].inverse() * truth[k];
+    edges.push_back(
+        graph_edge(k - 1, k, EdgeKind::kOdometry, step * pose(0.02, 0, 0, 0, 0, 0.2), odo_info));
+    // The last step: no registration could be verified.
+    if (k < 5) edges.push_back(graph_edge(k - 1, k, EdgeKind::kSequential, step, reg_info));
+  }
+  const GraphEdge wrong =  // an alias
+      graph_edge(2, 5, EdgeKind::kWindow, truth[2].inverse() * truth[5] * pose(2.5, 0, 0, 0, 0, 3),
+                 reg_info);
+  edges.push_back(wrong);
+  std::vector<Eigen::Isometry3d> init(truth.size(), Eigen::Isometry3d::Identity());
+  for (int k = 1; k < 5; ++k)
+    init[static_cast<std::size_t>(k)] = truth[static_cast<std::size_t>(k)];
+  init[5] = truth[2] * wrong.T_from_to;  // the estimate so far took the window edge
+  const PoseGraphResult r = optimise_pose_graph(init, edges, 3.0, false);
+  ASSERT_TRUE(r.converged) << r.summary;
+  EXPECT_LT(trans_err_m(r.T[5], truth[5]), 0.10);  // the odometry's step, drift and all
+  EXPECT_GT(edges.back().chi2, 22.46);             // the wrong edge stands out to be rejected
 }
 
 TEST(PoseGraph, EdgeErrorIsZeroOnConsistentPosesAndLeftInTheFromFrame) {

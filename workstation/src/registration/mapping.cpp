@@ -511,7 +511,11 @@ GraphEdge register_edge(PreparedCloud& src, PreparedCloud& tgt, const RangeImage
       e.evidence.alias_prior_sigmas = mahalanobis(basins[alias].T, *prior);
       // A prior resolves only when it is evidence of its own: odometry, or the previous
       // step when that step was verified. The estimate is made of the chain it would judge.
-      resolved = prior->trusted && e.evidence.prior_sigmas <= opt.resolve_sigmas &&
+      // The chosen basin must lie within the gate that lets odometry choose: the distance is
+      // over 6 degrees of freedom, where a right prior lies beyond 3 in 17 % of pairs
+      // (chi-square, P(> 9) = 0.17) and beyond 4 in 1.4 %; the alias must lie
+      // `resolve_sigmas` further.
+      resolved = prior->trusted && e.evidence.prior_sigmas <= opt.prior_gate_sigmas &&
                  e.evidence.alias_prior_sigmas >= e.evidence.prior_sigmas + opt.resolve_sigmas;
     }
   } else if (prior) {

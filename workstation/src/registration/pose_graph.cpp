@@ -131,8 +131,13 @@ PoseGraphResult optimise_pose_graph(const std::vector<Eigen::Isometry3d>& T_init
     if (a >= n || b >= n || a == b) continue;
     auto* cost = new ceres::AutoDiffCostFunction<RelativePoseCost, 6, 3, 4, 3, 4>(
         new RelativePoseCost(e.T_from_to, sqrt_information_t(e.information)));
-    problem.AddResidualBlock(cost, new ceres::CauchyLoss(robust_scale), t[a].data(), q[a].coeffs().data(),
-                             t[b].data(), q[b].coeffs().data());
+    // Odometry is the measurement a registration is judged against, with its own honest
+    // covariance: under a robust loss a wrong registration could outvote it at no cost (the
+    // Cauchy loss flattens a 2.5 m odometry residual) and never be rejected as the worst edge.
+    ceres::LossFunction* loss =
+        e.kind == EdgeKind::kOdometry ? nullptr : new ceres::CauchyLoss(robust_scale);
+    problem.AddResidualBlock(cost, loss, t[a].data(), q[a].coeffs().data(), t[b].data(),
+                             q[b].coeffs().data());
     used[a] = used[b] = true;
   }
   if (smooth_information) {

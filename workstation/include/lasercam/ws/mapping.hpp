@@ -90,8 +90,9 @@ struct MappingOptions {
   double degenerate_sigma_m = 0.08;
   double degenerate_sigma_deg = 0.8;
   // Without odometry, the previous step predicts the next with these standard deviations
-  // (per step). The prediction ranks hypotheses, resolves aliases further than
-  // `resolve_sigmas` from it, and fills what the geometry leaves free.
+  // (per step). The prediction ranks hypotheses, resolves an alias `resolve_sigmas`
+  // further from it than the chosen basin (itself within `prior_gate_sigmas`), and fills
+  // what the geometry leaves free.
   double motion_sigma_m = 0.5;
   double motion_sigma_deg = 10.0;
   double resolve_sigmas = 3.0;
@@ -101,7 +102,10 @@ struct MappingOptions {
   // is unobservable carries no information along it. Not with odometry (the odometry
   // edges are the motion model).
   bool smooth_motion = true;
-  double prior_gate_sigmas = 4.0;  // odometry allows the hypotheses within this distance
+  // Odometry allows the hypotheses within this distance (6 degrees of freedom: a right
+  // prior lies beyond it in 1.4 % of pairs); a prior resolves an ambiguity only for a basin
+  // within it.
+  double prior_gate_sigmas = 4.0;
 
   // Edges in the graph: the alignment's information (sigma = max(inlier RMSE, floor)) is
   // optimistic (neighbouring residuals are correlated), so each edge gets at least these
