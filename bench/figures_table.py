@@ -120,10 +120,11 @@ def parse_demo(g: Group, work: Path):
         g.add("camera on the arm, calibrated rig: rotation", "deg", RIG_DOC, r[3])
         r = search(r"calibration error:.*held-out " + NUM + " px", s)
         g.add("held-out reprojection, calibrated rig", "px", README_DEMO, r and r[0])
-        r = search(r"trajectory error: +ATE " + NUM + " cm, worst pair " + NUM + " cm / " + NUM, s) \
-            or [None] * 3
+        r = search(r"trajectory error: +ATE " + NUM + r" cm \(aligned " + NUM + r" cm\), worst pair " + NUM +
+                   " cm / " + NUM, s) or [None] * 4
         g.add("corridor ATE, calibrated rig", "cm", README_DEMO, r[0])
-        g.add("corridor worst pair, calibrated rig", "cm", RIG_DOC, r[1])
+        g.add("corridor ATE after rigid alignment, calibrated rig", "cm", RIG_DOC, r[1])
+        g.add("corridor worst pair, calibrated rig", "cm", RIG_DOC, r[2])
         nominal = search(r"with the nominal rig: +(.*)", s)
         n = nominal[0] if nominal else ""
         r = search(r"calibration " + NUM + " cm, " + NUM + " deg", n) or [None] * 2
@@ -131,8 +132,9 @@ def parse_demo(g: Group, work: Path):
         g.add("camera vs laser, nominal rig: rotation", "deg", README_DEMO, r[1])
         r = search(r"held-out " + NUM + " px", n)
         g.add("held-out reprojection, nominal rig", "px", README_DEMO, r and r[0])
-        r = search(r"ATE " + NUM + " cm", n)
-        g.add("corridor ATE, nominal rig", "cm", README_DEMO, r and r[0])
+        r = search(r"ATE " + NUM + r" cm \(aligned " + NUM + r" cm\)", n) or [None] * 2
+        g.add("corridor ATE, nominal rig", "cm", README_DEMO, r[0])
+        g.add("corridor ATE after rigid alignment, nominal rig", "cm", RIG_DOC, r[1])
         r = search(r"points in the map: +(\d+) \((\d+) coloured", s) or [None] * 2
         g.add("points in the map", "points", RIG_DOC, r[0])
         r = search(r"pose graph: +(\d+) poses, (\d+) loop closures, (\d+) edges rejected, (\d+) poses flagged",

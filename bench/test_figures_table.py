@@ -4,7 +4,8 @@
     python3 -m unittest -v bench/test_figures_table.py     (ctest: bench_figures_table)
 
 The outputs below are lines the benchmarks printed on 2026-12-17 (bench/figures' first run),
-cut to what the parser reads; a benchmark that changes a line's format fails here.
+cut to what the parser reads; a benchmark that changes a line's format fails here. (The
+summary's ATE lines carry the aligned ATE since 2026-12-25: those two figures are made up.)
 """
 import sys
 import tempfile
@@ -20,8 +21,8 @@ SUMMARY = """\
   rig calibration:        encoder offset 0.440 deg, backlash 0.073 deg, mount moved 0.50 mm / 0.286 deg; planes' RMS 9.89 -> 9.30 mm; 5 held
   rig vs simulator truth: about the axis 0.449 -> 0.010 deg, across 0.391 -> 0.302 deg, backlash -0.100 -> -0.027 deg, translation 3.58 -> 4.17 mm (nominal -> calibrated)
   calibration error:      0.64 cm, 0.049 deg, the camera against the laser (on the arm 0.67 cm, 0.349 deg; vs simulator truth), held-out 0.93 px
-  trajectory error:       ATE 5.94 cm, worst pair 1.67 cm / 0.250 deg
-  with the nominal rig:   calibration 0.26 cm, 0.176 deg (on the arm 0.69 cm, 0.347 deg), held-out 1.37 px; ATE 10.81 cm, worst pair 2.70 cm / 0.187 deg
+  trajectory error:       ATE 5.94 cm (aligned 0.83 cm), worst pair 1.67 cm / 0.250 deg
+  with the nominal rig:   calibration 0.26 cm, 0.176 deg (on the arm 0.69 cm, 0.347 deg), held-out 1.37 px; ATE 10.81 cm (aligned 2.91 cm), worst pair 2.70 cm / 0.187 deg
   points in the map:      447121 (313615 coloured)
   pose graph:             17 poses, 9 loop closures, 6 edges rejected, 3 poses flagged
 """
@@ -136,6 +137,9 @@ class Table(unittest.TestCase):
         t = self.write(["demo"], runs=1)
         self.assertEqual(self.row(t, "corridor ATE, calibrated rig")[1:6], ["cm", "1", "5.94", "5.94", "5.94"])
         self.assertEqual(self.row(t, "corridor ATE, nominal rig")[4], "10.81")
+        self.assertEqual(self.row(t, "corridor ATE after rigid alignment, calibrated rig")[4], "0.83")
+        self.assertEqual(self.row(t, "corridor ATE after rigid alignment, nominal rig")[4], "2.91")
+        self.assertEqual(self.row(t, "corridor worst pair, calibrated rig")[4], "1.67")
         self.assertEqual(self.row(t, "held-out reprojection, calibrated rig")[4], "0.93")
         self.assertEqual(self.row(t, "held-out reprojection, nominal rig")[4], "1.37")
         self.assertEqual(self.row(t, "camera vs laser, calibrated rig: rotation")[4], "0.049")

@@ -185,7 +185,7 @@ TEST(RigCalibrationSim, CorridorLoopHoldsWhatItCannotSeeInsteadOfAWrongMinimum) 
   // The map's trajectory with the nominal, the calibrated and the true rig (colours from the
   // truth's camera; no fusion: only the poses are compared).
   const std::string d = c.dir;
-  double ate_cm[3] = {0, 0, 0};
+  double ate_cm[3] = {0, 0, 0}, aligned_cm[3] = {0, 0, 0}, yaw_deg[3] = {0, 0, 0};
   const char* rigs[3] = {"", "rig.toml", "truth/rig.toml"};
   const char* names[3] = {"the log's nominal rig", "the calibrated rig", "the true rig"};
   for (int i = 0; i < 3; ++i) {
@@ -199,14 +199,29 @@ TEST(RigCalibrationSim, CorridorLoopHoldsWhatItCannotSeeInsteadOfAWrongMinimum) 
     auto e = compare_trajectories(*est, *tru);
     ASSERT_TRUE(e) << e.error().message;
     ate_cm[i] = 100 * e->ate_rmse_m;
-    std::printf("corridor loop map with %s: ATE %.2f cm, worst pair %.2f cm / %.3f deg\n", names[i], ate_cm[i],
-                100 * e->rpe_trans_max_m, e->rpe_rot_max_deg);
+    aligned_cm[i] = 100 * e->ate_aligned_rmse_m;
+    yaw_deg[i] = e->alignment_yaw_deg;
+    std::printf(
+        "corridor loop map with %s: ATE %.2f cm (aligned %.2f cm, the alignment turning it %.3f "
+        "deg), "
+        "worst pair %.2f cm / %.3f deg\n",
+        names[i], ate_cm[i], aligned_cm[i], e->alignment_yaw_deg, 100 * e->rpe_trans_max_m,
+        e->rpe_rot_max_deg);
   }
   RecordProperty("ate_nominal_rig_cm", std::to_string(ate_cm[0]));
   RecordProperty("ate_calibrated_rig_cm", std::to_string(ate_cm[1]));
+  RecordProperty("ate_aligned_calibrated_rig_cm", std::to_string(aligned_cm[1]));
   // Rig calibration makes the map better than the nominal rig does; it does not reach the
   // true rig's (the held rotation about the laser's z costs it: docs/rig-calibration.md).
   EXPECT_LT(ate_cm[1], ate_cm[0]);
+  // What it costs is a turn of the whole trajectory, not its shape: a rotation of the laser
+  // about the vertical on the robot turns every sweep alike, which no registration or loop
+  // closure can see (only odometry could). After the best rigid alignment the calibrated
+  // rig's trajectory is the true rig's within 0.25 cm (0.78 and 0.65 cm on 2026-12-25), and
+  // the alignments differ by the rotation calibrate-rig held (0.289 against 0.305 deg
+  // across the axis, most of it about the laser's z), within 0.05 deg.
+  EXPECT_LT(aligned_cm[1], aligned_cm[2] + 0.25);
+  EXPECT_NEAR(std::abs(yaw_deg[1] - yaw_deg[2]), c.after.across_axis_deg, 0.05);
 }
 
 }  // namespace

@@ -74,6 +74,19 @@ TEST(Trajectory, ErrorsAgainstAReference) {
   EXPECT_GT(e->ate_rmse_m, 0.01);
   EXPECT_LE(e->ate_aligned_rmse_m, e->ate_rmse_m + 1e-12);
 
+  // A sensor turned 0.3 degree about the vertical on the robot: each estimated pose is the
+  // true one seen through that turn (X T X^-1), so every position is turned about the first
+  // pose. In the first pose's frame that is an error that grows with the distance; the
+  // aligned ATE removes it and the alignment says by how much it turned.
+  Trajectory turned = truth;
+  const Isometry X = make_transform_rpy(0, 0, deg_to_rad(0.3), Eigen::Vector3d(0, 0, 0.1));
+  for (auto& p : turned) p.T = X * (truth.front().T.inverse() * p.T) * X.inverse();
+  auto t = compare_trajectories(turned, truth);
+  ASSERT_TRUE(t);
+  EXPECT_GT(t->ate_rmse_m, 0.005);
+  EXPECT_LT(t->ate_aligned_rmse_m, 1e-6);
+  EXPECT_NEAR(t->alignment_yaw_deg, -0.3, 1e-6);
+
   Trajectory late = truth;
   for (auto& p : late) p.t_s += 10.0;
   EXPECT_FALSE(compare_trajectories(late, truth));

@@ -113,6 +113,7 @@ Result<TrajectoryError> compare_trajectories(const Trajectory& estimate,
     sum2a += (Ra * P.col(i) + ta - Q.col(i)).squaredNorm();
   }
   err.ate_aligned_rmse_m = std::sqrt(sum2a / static_cast<double>(n));
+  err.alignment_yaw_deg = rad_to_deg(std::atan2(Ra(1, 0), Ra(0, 0)));
 
   double st2 = 0.0, sr2 = 0.0;
   for (std::size_t i = 0; i + 1 < pairs.size(); ++i) {

@@ -250,6 +250,7 @@ void gather_map(const ReportInputs& in, ReportFigures& f, Result<Cloud>& fused, 
         } else {
           f.poses_matched = e->matched;
           f.ate_rmse_m = e->ate_rmse_m;
+          f.ate_aligned_rmse_m = e->ate_aligned_rmse_m;
           f.rpe_trans_max_m = e->rpe_trans_max_m;
           f.rpe_rot_max_deg = e->rpe_rot_max_deg;
           f.rpe_trans_rmse_m = e->rpe_trans_rmse_m;
@@ -454,7 +455,12 @@ std::vector<Row> figure_rows(const ReportFigures& f, const ReportInputs& in) {
   }
   if (f.ate_rmse_m) {
     rows.push_back({"trajectory ATE (RMSE)", fmt(100.0 * *f.ate_rmse_m, 2) + " cm",
-                    std::to_string(*f.poses_matched) + " poses matched to the truth"});
+                    std::to_string(*f.poses_matched) +
+                        " poses matched to the truth, in the first pose's frame"});
+    rows.push_back(
+        {"trajectory ATE after rigid alignment", fmt(100.0 * *f.ate_aligned_rmse_m, 2) + " cm",
+         "a turn of the laser about the vertical on the robot, which sweeps alone cannot observe, "
+         "turns the whole trajectory: the figure above holds it, this one does not"});
     rows.push_back({"relative pose error, worst pair",
                     fmt(100.0 * *f.rpe_trans_max_m, 2) + " cm, " + fmt(*f.rpe_rot_max_deg, 3) +
                         " deg",
@@ -567,9 +573,9 @@ std::string summary_text(const ReportFigures& f, const ReportInputs& in) {
     s << "\n";
   }
   if (f.ate_rmse_m) {
-    s << "  trajectory error:       ATE " << fmt(100.0 * *f.ate_rmse_m, 2)
-      << " cm, worst pair " << fmt(100.0 * *f.rpe_trans_max_m, 2) << " cm / "
-      << fmt(*f.rpe_rot_max_deg, 3) << " deg\n";
+    s << "  trajectory error:       ATE " << fmt(100.0 * *f.ate_rmse_m, 2) << " cm (aligned "
+      << fmt(100.0 * *f.ate_aligned_rmse_m, 2) << " cm), worst pair "
+      << fmt(100.0 * *f.rpe_trans_max_m, 2) << " cm / " << fmt(*f.rpe_rot_max_deg, 3) << " deg\n";
   }
   if (f.nominal_rig_calib_errors || f.nominal_rig_ate_rmse_m) {
     s << "  with the nominal rig:  ";
@@ -581,9 +587,10 @@ std::string summary_text(const ReportFigures& f, const ReportInputs& in) {
       s << ";";
     }
     if (f.nominal_rig_ate_rmse_m) {
-      s << " ATE " << fmt(100.0 * *f.nominal_rig_ate_rmse_m, 2) << " cm, worst pair "
-        << fmt(100.0 * *f.nominal_rig_rpe_trans_max_m, 2) << " cm / " << fmt(*f.nominal_rig_rpe_rot_max_deg, 3)
-        << " deg";
+      s << " ATE " << fmt(100.0 * *f.nominal_rig_ate_rmse_m, 2) << " cm (aligned "
+        << fmt(100.0 * *f.nominal_rig_ate_aligned_rmse_m, 2) << " cm), worst pair "
+        << fmt(100.0 * *f.nominal_rig_rpe_trans_max_m, 2) << " cm / "
+        << fmt(*f.nominal_rig_rpe_rot_max_deg, 3) << " deg";
     }
     s << "\n";
   }

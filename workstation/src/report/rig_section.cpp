@@ -159,6 +159,7 @@ std::string rig_section(const ReportInputs& in, ReportFigures& f, OutputFiles& f
       f.notes.push_back("nominal-rig trajectory vs truth: " + e.error().message);
     } else {
       f.nominal_rig_ate_rmse_m = e->ate_rmse_m;
+      f.nominal_rig_ate_aligned_rmse_m = e->ate_aligned_rmse_m;
       f.nominal_rig_rpe_trans_max_m = e->rpe_trans_max_m;
       f.nominal_rig_rpe_rot_max_deg = e->rpe_rot_max_deg;
     }
@@ -188,6 +189,8 @@ std::string rig_section(const ReportInputs& in, ReportFigures& f, OutputFiles& f
     row("reprojection RMS", f.nominal_rig_rms_px, f.rms_px, 1.0, "px", 3);
     row("held-out reprojection RMS", f.nominal_rig_heldout_rms_px, f.heldout_rms_px, 1.0, "px", 3);
     row("trajectory ATE (RMSE)", f.nominal_rig_ate_rmse_m, f.ate_rmse_m, 100.0, "cm", 2);
+    row("trajectory ATE after rigid alignment", f.nominal_rig_ate_aligned_rmse_m,
+        f.ate_aligned_rmse_m, 100.0, "cm", 2);
     row("relative pose error, worst pair (translation)", f.nominal_rig_rpe_trans_max_m, f.rpe_trans_max_m, 100.0, "cm", 2);
     row("relative pose error, worst pair (rotation)", f.nominal_rig_rpe_rot_max_deg, f.rpe_rot_max_deg, 1.0, "deg", 3);
     html += "</table>\n";

@@ -65,8 +65,11 @@ struct ReportFigures {
   std::optional<CalibErrors> calib_errors;          // both frames
   // Trajectory against the truth.
   std::optional<int> poses_matched;
-  std::optional<double> ate_rmse_m, rpe_trans_max_m, rpe_rot_max_deg, rpe_trans_rmse_m,
-      rpe_rot_rmse_deg;
+  // ATE in the first pose's frame, and after the best rigid alignment: a turn of the laser
+  // about the vertical on the robot (not observable from sweeps alone) turns the whole
+  // trajectory, which the first holds and the second does not.
+  std::optional<double> ate_rmse_m, ate_aligned_rmse_m, rpe_trans_max_m, rpe_rot_max_deg,
+      rpe_trans_rmse_m, rpe_rot_rmse_deg;
   // Map.
   std::optional<std::size_t> map_points, map_coloured_points;
   // The 3D viewer: points it shows, and the voxel edge they were thinned on (0: all shown).
@@ -81,7 +84,7 @@ struct ReportFigures {
   std::optional<RigFigures> rig;
   std::optional<CalibErrors> nominal_rig_calib_errors;
   std::optional<double> nominal_rig_rms_px, nominal_rig_heldout_rms_px, nominal_rig_ate_rmse_m,
-      nominal_rig_rpe_trans_max_m, nominal_rig_rpe_rot_max_deg;
+      nominal_rig_ate_aligned_rmse_m, nominal_rig_rpe_trans_max_m, nominal_rig_rpe_rot_max_deg;
   std::vector<std::string> images;  // written, relative to out_dir
   std::vector<std::string> notes;   // inputs missing or unreadable, said on the page
 };

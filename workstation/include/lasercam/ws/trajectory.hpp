@@ -33,6 +33,7 @@ struct TrajectoryError {
   int matched = 0;             // poses matched by time
   double ate_rmse_m = 0.0;     // both trajectories in the first pose's frame, no alignment
   double ate_aligned_rmse_m = 0.0;  // after the best rigid alignment (Horn / Umeyama)
+  double alignment_yaw_deg = 0.0;   // that alignment's turn about the first pose's z
   double ate_max_m = 0.0;
   std::vector<PairError> rpe;  // consecutive matched pairs
   double rpe_trans_rmse_m = 0.0;
