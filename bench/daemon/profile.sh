@@ -16,22 +16,25 @@ for t in perf strace lcm-logger; do
   command -v "$t" >/dev/null || { echo "profile.sh: needs $t"; exit 77; }
 done
 mkdir -p "$out" || exit 1
+# shellcheck source=daemon_bench.sh
+source "$(dirname "${BASH_SOURCE[0]}")/daemon_bench.sh"
+# shellcheck source=../../tests/e2e/netns.sh
+source "$src/tests/e2e/netns.sh"
 ns="lasercam-profile-$$"
 run=$(mktemp -d /tmp/lasercam-profile.XXXXXX)
 pids=()
 cleanup() {
-  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null; done
-  for p in "${pids[@]}"; do wait "$p" 2>/dev/null; done
+  [ ${#pids[@]} -gt 0 ] && stop_pids "${pids[@]}"
   ip netns del "$ns" 2>/dev/null
   rm -rf "$run"
 }
 trap cleanup EXIT
-ip netns add "$ns" || { echo "profile.sh: needs root (ip netns)"; exit 77; }
-ip netns exec "$ns" ip link set lo up
-ip netns exec "$ns" ip route add 224.0.0.0/4 dev lo
-
-# shellcheck source=daemon_bench.sh
-source "$(dirname "${BASH_SOURCE[0]}")/daemon_bench.sh"
+netns_up "$ns"
+case $? in
+  0) ;;
+  2) echo "profile.sh: needs root (ip netns)"; exit 77 ;;
+  *) echo "profile.sh: cannot set up the network namespace $ns"; exit 1 ;;
+esac
 sed -e "s|/run/lasercam-sim|$run|g" "$src/sim/lasercamd-sim.toml" > "$run/stream.toml"
 start_sim "$ns" "$sim" "$src" "$run" $((secs * 2 + 20)) || exit 1
 pids+=("$sim_pid")

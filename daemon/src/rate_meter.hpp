@@ -20,11 +20,11 @@ class RateMeter {
   }
 
   // The rate since the previous period() (or since the first message), in Hz, and a new period.
-  // 0 when the period had no message, unless the period was shorter than two of the intervals
-  // last measured: then no message was yet due (the shutdown's status, a few milliseconds after
-  // the last periodic one, between two 25 Hz tilt readings) and the last rate stands. With one
-  // message and no earlier stamp to measure from, count / period_s (the period the caller
-  // measured).
+  // 0 when the period had no message, unless the silence so far (this period and any silent
+  // ones kept before it) is shorter than two of the intervals last measured: then no message
+  // was yet due (the shutdown's status, a few milliseconds after the last periodic one,
+  // between two 25 Hz tilt readings) and the last rate stands. With one message and no
+  // earlier stamp to measure from, count / period_s (the period the caller measured).
   double period(double period_s) {
     double hz = 0.0;
     if (count_ > 0) {
@@ -35,7 +35,9 @@ class RateMeter {
       else if (period_s > 0.0) hz = static_cast<double>(count_) / period_s;
       previous_last_ = last_;
       have_previous_ = true;
-    } else if (have_previous_ && last_hz_ > 0.0 && period_s * last_hz_ < 2.0) {
+      silent_s_ = 0.0;
+    } else if (have_previous_ && last_hz_ > 0.0 && (silent_s_ + period_s) * last_hz_ < 2.0) {
+      silent_s_ += period_s;
       return last_hz_;
     } else {
       // A silent period: the next rate is measured afresh (a gap is not a slow rate).
@@ -50,6 +52,7 @@ class RateMeter {
   std::int64_t first_ = 0, last_ = 0, previous_last_ = 0;
   std::int64_t count_ = 0;
   double last_hz_ = 0.0;
+  double silent_s_ = 0.0;  // kept silent periods since the last message
   bool have_previous_ = false;
 };
 

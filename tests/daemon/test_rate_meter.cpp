@@ -42,19 +42,27 @@ TEST(RateMeter, ASilentPeriodIsZeroAndTheNextIsMeasuredAfresh) {
 // The shutdown's status comes at any moment after the last periodic one: 6 ms after it, a
 // 25 Hz stream has had no reading yet, which is not a rate of zero (CI saw 0 Hz there).
 TEST(RateMeter, APeriodTooShortForTheNextMessageKeepsTheRate) {
-  RateMeter m;
-  for (int k = 0; k < 26; ++k) m.add(k * 40'000);  // 25 Hz
-  EXPECT_NEAR(m.period(1.0), 25.0, 1e-9);
+  // A 25 Hz stream measured over one full period, then a short one with nothing in it.
+  const auto at_25hz = [] {
+    RateMeter r;
+    for (int k = 0; k < 26; ++k) r.add(k * 40'000);
+    EXPECT_NEAR(r.period(1.0), 25.0, 1e-9);
+    return r;
+  };
+  RateMeter m = at_25hz();
   EXPECT_NEAR(m.period(0.006), 25.0, 1e-9);
+  m = at_25hz();
   EXPECT_NEAR(m.period(0.079), 25.0, 1e-9);  // under two intervals: still nothing was due
-  EXPECT_EQ(m.period(0.081), 0.0);           // over two: the stream is silent
+  m = at_25hz();
+  EXPECT_EQ(m.period(0.081), 0.0);  // over two: the stream is silent
   // A kept rate does not break the chain: the next period measures from the last stamp.
-  RateMeter n;
-  for (int k = 0; k < 26; ++k) n.add(k * 40'000);
-  (void)n.period(1.0);
+  RateMeter n = at_25hz();
   (void)n.period(0.010);
   n.add(26 * 40'000);
   EXPECT_NEAR(n.period(0.030), 25.0, 1e-9);
+  // Short silent periods add up: two of 50 ms are 100 ms of silence, over two intervals.
+  EXPECT_NEAR(n.period(0.050), 25.0, 1e-9);
+  EXPECT_EQ(n.period(0.050), 0.0);
 }
 
 TEST(RateMeter, OneMessageWithNothingBeforeItIsCountOverThePeriod) {
