@@ -86,7 +86,7 @@ void Daemon::run_due(std::int64_t now) {
   // a move, which it then sends): a few passes, never a spin.
   for (int pass = 0; pass < 4; ++pass) {
     for (auto& d : devices_) {
-      if (d->next_deadline_us() <= now) d->on_tick(now);
+      if (d->next_welcome_us() <= now) d->on_tick(now);
     }
     sweeps_.tick(now);
     if (now >= next_status_us_) {

@@ -64,6 +64,12 @@ class Device {
     if (open_) return due_us();
     return can_open() ? next_open_us_ : kNever;
   }
+  // From when on_tick() has something it may do at a wake-up the loop has anyway (never after
+  // next_deadline_us()): work with a window, such as a tilt poll, rides on other wake-ups.
+  [[nodiscard]] std::int64_t next_welcome_us() const {
+    if (open_) return std::min(welcome_us(), due_us());
+    return next_deadline_us();
+  }
   void on_tick(std::int64_t now_us) {
     if (open_) {
       tick(now_us);
@@ -105,6 +111,7 @@ class Device {
   // has something to do.
   [[nodiscard]] virtual int fd_to_poll(std::int64_t now_us) const = 0;
   [[nodiscard]] virtual std::int64_t due_us() const = 0;
+  [[nodiscard]] virtual std::int64_t welcome_us() const { return due_us(); }
   virtual void tick(std::int64_t now_us) = 0;
   void report_error(const std::string& why) {
     if (error_sink_) *error_sink_ = why;

@@ -37,6 +37,10 @@ namespace lasercamd {
 struct FrameDue {
   std::int64_t end_us = 0;  // 0: unknown (read every piece)
   bool exact = true;
+  // Not exact, and no wake-up of its own either: read at the daemon's next wake-up after its
+  // end, at the latest by SerialProtocol::read_waiting_frame_by_us(), and handed over with
+  // on_waited_bytes().
+  bool may_wait = false;
 };
 
 // One protocol's driver as a SerialDevice drives it.
@@ -46,8 +50,16 @@ class SerialProtocol {
   virtual void start(std::int64_t now_us, int port_baud) = 0;  // the port was (re)opened
   virtual void stop() = 0;                                     // the port is gone
   virtual void on_bytes(std::span<const std::uint8_t> bytes, std::int64_t now_us) = 0;
+  // Bytes of a frame that was left to wait (FrameDue::may_wait): `now_us` is when they were read,
+  // not when they came.
+  virtual void on_waited_bytes(std::span<const std::uint8_t> bytes, std::int64_t now_us) {
+    on_bytes(bytes, now_us);
+  }
+  [[nodiscard]] virtual std::int64_t read_waiting_frame_by_us() const { return 0; }
   virtual void tick(std::int64_t now_us) = 0;
   [[nodiscard]] virtual std::int64_t next_due_us() const = 0;  // kNever: only bytes move it on
+  // From when tick() is welcome at a wake-up the daemon has anyway (Device::welcome_us).
+  [[nodiscard]] virtual std::int64_t next_welcome_us() const { return next_due_us(); }
   // The frame in progress or expected next, `now_us` the time of the last read.
   [[nodiscard]] virtual FrameDue next_frame(std::int64_t now_us, int port_baud) const = 0;
   virtual void shutdown() = 0;  // stop a stream, halt a move
@@ -88,12 +100,15 @@ class SerialDevice final : public Device, public Link {
     return hold_until_us_ > now_us ? -1 : port_.fd();
   }
   [[nodiscard]] std::int64_t due_us() const override;
+  [[nodiscard]] std::int64_t welcome_us() const override;
   void tick(std::int64_t now_us) override;
 
  private:
   // A failed write or baud change inside the protocol's call: the port is lost.
   void check_failed(std::int64_t now_us);
   void update_hold(std::int64_t now_us);
+  // Reads what the port has and hands it to the protocol; `polled`: poll() said it is readable.
+  void read_port(std::int64_t now_us, bool polled, bool waited = false);
 
   std::string path_;
   int baud_;
@@ -103,6 +118,7 @@ class SerialDevice final : public Device, public Link {
   std::string failure_;
   std::string last_driver_error_;
   std::int64_t hold_until_us_ = 0;
+  bool hold_may_wait_ = false;  // the frame held for needs no wake-up of its own (FrameDue)
   std::array<std::uint8_t, 4096> buf_{};
 };
 

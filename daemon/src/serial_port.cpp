@@ -74,11 +74,7 @@ lasercam::Result<std::size_t> SerialPort::read(std::span<std::uint8_t> buf) {
   for (;;) {
     const ssize_t n = ::read(fd_.get(), buf.data(), buf.size());
     if (n > 0) return static_cast<std::size_t>(n);
-    if (n == 0) {
-      // A pty whose other side is gone, or a tty that hung up, reads 0 while poll says
-      // readable: treat it as the end of the device.
-      return lasercam::fail(path_, ": end of file (device gone)");
-    }
+    if (n == 0) return std::size_t{0};
     if (errno == EINTR) continue;
     if (errno == EAGAIN || errno == EWOULDBLOCK) return std::size_t{0};
     return lasercam::fail(path_, ": ", errno_text("read"));

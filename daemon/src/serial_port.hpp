@@ -25,8 +25,11 @@ class SerialPort {
 
   // Changes the line rate (drains output first).
   lasercam::Result<void> set_baud(int baud);
-  // Reads what is available into buf: the byte count (0 when nothing is ready), or an error on
-  // EOF, hangup or a read error (the caller closes and reopens).
+  // Reads what is available into buf: the byte count, or an error on a read error (the caller
+  // closes and reopens). 0 is nothing ready, or the end of the device: a tty in raw mode with
+  // VMIN = 0 reads 0 rather than EAGAIN when empty, as a pty whose other side is gone and a tty
+  // that hung up do, so only a caller that poll() told the port is readable can tell them
+  // apart (SerialDevice::read_port).
   lasercam::Result<std::size_t> read(std::span<std::uint8_t> buf);
   // Writes everything (waits up to timeout_ms for the line when the kernel buffer is full).
   lasercam::Result<void> write(std::span<const std::uint8_t> bytes, int timeout_ms = 200);

@@ -257,7 +257,7 @@ TEST(DaemonLoop, AFrameReadWholeCostsTwoReadsNotOnePerPiece) {
     });
     daemon.run(for_ms(150));
     writer.join();
-    EXPECT_EQ(pty.frames->got, 40u);
+    EXPECT_EQ(pty.frames->got, 40u) << pty.frames->log;
     if (!exact) {
       // The first piece, then everything else in one read after the last piece was written.
       ASSERT_EQ(pty.frames->reads_us.size(), 2u) << pty.frames->log;

@@ -31,6 +31,20 @@ std::int64_t run_cube(PowerCubeDriver& drv, fakes::FakeCube& dev, std::int64_t t
   }
   return t;
 }
+
+// A driver brought up against the fake module (replies 1 ms after each request), its
+// bring-up's readings cleared.
+struct ReadyCube {
+  fakes::FakeCube dev;
+  TiltRecorder rec;
+  PowerCubeDriver drv{PowerCubeDriverConfig{}, dev, rec};
+  std::int64_t t = 0;
+  ReadyCube() {
+    drv.start(0);
+    t = run_cube(drv, dev, 0, 40);
+    rec.readings.clear();
+  }
+};
 }  // namespace
 
 TEST(PowerCubeDriver, BringUpMovePollAndRecover) {
@@ -88,13 +102,9 @@ TEST(PowerCubeDriver, BringUpMovePollAndRecover) {
 // still short of its smallest size: driven only at those times, the driver still polls at
 // 50 Hz, moves at once, and times every reading exactly.
 TEST(PowerCubeDriver, DrivenOnlyWhenDueAndWhenTheReplyCanBeWhole) {
-  fakes::FakeCube dev;
-  TiltRecorder rec;
-  PowerCubeDriver drv(PowerCubeDriverConfig{}, dev, rec);
-  drv.start(0);
-  std::int64_t t = run_cube(drv, dev, 0, 40);
+  ReadyCube cube;
+  auto& [dev, rec, drv, t] = cube;
   ASSERT_TRUE(drv.ready());
-  rec.readings.clear();
   constexpr std::int64_t kByteUs = 260;  // 38400 baud
   int wakes = 0;
   bool moved = false;
@@ -139,6 +149,119 @@ TEST(PowerCubeDriver, DrivenOnlyWhenDueAndWhenTheReplyCanBeWhole) {
   // pieces at most, not one per byte.
   EXPECT_LE(wakes, 6 * 52);
   EXPECT_GE(checked, 49u);
+}
+
+// A position poll may go out a quarter period either side of its slot: with a wake-up for
+// something else every 26.7 ms (37.5 telegrams a second), the daemon sends the polls whose
+// window holds one at that wake-up and wakes for the others at the window's end; the rate stays
+// 50 Hz and consecutive polls 10 to 30 ms apart. 3 telegrams come in 4 slots; their phases
+// against the 20 ms slots are 6.7 ms apart, so at least one and at most two of the 3 fall in
+// the 10 ms of window that each 20 ms holds: 1 or 2 polls in 4 ride, whatever the phase, 3 in
+// 8 on average over the phases.
+TEST(PowerCubeDriver, APollRidesOnAnotherWakeUpInItsWindow) {
+  constexpr std::int64_t kTelegramUs = 26'667;
+  int riding_all = 0, phases = 0;
+  for (std::int64_t phase = 0; phase < kTelegramUs; phase += 1'000) {
+    SCOPED_TRACE("phase " + std::to_string(phase));
+    ReadyCube cube;
+    auto& [dev, rec, drv, t] = cube;
+    ASSERT_TRUE(drv.ready());
+    std::int64_t next_other = t + phase;
+    std::int64_t reply_at = std::numeric_limits<std::int64_t>::max();
+    std::vector<std::int64_t> sent;
+    int riding = 0, own = 0;
+    const std::int64_t end = t + 1'000'000;
+    while (t < end) {
+      const std::int64_t due = drv.next_due_us();
+      ASSERT_LE(drv.next_welcome_us(), due);
+      t = std::min({next_other, due, reply_at});
+      const bool other = t == next_other || t == reply_at;  // a wake-up the poll did not ask for
+      if (t == reply_at) {
+        drv.on_bytes(dev.take(), t);
+        reply_at = std::numeric_limits<std::int64_t>::max();
+      }
+      if (t == next_other) next_other += kTelegramUs;
+      if (t < drv.next_welcome_us()) continue;
+      const std::int64_t before = drv.request_sent_us();
+      drv.tick(t);
+      if (drv.request_sent_us() == before) continue;
+      sent.push_back(t);
+      (other ? riding : own)++;
+      reply_at = t + 1'000;
+    }
+    EXPECT_NEAR(static_cast<double>(rec.readings.size()), 50.0, 1.0);
+    for (std::size_t i = 1; i < sent.size(); ++i) {
+      EXPECT_GE(sent[i] - sent[i - 1], 10'000) << "poll " << i;
+      EXPECT_LE(sent[i] - sent[i - 1], 30'000) << "poll " << i;
+    }
+    EXPECT_GE(riding, 12) << "1 in 4 of the 50";
+    EXPECT_LE(riding, 26) << "2 in 4 of the 50";
+    EXPECT_EQ(riding + own, static_cast<int>(sent.size()));
+    riding_all += riding;
+    ++phases;
+  }
+  EXPECT_NEAR(static_cast<double>(riding_all) / phases, 50.0 * 3 / 8, 2.0);
+}
+
+// A reply read late (at a wake-up for something else) is stamped with the median round trip
+// of the replies read as they came: 7 polls in 8 may wait once 8 are measured (the bring-up's
+// polls are), none while the measured round trips spread over more than 1 ms, and none after
+// a restart until 8 are measured again.
+TEST(PowerCubeDriver, AReplyReadLateIsStampedWithTheMeasuredRoundTrip) {
+  ReadyCube cube;  // its replies come 1 ms after the request: measured round trips of 1 ms
+  auto& [dev, rec, drv, t] = cube;
+  ASSERT_TRUE(drv.ready());
+  // Polls at their latest time; a reply read as it came takes `answer_us`, one that may wait
+  // is read 15 ms after its request.
+  auto poll = [&](std::int64_t answer_us) {
+    t = drv.next_due_us();
+    drv.tick(t);
+    const std::int64_t sent = drv.request_sent_us();
+    EXPECT_EQ(sent, t);
+    const bool waits = drv.poll_reply_may_wait();
+    const std::size_t before = rec.readings.size();
+    drv.on_bytes(dev.take(), sent + (waits ? 15'000 : answer_us), waits);
+    EXPECT_EQ(rec.readings.size(), before + 1);
+    return waits;
+  };
+  int waited = 0;
+  for (int i = 0; i < 32; ++i) {
+    if (poll(1'000)) {
+      ++waited;
+      const TiltReading& r = rec.readings.back();
+      EXPECT_EQ(r.round_trip_us, 1'000) << "the median of the measured ones, not 15 ms";
+      EXPECT_EQ(r.mono_us, drv.request_sent_us() + 500);
+    }
+  }
+  EXPECT_EQ(waited, 28) << "7 polls in 8";
+  // The module's answer time starts to vary (3 ms, then 1 ms): once a 3 ms one is measured,
+  // no reply waits.
+  int waited_after = 0, measured = 0;
+  for (int i = 0; i < 40; ++i) {
+    if (poll(measured % 2 == 0 ? 3'000 : 1'000)) {
+      ++waited_after;
+    } else {
+      ++measured;
+    }
+  }
+  EXPECT_LE(waited_after, 7) << "at most the polls until the first 3 ms one is measured";
+  EXPECT_GE(measured, 33);
+  // A restart (the port reopened: maybe another module) forgets the round trips.
+  drv.stop();
+  drv.start(t);
+  for (int i = 0; i < 200 && !drv.ready(); ++i) {
+    t += 5'000;
+    drv.tick(t);
+    if (const auto b = dev.take(); !b.empty()) drv.on_bytes(b, t + 1'000);
+  }
+  ASSERT_TRUE(drv.ready());
+  int waited_restart = 0;
+  for (int i = 0; i < 8; ++i) waited_restart += poll(1'000) ? 1 : 0;
+  EXPECT_EQ(waited_restart, 0) << "none before 8 round trips are measured";
+  EXPECT_FALSE(drv.poll_reply_may_wait());
+  waited_restart = 0;
+  for (int i = 0; i < 8; ++i) waited_restart += poll(1'000) ? 1 : 0;
+  EXPECT_EQ(waited_restart, 7);
 }
 
 TEST(PowerCubeDriver, StartsWithAnErrorStateResetsFirst) {
