@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 #include <string>
 
 #include <sys/wait.h>
@@ -23,6 +24,26 @@ namespace lasercam::ws {
 namespace {
 
 int sh(const std::string& cmd) { return std::system(cmd.c_str()); }
+
+// One row of calibrate-rig's parameter table: value, sigma, with held (mm or deg).
+struct ParameterRow {
+  bool found = false, held = false;
+  double value = 0, sigma = 0, with_held = 0;
+};
+ParameterRow parameter_row(const std::string& text, const std::string& name) {
+  ParameterRow r;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    char n[64];
+    if (std::sscanf(line.c_str(), "%63s %lf %lf %lf", n, &r.value, &r.sigma, &r.with_held) == 4 &&
+        name == n) {
+      r.found = true;
+      r.held = line.find("(held)") != std::string::npos;
+      return r;
+    }
+  }
+  return {};
+}
 
 struct SimCalibration {
   RigDifference before, after;
@@ -74,6 +95,19 @@ void calibrate_scene(const std::string& scene, const std::string& tag, SimCalibr
   EXPECT_TRUE(true_toml->T_arm_laser.matrix().isApprox(truth->T_arm_laser.matrix(), 1e-8));
   EXPECT_NEAR(true_toml->encoder_offset_rad, truth->encoder_offset_rad, 1e-10);
   EXPECT_NEAR(true_toml->backlash_rad, truth->backlash_rad, 1e-10);
+  // The rotation across the axis that the data can see (about u, the arm's x): its error within
+  // 3 of its sigma with the held parameters' plausible errors (0.5 deg for the mount's other
+  // rotation, held here), which the formal sigma alone need not be.
+  const ParameterRow u = parameter_row(out.stdout_text, "mount_rotation_u");
+  ASSERT_TRUE(u.found) << out.stdout_text;
+  EXPECT_GE(u.with_held, u.sigma);
+  if (!u.held) {
+    const Eigen::AngleAxisd d(truth->T_arm_laser.linear() * est->T_arm_laser.linear().transpose());
+    const double err_u = rad_to_deg(d.angle() * d.axis().x());
+    std::printf("%s mount rotation about u: error %.4f deg, sigma %.4f, with held %.4f\n",
+                scene.c_str(), err_u, u.sigma, u.with_held);
+    EXPECT_LE(std::abs(err_u), 3 * u.with_held);
+  }
   std::printf("%s before: across %.3f deg, about %.3f deg, translation %.2f mm, backlash %.3f deg\n", scene.c_str(),
               out.before.across_axis_deg, out.before.about_axis_deg, out.before.translation_m * 1e3,
               out.before.backlash_deg);

@@ -246,12 +246,13 @@ int run(const GlobalOptions& g) {
   }
 
   if (!g.quiet) {
-    std::printf("%-22s %12s %10s  %s\n", "parameter", "value", "sigma", "");
+    // "with held": the sigma when the held parameters are off by their plausible errors.
+    std::printf("%-22s %12s %10s %10s  %s\n", "parameter", "value", "sigma", "with held", "");
     for (const auto& p : cal->parameters) {
       const double scale = p.unit == "m" ? 1e3 : 1.0;
       const char* unit = p.unit == "m" ? "mm" : "deg";
-      std::printf("%-22s %12.4f %10.4f  %s%s\n", p.name.c_str(), p.value * scale, p.sigma * scale, unit,
-                  p.estimated ? "" : "  (held)");
+      std::printf("%-22s %12.4f %10.4f %10.4f  %s%s\n", p.name.c_str(), p.value * scale,
+                  p.sigma * scale, p.sigma_with_held * scale, unit, p.estimated ? "" : "  (held)");
     }
     std::printf("u = [%.3f %.3f %.3f], v = [%.3f %.3f %.3f] (arm frame, across the tilt axis)\n", cal->axis_u.x(),
                 cal->axis_u.y(), cal->axis_u.z(), cal->axis_v.x(), cal->axis_v.y(), cal->axis_v.z());
@@ -278,6 +279,7 @@ int run(const GlobalOptions& g) {
       j.key("parameters").begin_array();
       for (const auto& p : cal->parameters) {
         j.begin_object().field("name", p.name).field("value", p.value).field("sigma", p.sigma);
+        j.field("sigma_with_held", p.sigma_with_held);
         j.field("unit", p.unit).field("estimated", p.estimated).end_object();
       }
       j.end_array();

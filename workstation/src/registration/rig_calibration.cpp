@@ -349,10 +349,46 @@ Eigen::MatrixXd cluster_robust_covariance(const ceres::CRSMatrix& J, const std::
   return 0.5 * (cov.topLeftCorner(nr, nr) + cov.topLeftCorner(nr, nr).transpose());
 }
 
+// J^T J, dense.
+Eigen::MatrixXd normal_matrix(const ceres::CRSMatrix& J) {
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(J.num_cols, J.num_cols);
+  for (int r = 0; r < J.num_rows; ++r) {
+    for (int a = J.rows[r]; a < J.rows[r + 1]; ++a) {
+      for (int b = J.rows[r]; b < J.rows[r + 1]; ++b)
+        H(J.cols[a], J.cols[b]) += J.values[a] * J.values[b];
+    }
+  }
+  return H;
+}
+
+// The information of `cols` with every other column of H that carries any (the nuisance)
+// eliminated: the Schur complement A - B C^-1 B^T.
+Eigen::MatrixXd schur_on(const Eigen::MatrixXd& H, const std::vector<int>& cols,
+                         const std::vector<int>& others) {
+  const int nr = static_cast<int>(cols.size()), nn = static_cast<int>(others.size());
+  Eigen::MatrixXd A(nr, nr), B(nr, nn), C(nn, nn);
+  for (int i = 0; i < nr; ++i) {
+    for (int j = 0; j < nr; ++j)
+      A(i, j) = H(cols[static_cast<std::size_t>(i)], cols[static_cast<std::size_t>(j)]);
+    for (int j = 0; j < nn; ++j)
+      B(i, j) = H(cols[static_cast<std::size_t>(i)], others[static_cast<std::size_t>(j)]);
+  }
+  for (int i = 0; i < nn; ++i) {
+    for (int j = 0; j < nn; ++j)
+      C(i, j) = H(others[static_cast<std::size_t>(i)], others[static_cast<std::size_t>(j)]);
+  }
+  if (nn == 0) return A;
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(C + 1e-12 * Eigen::MatrixXd::Identity(nn, nn));
+  return A - B * ldlt.solve(B.transpose());
+}
+
 struct Solved {
   RigState state;
   std::vector<Eigen::Matrix<double, 6, 1>> poses;
   double rms_m = 0.0;       // inliers (|r| < 3 loss scales)
+  // d(estimated component i) / d(held component j): how the estimate shifts when a held
+  // component is off its nominal value (linearised); zero in the other rows and columns.
+  Eigen::Matrix<double, 6, 6> shift = Eigen::Matrix<double, 6, 6>::Zero();
   Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Zero();  // rig blocks, in
                                                                           // the order rot, trans, offset, backlash
   bool cov_ok = false;
@@ -471,12 +507,7 @@ Solved solve(const Association& as, const std::vector<int>& first_of_group,
   ceres::CRSMatrix J;
   problem.Evaluate(eo, &cost, &res, nullptr, &J);
   const int P = J.num_cols;
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(P, P);
-  for (int r = 0; r < J.num_rows; ++r) {
-    for (int a = J.rows[r]; a < J.rows[r + 1]; ++a) {
-      for (int b = J.rows[r]; b < J.rows[r + 1]; ++b) H(J.cols[a], J.cols[b]) += J.values[a] * J.values[b];
-    }
-  }
+  const Eigen::MatrixXd H = normal_matrix(J);
   // Columns: each block's tangent size in order (a constant block's columns are zero). The
   // rig's components: a held one has no column.
   // Whether Evaluate gives constant blocks columns (zero) or none.
@@ -522,21 +553,8 @@ Solved solve(const Association& as, const std::vector<int>& first_of_group,
   for (int c = col; c < P; ++c) {
     if (H(c, c) > 0) other_cols.push_back(c);
   }
-  const int nr = static_cast<int>(rig_cols.size()), nn = static_cast<int>(other_cols.size());
-  if (nr == 0) return out;
-  Eigen::MatrixXd A(nr, nr), B(nr, nn), C(nn, nn);
-  for (int i = 0; i < nr; ++i) {
-    for (int j = 0; j < nr; ++j) A(i, j) = H(rig_cols[static_cast<std::size_t>(i)], rig_cols[static_cast<std::size_t>(j)]);
-    for (int j = 0; j < nn; ++j) B(i, j) = H(rig_cols[static_cast<std::size_t>(i)], other_cols[static_cast<std::size_t>(j)]);
-  }
-  for (int i = 0; i < nn; ++i) {
-    for (int j = 0; j < nn; ++j) C(i, j) = H(other_cols[static_cast<std::size_t>(i)], other_cols[static_cast<std::size_t>(j)]);
-  }
-  Eigen::MatrixXd S = A;
-  if (nn > 0) {
-    const Eigen::LDLT<Eigen::MatrixXd> ldlt(C + 1e-12 * Eigen::MatrixXd::Identity(nn, nn));
-    S = A - B * ldlt.solve(B.transpose());
-  }
+  if (rig_cols.empty()) return out;
+  const Eigen::MatrixXd S = schur_on(H, rig_cols, other_cols);
   {
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (S + S.transpose()));
     const Eigen::VectorXd ev = es.eigenvalues();
@@ -551,6 +569,42 @@ Solved solve(const Association& as, const std::vector<int>& first_of_group,
     }
   }
   out.cov_ok = true;
+
+  // How the estimate shifts when a held component is off (a consider analysis): the held
+  // components freed for one more Jacobian, the rig's information with the nuisance
+  // eliminated (S), and shift = -S_ee^-1 S_eh for the estimated (e) and held (h) ones.
+  const bool held[6] = {hold.rot[0],   hold.rot[1], hold.trans[0],
+                        hold.trans[1], hold.offset, hold.backlash};
+  std::vector<int> est, hel;
+  for (int i = 0; i < 6; ++i) (held[i] ? hel : est).push_back(i);
+  if (hel.empty() || est.empty()) return out;
+  for (double* b : {out.state.rot, out.state.trans, out.state.offset, out.state.backlash}) {
+    problem.SetManifold(b, nullptr);
+    problem.SetParameterBlockVariable(b);
+  }
+  ceres::CRSMatrix J2;
+  problem.Evaluate(eo, nullptr, nullptr, nullptr, &J2);
+  const Eigen::MatrixXd H2 = normal_matrix(J2);
+  // Columns: rot (2), trans (2), offset, backlash, in the components' order; then the nuisance.
+  std::vector<int> rig6 = {0, 1, 2, 3, 4, 5}, nuisance;
+  for (int c = 6; c < J2.num_cols; ++c) {
+    if (H2(c, c) > 0) nuisance.push_back(c);
+  }
+  const Eigen::MatrixXd S6 = schur_on(H2, rig6, nuisance);
+  Eigen::MatrixXd See(est.size(), est.size()), Seh(est.size(), hel.size());
+  for (std::size_t i = 0; i < est.size(); ++i) {
+    for (std::size_t j = 0; j < est.size(); ++j)
+      See(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = S6(est[i], est[j]);
+    for (std::size_t j = 0; j < hel.size(); ++j)
+      Seh(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = S6(est[i], hel[j]);
+  }
+  const Eigen::LDLT<Eigen::MatrixXd> see(See);
+  if (see.info() != Eigen::Success) return out;
+  const Eigen::MatrixXd shift = -see.solve(Seh);
+  for (std::size_t i = 0; i < est.size(); ++i) {
+    for (std::size_t j = 0; j < hel.size(); ++j)
+      out.shift(est[i], hel[j]) = shift(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
+  }
   return out;
 }
 
@@ -807,15 +861,33 @@ Result<RigCalibration> calibrate_rig(const std::vector<RigSweepBeams>& sweeps,
   out.rms_before_m = s0.rms_m;
   out.rms_after_m = s2.rms_m;
   auto sd = [&](int i) { return s2.cov_ok ? std::sqrt(std::max(0.0, s2.cov(i, i))) : 0.0; };
-  auto add = [&](const char* name, double value, double sigma, const char* unit, bool held, const char* note) {
-    out.parameters.push_back({name, value, held ? 0.0 : sigma, unit, !held, held ? note : ""});
+  // With the held components' plausible errors carried through their shift of this one.
+  const double plausible[6] = {deg_to_rad(opt.held_rotation_sigma_deg),
+                               deg_to_rad(opt.held_rotation_sigma_deg),
+                               opt.held_translation_sigma_m,
+                               opt.held_translation_sigma_m,
+                               deg_to_rad(opt.held_offset_sigma_deg),
+                               deg_to_rad(opt.held_backlash_sigma_deg)};
+  auto sd_held = [&](int i) {
+    double var = sd(i) * sd(i);
+    for (int j = 0; j < 6; ++j) var += std::pow(s2.shift(i, j) * plausible[j], 2);
+    return s2.cov_ok ? std::sqrt(var) : 0.0;
   };
-  add("mount_rotation_u", rad_to_deg(s2.state.rot[0]), rad_to_deg(sd(0)), "deg", hold.rot[0], "held");
-  add("mount_rotation_v", rad_to_deg(s2.state.rot[1]), rad_to_deg(sd(1)), "deg", hold.rot[1], "held");
-  add("mount_translation_u", s2.state.trans[0], sd(2), "m", hold.trans[0], "held");
-  add("mount_translation_v", s2.state.trans[1], sd(3), "m", hold.trans[1], "held");
-  add("encoder_offset", rad_to_deg(s2.state.offset[0]), rad_to_deg(sd(4)), "deg", hold.offset, "held");
-  add("backlash", rad_to_deg(out.rig.backlash_rad), rad_to_deg(sd(5)), "deg", hold.backlash, "held");
+  auto add = [&](const char* name, int i, double scale, const char* unit, bool held) {
+    const double value = i == 5 ? out.rig.backlash_rad
+                                : (i < 2   ? s2.state.rot[i]
+                                   : i < 4 ? s2.state.trans[i - 2]
+                                           : s2.state.offset[0]);
+    out.parameters.push_back({name, value * scale, held ? 0.0 : sd(i) * scale,
+                              held ? 0.0 : sd_held(i) * scale, unit, !held, held ? "held" : ""});
+  };
+  const double deg = rad_to_deg(1.0);
+  add("mount_rotation_u", 0, deg, "deg", hold.rot[0]);
+  add("mount_rotation_v", 1, deg, "deg", hold.rot[1]);
+  add("mount_translation_u", 2, 1.0, "m", hold.trans[0]);
+  add("mount_translation_v", 3, 1.0, "m", hold.trans[1]);
+  add("encoder_offset", 4, deg, "deg", hold.offset);
+  add("backlash", 5, deg, "deg", hold.backlash);
   if (s2.state.backlash[0] < 0) out.warnings.push_back("the backlash came out negative and was clamped to 0");
   // A mount measured by hand is off by millimetres and tenths of a degree; a correction far
   // beyond that is a wrong minimum (or a wrong nominal rig), not a calibration.

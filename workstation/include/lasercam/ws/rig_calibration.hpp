@@ -73,6 +73,14 @@ struct RigCalibrationOptions {
   // A parameter whose standard deviation exceeds its limit is held at its nominal value.
   double max_sigma_m = 0.001;
   double max_sigma_deg = 0.02;
+  // How far a held parameter may plausibly be from its nominal value (one standard deviation:
+  // a mount measured by hand, an encoder zeroed by eye). They do not move the result; they
+  // give each estimated parameter's sigma_with_held, its uncertainty when the held ones are
+  // that far off (a held parameter correlated with an estimated one shifts it).
+  double held_rotation_sigma_deg = 0.5;
+  double held_translation_sigma_m = 0.005;
+  double held_offset_sigma_deg = 0.5;
+  double held_backlash_sigma_deg = 0.2;
   unsigned seed = 1;
 };
 
@@ -80,6 +88,10 @@ struct RigParameter {
   std::string name;   // "mount_rx" ... as in the report
   double value = 0.0; // metres or degrees (the unit is in `unit`)
   double sigma = 0.0; // formal standard deviation (same unit); 0 when held
+  // With the held parameters' plausible errors (RigCalibrationOptions::held_*_sigma) added
+  // through their correlation with this one (a consider analysis): the honest uncertainty
+  // when something it depends on was held. sigma when nothing is held; 0 when held itself.
+  double sigma_with_held = 0.0;
   std::string unit;
   bool estimated = false;
   std::string note;   // why it was held, when it was
