@@ -1,6 +1,5 @@
 #include "powercube_driver.hpp"
 
-#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -36,8 +35,6 @@ void PowerCubeDriver::start(std::int64_t now_us) {
   retry_ = false;
   quiet_until_us_ = 0;
   consecutive_timeouts_ = 0;
-  round_trips_known_ = next_round_trip_ = polls_since_measured_ = 0;  // another module, maybe
-  may_wait_ = false;
   enter(State::kFinding, now_us);
 }
 
@@ -66,43 +63,6 @@ void PowerCubeDriver::request(const pc::Message& m, Pending what, std::int64_t n
   reply_bytes_ = 0;
   deadline_us_ = now_us + cfg_.reply_timeout_us;
   link_.write(w.bytes());
-}
-
-void PowerCubeDriver::measured_round_trip(std::int32_t us) {
-  round_trips_[static_cast<std::size_t>(next_round_trip_)] = us;
-  next_round_trip_ = (next_round_trip_ + 1) % kMeasuredPolls;
-  round_trips_known_ = std::min(round_trips_known_ + 1, kMeasuredPolls);
-  // The median (the upper one of an even count) by counting: 8 values.
-  const int n = round_trips_known_;
-  for (int i = 0; i < n; ++i) {
-    int below = 0, equal = 0;
-    for (int j = 0; j < n; ++j) {
-      below += round_trips_[static_cast<std::size_t>(j)] < round_trips_[static_cast<std::size_t>(i)]
-                   ? 1
-                   : 0;
-      equal +=
-          round_trips_[static_cast<std::size_t>(j)] == round_trips_[static_cast<std::size_t>(i)]
-              ? 1
-              : 0;
-    }
-    if (below <= n / 2 && n / 2 < below + equal) {
-      typical_round_trip_us_ = round_trips_[static_cast<std::size_t>(i)];
-      break;
-    }
-  }
-}
-
-bool PowerCubeDriver::next_reply_may_wait() {
-  bool steady = round_trips_known_ == kMeasuredPolls;
-  if (steady) {
-    const auto [lo, hi] = std::minmax_element(round_trips_.begin(), round_trips_.end());
-    steady = *hi - *lo <= kLateSpreadUs;
-  }
-  if (!steady || ++polls_since_measured_ >= kMeasuredPolls) {
-    polls_since_measured_ = 0;
-    return false;
-  }
-  return true;
 }
 
 void PowerCubeDriver::enter(State s, std::int64_t now_us) {
@@ -162,10 +122,8 @@ void PowerCubeDriver::fault(const std::string& why, std::int64_t now_us, bool co
   enter(State::kHalting, now_us);
 }
 
-void PowerCubeDriver::on_bytes(std::span<const std::uint8_t> bytes, std::int64_t now_us,
-                               bool waited) {
+void PowerCubeDriver::on_bytes(std::span<const std::uint8_t> bytes, std::int64_t now_us) {
   if (state_ == State::kClosed) return;
-  waited_ = waited;
   reply_bytes_ += bytes.size();
   decoder_.feed(bytes, [&](const pc::DecodeEvent& ev) {
     if (ev.kind == pc::DecodeEvent::kMessage) {
@@ -191,11 +149,6 @@ void PowerCubeDriver::handle_reply(const pc::Reply& r, std::int64_t now_us) {
   if (what == Pending::kPoll && r.kind == pc::Reply::kGetExtended && r.has_motion_state) {
     TiltReading t;
     t.round_trip_us = static_cast<std::int32_t>(now_us - sent_us_);
-    if (!waited_) {
-      measured_round_trip(t.round_trip_us);
-    } else if (round_trips_known_ > 0) {
-      t.round_trip_us = std::min(t.round_trip_us, typical_round_trip_us_);
-    }
     t.mono_us = sent_us_ + t.round_trip_us / 2;
     t.position_rad = r.position_rad;
     std::uint32_t bits = state_bits_ & (pc::state::kHomeOk);
@@ -345,7 +298,6 @@ void PowerCubeDriver::tick(std::int64_t now_us) {
     next_poll_us_ += period;
     if (next_poll_us_ + poll_slack_us() < now_us) next_poll_us_ = now_us + period;  // fell behind
     request(pc::get_extended(id, pc::par::kExtendedState), Pending::kPoll, now_us);
-    may_wait_ = next_reply_may_wait();
   }
 }
 

@@ -8,7 +8,6 @@
 // a reply (a lost device): halt, reset, re-home, resume, counted.
 #pragma once
 
-#include <array>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -64,9 +63,7 @@ class PowerCubeDriver {
 
   void start(std::int64_t now_us);
   void stop();
-  // `waited`: the bytes were read at a wake-up for something else and may have come any time
-  // since the last read, so `now_us` bounds their arrival rather than measures it.
-  void on_bytes(std::span<const std::uint8_t> bytes, std::int64_t now_us, bool waited = false);
+  void on_bytes(std::span<const std::uint8_t> bytes, std::int64_t now_us);
   void tick(std::int64_t now_us);
   // When tick() next has something to do (a reply's deadline, the next poll, a move or retry
   // to send: 0); INT64_MAX when only bytes can move it on. The daemon sleeps until then.
@@ -104,20 +101,6 @@ class PowerCubeDriver {
     return m > 0 && reply_bytes_ == 0 ? m + request_wire_ : m;
   }
   [[nodiscard]] std::int64_t request_sent_us() const { return sent_us_; }
-  // The position poll in flight may have its reply read late, at the daemon's next wake-up for
-  // anything else (at the latest when the next poll is due), instead of a wake-up of its own:
-  // its reading is then stamped with the median round trip of the last kMeasuredPolls polls
-  // whose replies were read as they came. One poll in kMeasuredPolls is always read so, and
-  // every one while those round trips spread over more than kLateSpreadUs (a module whose
-  // answer time varies) or fewer than kMeasuredPolls are known.
-  [[nodiscard]] bool poll_reply_may_wait() const { return pending_ == Pending::kPoll && may_wait_; }
-  // By when a reply that may wait must be read: the next poll's latest time, or at once when a
-  // move waits for the line.
-  [[nodiscard]] std::int64_t read_reply_by_us() const {
-    return move_target_ ? 0 : next_poll_us_ + poll_slack_us();
-  }
-  static constexpr int kMeasuredPolls = 8;
-  static constexpr std::int32_t kLateSpreadUs = 1'000;
   // Time the last FRAMP request was written (its reply confirmed it).
   [[nodiscard]] std::int64_t last_move_sent_us() const { return move_sent_us_; }
 
@@ -128,9 +111,6 @@ class PowerCubeDriver {
   void handle(const lasercam::powercube::Message& m, std::int64_t now_us);
   void handle_reply(const lasercam::powercube::Reply& r, std::int64_t now_us);
   void fault(const std::string& why, std::int64_t now_us, bool count_error);
-  // A measured round trip, and whether the next poll's reply may wait (poll_reply_may_wait).
-  void measured_round_trip(std::int32_t us);
-  [[nodiscard]] bool next_reply_may_wait();
   [[nodiscard]] std::int64_t poll_period_us() const {
     return static_cast<std::int64_t>(1e6 / cfg_.poll_hz);
   }
@@ -160,11 +140,6 @@ class PowerCubeDriver {
   std::int64_t quiet_until_us_ = 0;
   bool retry_ = false;
   bool recovering_ = false;
-  bool waited_ = false;    // the bytes being handled were read late (on_bytes)
-  bool may_wait_ = false;  // the poll in flight's reply may be read late
-  std::array<std::int32_t, kMeasuredPolls> round_trips_{};  // the last measured, a ring
-  int round_trips_known_ = 0, next_round_trip_ = 0, polls_since_measured_ = 0;
-  std::int32_t typical_round_trip_us_ = 0;  // their median
   std::optional<float> move_target_;
   float last_move_target_ = 0;
   std::uint32_t state_bits_ = 0;

@@ -31,7 +31,6 @@ lasercam::Result<void> SerialDevice::open_device(std::int64_t /*now_us*/) {
   port_ = std::move(*p);
   failed_ = false;
   hold_until_us_ = 0;
-  hold_may_wait_ = false;
   return {};
 }
 
@@ -43,7 +42,6 @@ void SerialDevice::opened(std::int64_t now_us) {
 void SerialDevice::close_device() {
   port_.close();
   hold_until_us_ = 0;
-  hold_may_wait_ = false;
   protocol_->stop();
 }
 
@@ -53,16 +51,13 @@ void SerialDevice::check_failed(std::int64_t now_us) {
 
 void SerialDevice::update_hold(std::int64_t now_us) {
   hold_until_us_ = 0;
-  hold_may_wait_ = false;
   if (!is_open() || port_.baud() <= 0) return;
-  const FrameDue due = protocol_->next_frame(now_us, port_.baud());
-  hold_until_us_ = hold_until(due, now_us, port_.baud());
-  hold_may_wait_ = due.may_wait && hold_until_us_ > 0;
+  hold_until_us_ = hold_until(protocol_->next_frame(now_us, port_.baud()), now_us, port_.baud());
 }
 
 void SerialDevice::on_readable(std::int64_t now_us) { read_port(now_us, true); }
 
-void SerialDevice::read_port(std::int64_t now_us, bool polled, bool waited) {
+void SerialDevice::read_port(std::int64_t now_us, bool polled) {
   for (int guard = 0; guard < 64 && is_open(); ++guard) {
     auto n = port_.read(buf_);
     if (!n) {
@@ -80,11 +75,7 @@ void SerialDevice::read_port(std::int64_t now_us, bool polled, bool waited) {
       break;
     }
     now_us = lasercam::monotonic_us();  // as close to the read as possible
-    if (waited) {
-      protocol_->on_waited_bytes({buf_.data(), *n}, now_us);
-    } else {
-      protocol_->on_bytes({buf_.data(), *n}, now_us);
-    }
+    protocol_->on_bytes({buf_.data(), *n}, now_us);
     check_failed(now_us);
     if (*n < buf_.size()) break;
   }
@@ -93,12 +84,7 @@ void SerialDevice::read_port(std::int64_t now_us, bool polled, bool waited) {
 
 std::int64_t SerialDevice::due_us() const {
   const std::int64_t due = protocol_->next_due_us();
-  if (hold_until_us_ == 0) return due;
-  // A frame that may wait is read at the next wake-up after its end (welcome_us), or by when
-  // the protocol needs it, never before it can be whole.
-  if (hold_may_wait_)
-    return std::max(hold_until_us_, std::min(due, protocol_->read_waiting_frame_by_us()));
-  return std::min(due, hold_until_us_);
+  return hold_until_us_ > 0 ? std::min(due, hold_until_us_) : due;
 }
 
 std::int64_t SerialDevice::welcome_us() const {
@@ -109,10 +95,8 @@ std::int64_t SerialDevice::welcome_us() const {
 void SerialDevice::tick(std::int64_t now_us) {
   if (hold_until_us_ > 0 && now_us >= hold_until_us_) {
     // The frame held for is due: read it now rather than poll the port once more to find it.
-    const bool waited = hold_may_wait_;
     hold_until_us_ = 0;
-    hold_may_wait_ = false;
-    read_port(now_us, false, waited);
+    read_port(now_us, false);
     if (!is_open()) return;
     now_us = lasercam::monotonic_us();
   }

@@ -37,10 +37,6 @@ namespace lasercamd {
 struct FrameDue {
   std::int64_t end_us = 0;  // 0: unknown (read every piece)
   bool exact = true;
-  // Not exact, and no wake-up of its own either: read at the daemon's next wake-up after its
-  // end, at the latest by SerialProtocol::read_waiting_frame_by_us(), and handed over with
-  // on_waited_bytes().
-  bool may_wait = false;
 };
 
 // One protocol's driver as a SerialDevice drives it.
@@ -50,12 +46,6 @@ class SerialProtocol {
   virtual void start(std::int64_t now_us, int port_baud) = 0;  // the port was (re)opened
   virtual void stop() = 0;                                     // the port is gone
   virtual void on_bytes(std::span<const std::uint8_t> bytes, std::int64_t now_us) = 0;
-  // Bytes of a frame that was left to wait (FrameDue::may_wait): `now_us` is when they were read,
-  // not when they came.
-  virtual void on_waited_bytes(std::span<const std::uint8_t> bytes, std::int64_t now_us) {
-    on_bytes(bytes, now_us);
-  }
-  [[nodiscard]] virtual std::int64_t read_waiting_frame_by_us() const { return 0; }
   virtual void tick(std::int64_t now_us) = 0;
   [[nodiscard]] virtual std::int64_t next_due_us() const = 0;  // kNever: only bytes move it on
   // From when tick() is welcome at a wake-up the daemon has anyway (Device::welcome_us).
@@ -108,7 +98,7 @@ class SerialDevice final : public Device, public Link {
   void check_failed(std::int64_t now_us);
   void update_hold(std::int64_t now_us);
   // Reads what the port has and hands it to the protocol; `polled`: poll() said it is readable.
-  void read_port(std::int64_t now_us, bool polled, bool waited = false);
+  void read_port(std::int64_t now_us, bool polled);
 
   std::string path_;
   int baud_;
@@ -118,7 +108,6 @@ class SerialDevice final : public Device, public Link {
   std::string failure_;
   std::string last_driver_error_;
   std::int64_t hold_until_us_ = 0;
-  bool hold_may_wait_ = false;  // the frame held for needs no wake-up of its own (FrameDue)
   std::array<std::uint8_t, 4096> buf_{};
 };
 

@@ -74,25 +74,17 @@ class PowerCubeProtocol final : public DriverProtocol<PowerCubeDriver>, public T
 
   void start(std::int64_t now_us, int /*port_baud*/) override { driver_.start(now_us); }
   [[nodiscard]] std::int64_t next_welcome_us() const override { return driver_.next_welcome_us(); }
-  void on_waited_bytes(std::span<const std::uint8_t> bytes, std::int64_t now_us) override {
-    now_us_ = now_us;
-    driver_.on_bytes(bytes, now_us, true);
-  }
-  [[nodiscard]] std::int64_t read_waiting_frame_by_us() const override {
-    return driver_.read_reply_by_us();
-  }
   // A position poll's reply is read whole: its reading is stamped at the midpoint of request
   // and reply, so a reply read up to a few byte times late moves the stamp by half that
   // (0.3-0.5 ms at 38400 baud), well inside where in the round trip the module samples; the
   // move's model (SweepController::fit_move) uses the request time, which it leaves alone.
-  // Most replies may wait for the next wake-up (PowerCubeDriver::poll_reply_may_wait): their
-  // stamps take the measured round trip.
+  // Every reply's arrival is seen: reading it at a later wake-up, stamped with a typical round
+  // trip, was tried and put readings 1-5 ms off whenever the module answered late.
   [[nodiscard]] FrameDue next_frame(std::int64_t now_us, int port_baud) const override {
     const std::size_t missing = driver_.poll_reply_bytes_missing();
     if (missing == 0) return {0, false};
     if (driver_.poll_bytes_to_reply() > missing) {  // nothing of the reply yet
-      return {driver_.request_sent_us() + wire_us(driver_.poll_bytes_to_reply(), port_baud), false,
-              driver_.poll_reply_may_wait()};
+      return {driver_.request_sent_us() + wire_us(driver_.poll_bytes_to_reply(), port_baud), false};
     }
     return {now_us + wire_us(missing, port_baud), false};
   }

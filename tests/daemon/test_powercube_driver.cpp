@@ -203,67 +203,6 @@ TEST(PowerCubeDriver, APollRidesOnAnotherWakeUpInItsWindow) {
   EXPECT_NEAR(static_cast<double>(riding_all) / phases, 50.0 * 3 / 8, 2.0);
 }
 
-// A reply read late (at a wake-up for something else) is stamped with the median round trip
-// of the replies read as they came: 7 polls in 8 may wait once 8 are measured (the bring-up's
-// polls are), none while the measured round trips spread over more than 1 ms, and none after
-// a restart until 8 are measured again.
-TEST(PowerCubeDriver, AReplyReadLateIsStampedWithTheMeasuredRoundTrip) {
-  ReadyCube cube;  // its replies come 1 ms after the request: measured round trips of 1 ms
-  auto& [dev, rec, drv, t] = cube;
-  ASSERT_TRUE(drv.ready());
-  // Polls at their latest time; a reply read as it came takes `answer_us`, one that may wait
-  // is read 15 ms after its request.
-  auto poll = [&](std::int64_t answer_us) {
-    t = drv.next_due_us();
-    drv.tick(t);
-    const std::int64_t sent = drv.request_sent_us();
-    EXPECT_EQ(sent, t);
-    const bool waits = drv.poll_reply_may_wait();
-    const std::size_t before = rec.readings.size();
-    drv.on_bytes(dev.take(), sent + (waits ? 15'000 : answer_us), waits);
-    EXPECT_EQ(rec.readings.size(), before + 1);
-    return waits;
-  };
-  int waited = 0;
-  for (int i = 0; i < 32; ++i) {
-    if (poll(1'000)) {
-      ++waited;
-      const TiltReading& r = rec.readings.back();
-      EXPECT_EQ(r.round_trip_us, 1'000) << "the median of the measured ones, not 15 ms";
-      EXPECT_EQ(r.mono_us, drv.request_sent_us() + 500);
-    }
-  }
-  EXPECT_EQ(waited, 28) << "7 polls in 8";
-  // The module's answer time starts to vary (3 ms, then 1 ms): once a 3 ms one is measured,
-  // no reply waits.
-  int waited_after = 0, measured = 0;
-  for (int i = 0; i < 40; ++i) {
-    if (poll(measured % 2 == 0 ? 3'000 : 1'000)) {
-      ++waited_after;
-    } else {
-      ++measured;
-    }
-  }
-  EXPECT_LE(waited_after, 7) << "at most the polls until the first 3 ms one is measured";
-  EXPECT_GE(measured, 33);
-  // A restart (the port reopened: maybe another module) forgets the round trips.
-  drv.stop();
-  drv.start(t);
-  for (int i = 0; i < 200 && !drv.ready(); ++i) {
-    t += 5'000;
-    drv.tick(t);
-    if (const auto b = dev.take(); !b.empty()) drv.on_bytes(b, t + 1'000);
-  }
-  ASSERT_TRUE(drv.ready());
-  int waited_restart = 0;
-  for (int i = 0; i < 8; ++i) waited_restart += poll(1'000) ? 1 : 0;
-  EXPECT_EQ(waited_restart, 0) << "none before 8 round trips are measured";
-  EXPECT_FALSE(drv.poll_reply_may_wait());
-  waited_restart = 0;
-  for (int i = 0; i < 8; ++i) waited_restart += poll(1'000) ? 1 : 0;
-  EXPECT_EQ(waited_restart, 7);
-}
-
 TEST(PowerCubeDriver, StartsWithAnErrorStateResetsFirst) {
   fakes::FakeCube dev;
   dev.state = pc::state::kError;
