@@ -1,5 +1,5 @@
-# Sourced by the daemon's benchmarks (run_bench.sh, soak.sh): what /proc says of a pid, and
-# the simulator they run the daemon against.
+# Sourced by the daemon's benchmarks (run_bench.sh, soak.sh, profile.sh): what /proc says of a
+# pid, the private network namespace they run in, and the simulator they run the daemon against.
 #   cpu_s PID    on-CPU seconds over all threads, from schedstat (nanoseconds; the stat file's
 #                10 ms ticks are too coarse for a daemon that runs a few ms a second)
 #   ctx_n PID    context switches (voluntary + involuntary) over all threads: a thread asleep
@@ -28,4 +28,28 @@ start_sim() {
   for _ in $(seq 100); do grep -q ready "$run/sim.out" 2>/dev/null && return 0; sleep 0.1; done
   echo "the simulator did not start: $(tail -3 "$run/sim.log")"
   return 1
+}
+
+# bench_netns NAME SRC: the private namespace lasercam-NAME-PID (sets ns; lo up, multicast
+# routed to it, by tests/e2e/netns.sh), a scratch folder (sets run) and pids=(), the processes
+# to stop; on exit they are stopped and the namespace and the folder removed. Exits 77 without
+# root, 1 when the namespace cannot be set up.
+bench_netns() {
+  # shellcheck source=../../tests/e2e/netns.sh
+  source "$2/tests/e2e/netns.sh"
+  ns="lasercam-$1-$$"
+  run=$(mktemp -d "/tmp/lasercam-$1.XXXXXX")
+  pids=()
+  trap bench_netns_cleanup EXIT
+  netns_up "$ns"
+  case $? in
+    0) ;;
+    2) echo "$1: needs root (ip netns)"; exit 77 ;;
+    *) echo "$1: cannot set up the network namespace $ns"; exit 1 ;;
+  esac
+}
+bench_netns_cleanup() {
+  [ ${#pids[@]} -gt 0 ] && stop_pids "${pids[@]}"
+  ip netns del "$ns" 2>/dev/null
+  rm -rf "$run"
 }

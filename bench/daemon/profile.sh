@@ -18,23 +18,7 @@ done
 mkdir -p "$out" || exit 1
 # shellcheck source=daemon_bench.sh
 source "$(dirname "${BASH_SOURCE[0]}")/daemon_bench.sh"
-# shellcheck source=../../tests/e2e/netns.sh
-source "$src/tests/e2e/netns.sh"
-ns="lasercam-profile-$$"
-run=$(mktemp -d /tmp/lasercam-profile.XXXXXX)
-pids=()
-cleanup() {
-  [ ${#pids[@]} -gt 0 ] && stop_pids "${pids[@]}"
-  ip netns del "$ns" 2>/dev/null
-  rm -rf "$run"
-}
-trap cleanup EXIT
-netns_up "$ns"
-case $? in
-  0) ;;
-  2) echo "profile.sh: needs root (ip netns)"; exit 77 ;;
-  *) echo "profile.sh: cannot set up the network namespace $ns"; exit 1 ;;
-esac
+bench_netns profile "$src"
 sed -e "s|/run/lasercam-sim|$run|g" "$src/sim/lasercamd-sim.toml" > "$run/stream.toml"
 start_sim "$ns" "$sim" "$src" "$run" $((secs * 2 + 20)) || exit 1
 pids+=("$sim_pid")

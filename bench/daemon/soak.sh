@@ -21,23 +21,7 @@ src=$1 sim=$2 daemon=$3 minutes=${4:-10}
 here=$(dirname "${BASH_SOURCE[0]}")
 # shellcheck source=daemon_bench.sh
 source "$here/daemon_bench.sh"
-# shellcheck source=../../tests/e2e/netns.sh
-source "$src/tests/e2e/netns.sh"
-ns="lasercam-soak-$$"
-run=$(mktemp -d /tmp/lasercam-soak.XXXXXX)
-pids=()
-cleanup() {
-  [ ${#pids[@]} -gt 0 ] && stop_pids "${pids[@]}"
-  ip netns del "$ns" 2>/dev/null
-  rm -rf "$run"
-}
-trap cleanup EXIT
-netns_up "$ns"
-case $? in
-  0) ;;
-  2) echo "needs root (ip netns)"; exit 77 ;;
-  *) echo "cannot set up the network namespace $ns"; exit 1 ;;
-esac
+bench_netns soak "$src"
 
 secs=$((minutes * 60))
 sed -e "s|/run/lasercam-sim|$run|g" "$src/sim/lasercamd-sim.toml" > "$run/stream.toml"

@@ -873,21 +873,18 @@ Result<RigCalibration> calibrate_rig(const std::vector<RigSweepBeams>& sweeps,
     for (int j = 0; j < 6; ++j) var += std::pow(s2.shift(i, j) * plausible[j], 2);
     return s2.cov_ok ? std::sqrt(var) : 0.0;
   };
-  auto add = [&](const char* name, int i, double scale, const char* unit, bool held) {
-    const double value = i == 5 ? out.rig.backlash_rad
-                                : (i < 2   ? s2.state.rot[i]
-                                   : i < 4 ? s2.state.trans[i - 2]
-                                           : s2.state.offset[0]);
+  // Component i of the state (the order of cov and shift), its value in `scale` units.
+  auto add = [&](const char* name, int i, double value, double scale, const char* unit, bool held) {
     out.parameters.push_back({name, value * scale, held ? 0.0 : sd(i) * scale,
                               held ? 0.0 : sd_held(i) * scale, unit, !held, held ? "held" : ""});
   };
   const double deg = rad_to_deg(1.0);
-  add("mount_rotation_u", 0, deg, "deg", hold.rot[0]);
-  add("mount_rotation_v", 1, deg, "deg", hold.rot[1]);
-  add("mount_translation_u", 2, 1.0, "m", hold.trans[0]);
-  add("mount_translation_v", 3, 1.0, "m", hold.trans[1]);
-  add("encoder_offset", 4, deg, "deg", hold.offset);
-  add("backlash", 5, deg, "deg", hold.backlash);
+  add("mount_rotation_u", 0, s2.state.rot[0], deg, "deg", hold.rot[0]);
+  add("mount_rotation_v", 1, s2.state.rot[1], deg, "deg", hold.rot[1]);
+  add("mount_translation_u", 2, s2.state.trans[0], 1.0, "m", hold.trans[0]);
+  add("mount_translation_v", 3, s2.state.trans[1], 1.0, "m", hold.trans[1]);
+  add("encoder_offset", 4, s2.state.offset[0], deg, "deg", hold.offset);
+  add("backlash", 5, out.rig.backlash_rad, deg, "deg", hold.backlash);
   if (s2.state.backlash[0] < 0) out.warnings.push_back("the backlash came out negative and was clamped to 0");
   // A mount measured by hand is off by millimetres and tenths of a degree; a correction far
   // beyond that is a wrong minimum (or a wrong nominal rig), not a calibration.
