@@ -9,7 +9,7 @@
 //
 // Blocks: every method of a block gets the same input and the same number of threads.
 //  - input "full": the pair's clouds as they are; each method does its own downsampling
-//    inside its time (ours: source one point per 0.1 m voxel, at most 8,000, target cell/4;
+//    inside its time (ours: source the centroid of each 0.1 m voxel, at most 8,000, target cell/4;
 //    PCL: pcl::VoxelGrid 0.1 m on both; small_gicp: its voxel grid 0.1 m on both);
 //  - input "same": both clouds already voxelised by pcl::VoxelGrid (0.1 m) outside the time,
 //    and no method downsamples again (ours without the 8,000 cap).
@@ -21,7 +21,10 @@
 // folder; its import is not timed.
 //
 //   bench_registration [--repeat N] [--pcl-repeat N] [--threads 2,1] [--inputs full,same]
-//                      [--pairs a,b] [--methods a,b] [--no-pcl] [--no-small-gicp] [--python PATH] [--check]
+//                      [--pairs a,b] [--methods a,b] [--seeds K] [--no-pcl] [--no-small-gicp]
+//                      [--python PATH] [--check]
+// --seeds: K realisations of each synthetic pair's range noise (default 1; the others are
+// named ..._noise2 to ..._noiseK), for accuracy figures that are not one draw's.
 // --pairs: substrings of the pair names to run (small_gicp, pcl_room, synth80k_...);
 // --methods: the methods to run, by name (planes, planes+icp, icp, small_gicp, pcl_icp, pcl_gicp).
 // --check: one run each, exits 1 unless planes+icp (full input, all cores) meets the accuracy
@@ -75,7 +78,7 @@ const char* kShared = LASERCAM_SHARED_DATA_DIR;
 // What of the shared real data was not found (empty when all was).
 std::vector<std::string> missing_shared;
 
-std::vector<Pair> load_pairs() {
+std::vector<Pair> load_pairs(int seeds) {
   std::vector<Pair> pairs;
   const std::string sg = std::string(kShared) + "/small-gicp-pair";
   if (std::filesystem::exists(sg + "/source.ply")) {
@@ -114,11 +117,16 @@ std::vector<Pair> load_pairs() {
   for (const auto& [name, T_a_b] :
        {std::pair<std::string, Eigen::Isometry3d>{"synth80k_0.3m_3deg", test::pose(0.3, 0.1, 0, 0, 0, 3)},
         std::pair<std::string, Eigen::Isometry3d>{"synth80k_2m_15deg", test::pose(1.8, -0.8, 0, 0, 0, 15)}}) {
-    sc.seed = 11;
-    ws::Cloud a = test::sweep(scene, T_w_a, sc);
-    sc.seed = 12;
-    ws::Cloud b = test::sweep(scene, T_w_a * T_a_b, sc);
-    pairs.push_back({name, std::move(b), std::move(a), T_a_b, 0.02, 0.3});
+    // Realisation r of the range noise: seeds 11 and 12 for the first (the pair's plain
+    // name), 11 + 100 (r - 1) and 12 + 100 (r - 1) for the others.
+    for (int r = 1; r <= seeds; ++r) {
+      sc.seed = static_cast<unsigned>(11 + 100 * (r - 1));
+      ws::Cloud a = test::sweep(scene, T_w_a, sc);
+      sc.seed = static_cast<unsigned>(12 + 100 * (r - 1));
+      ws::Cloud b = test::sweep(scene, T_w_a * T_a_b, sc);
+      pairs.push_back({r == 1 ? name : name + "_noise" + std::to_string(r), std::move(b),
+                       std::move(a), T_a_b, 0.02, 0.3});
+    }
   }
   return pairs;
 }
@@ -291,7 +299,7 @@ std::vector<std::string> split(const std::string& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  int repeat = 3, pcl_repeat = -1;
+  int repeat = 3, pcl_repeat = -1, seeds = 1;
   bool check = false, with_pcl = true, with_sg = true;
   std::vector<int> thread_counts{2, 1};
   std::vector<std::string> inputs{"full", "same"}, pair_filter, method_filter;
@@ -301,7 +309,8 @@ int main(int argc, char** argv) {
   auto usage = [&] {
     std::fprintf(stderr,
                  "usage: %s [--repeat N] [--pcl-repeat N] [--threads 2,1] [--inputs full,same] "
-                 "[--pairs a,b] [--methods a,b] [--no-pcl] [--no-small-gicp] [--python PATH] [--check]\n",
+                 "[--pairs a,b] [--methods a,b] [--seeds K] [--no-pcl] [--no-small-gicp] [--python "
+                 "PATH] [--check]\n",
                  argv[0]);
     return 2;
   };
@@ -313,6 +322,8 @@ int main(int argc, char** argv) {
     else if (a == "--no-small-gicp") with_sg = false;
     else if (a == "--repeat" && has) repeat = std::max(1, std::atoi(argv[++i]));
     else if (a == "--pcl-repeat" && has) pcl_repeat = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--seeds" && has)
+      seeds = std::max(1, std::atoi(argv[++i]));
     else if (a == "--python" && has) python = argv[++i];
     else if (a == "--pairs" && has) pair_filter = split(argv[++i]);
     else if (a == "--methods" && has) method_filter = split(argv[++i]);
@@ -329,7 +340,7 @@ int main(int argc, char** argv) {
   }
   if (check) repeat = 1;
   if (pcl_repeat < 0) pcl_repeat = repeat;
-  std::vector<Pair> pairs = load_pairs();
+  std::vector<Pair> pairs = load_pairs(seeds);
   if (!pair_filter.empty())
     std::erase_if(pairs, [&](const Pair& p) {
       return std::none_of(pair_filter.begin(), pair_filter.end(),

@@ -2,7 +2,9 @@
 // the pruned cell visits and the growing table must give what the plain definitions give.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdint>
+#include <map>
 #include <random>
 #include <set>
 #include <vector>
@@ -86,6 +88,48 @@ TEST(VoxelSet, InsertAgreesWithAnOrderedSetAcrossGrowth) {
     ASSERT_EQ(set.insert(k), oracle.insert(k).second) << "insert " << i << " key " << k;
   }
   EXPECT_GT(oracle.size(), 30000u);
+}
+
+TEST(VoxelIds, IdsAreDenseInFirstAppearanceOrderAcrossGrowth) {
+  std::mt19937_64 rng(4);
+  std::uniform_int_distribution<std::uint64_t> key(0, 40000);
+  ws::detail::VoxelIds ids(16);
+  std::map<std::uint64_t, std::uint32_t> oracle;
+  std::uint64_t prev = 0;
+  for (int i = 0; i < 200000; ++i) {
+    const std::uint64_t k = (i % 7 == 0) ? prev : key(rng);
+    prev = k;
+    const auto [it, fresh] = oracle.try_emplace(k, static_cast<std::uint32_t>(oracle.size()));
+    ASSERT_EQ(ids.id(k), it->second)
+        << "key " << k << (fresh ? " (new)" : " (seen)") << " at " << i;
+  }
+  EXPECT_EQ(ids.size(), oracle.size());
+  EXPECT_GT(oracle.size(), 30000u);
+}
+
+// Thinning keeps each voxel's centroid and mean normal, and leaves out a voxel whose normals
+// cancel.
+TEST(IcpTarget, ThinsToEachVoxelsCentroidAndMeanNormal) {
+  ws::Cloud c;
+  std::vector<Eigen::Vector3f> n;
+  // Voxel [0, 0.1)^3: three points on z = 0.05 +- 0.02 with normals tilted either way.
+  c.xyz = {{0.02f, 0.02f, 0.03f},
+           {0.05f, 0.08f, 0.07f},
+           {0.08f, 0.05f, 0.05f},
+           // Voxel [0.1, 0.2) x [0, 0.1)^2: normals +z and -z (an edge): left out.
+           {0.15f, 0.05f, 0.05f},
+           {0.16f, 0.05f, 0.05f},
+           // A point without a normal, in the first voxel: not used.
+           {0.09f, 0.09f, 0.09f}};
+  const float s = std::sqrt(0.5f);
+  n = {{s, 0, s}, {-s, 0, s}, {0, 0, 1}, {0, 0, 1}, {0, 0, -1}, {0, 0, 0}};
+  const ws::IcpTarget t(c, n, 0.3, 0.1);
+  ASSERT_EQ(t.size(), 1u);
+  EXPECT_NEAR(t.point(0).x(), 0.05f, 1e-6f);
+  EXPECT_NEAR(t.point(0).y(), 0.05f, 1e-6f);
+  EXPECT_NEAR(t.point(0).z(), 0.05f, 1e-6f);
+  EXPECT_NEAR(t.normal(0).z(), 1.0f, 1e-6f);
+  EXPECT_NEAR(t.normal(0).norm(), 1.0f, 1e-6f);
 }
 
 }  // namespace

@@ -3,10 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
-#include <limits>
-#include <string>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <numbers>
+#include <string>
 
 #include "lasercam/transform.hpp"
 #include "lasercam/ws/cloud_io.hpp"
@@ -158,16 +159,17 @@ TEST_P(RoomMotion, PlanesAndIcpConvergeWithoutPrior) {
   EXPECT_GE(rp.planes_matched, 5u);
   EXPECT_FALSE(rp.degenerate);
   // docs/registration.md ("Synthetic") claims planes within 6 mm and 0.08 degree and
-  // planes+icp within 1.2 mm and 0.02 degree on these five motions; each bound is the claim
-  // with a margin of 50 % (the worst case measured is the claim itself: motion1).
+  // planes+icp within 1.4 mm and 0.010 degree on these five motions (the worst measured;
+  // 1.2 mm and 0.017 degree before the ICP thinned to centroids). The planes' bounds are
+  // their claim with a margin of 50 %, planes+icp's its claim with 30 %.
   EXPECT_LT(trans_err_m(rp.T_target_source, truth), 1.5 * 0.006);
   EXPECT_LT(rot_err_deg(rp.T_target_source, truth), 1.5 * 0.08);
 
   opt.method = ws::RegistrationMethod::kPlanesIcp;
   const ws::RegistrationResult ri = ws::register_pair(b, a, std::nullopt, opt);
   EXPECT_TRUE(ri.converged) << ri.message;
-  EXPECT_LT(trans_err_m(ri.T_target_source, truth), 1.5 * 0.0012);
-  EXPECT_LT(rot_err_deg(ri.T_target_source, truth), 1.5 * 0.02);
+  EXPECT_LT(trans_err_m(ri.T_target_source, truth), 1.3 * 0.0014);
+  EXPECT_LT(rot_err_deg(ri.T_target_source, truth), 1.3 * 0.010);
   EXPECT_GT(ri.overlap, 0.5);
   EXPECT_LT(ri.inlier_rmse_m, 0.05);  // includes the target's point spacing at range
   std::printf("motion (%.1f %.1f %.1f m, %.0f %.0f %.0f deg): planes %.3f m %.3f deg (%zu/%zu, %zu hyp), "
@@ -186,16 +188,58 @@ INSTANTIATE_TEST_SUITE_P(UpTo2m15deg, RoomMotion,
                                            MotionCase{1.0, 1.0, 0, 0, 0, -10}),
                          [](const auto& info) { return "motion" + std::to_string(info.index); });
 
+// Sweeps of the scene from two poses, their range noise drawn with seeds seed and seed + 1.
+std::pair<ws::Cloud, ws::Cloud> sweep_pair(const test::Scene& scene, const Eigen::Isometry3d& T_w_a,
+                                           const Eigen::Isometry3d& T_w_b, test::Scanner sc,
+                                           unsigned seed) {
+  sc.seed = seed;
+  ws::Cloud a = test::sweep(scene, T_w_a, sc);
+  sc.seed = seed + 1;
+  return {std::move(a), test::sweep(scene, T_w_b, sc)};
+}
+
+// Range noise must not bias the fine ICP. Thinning a sweep to the first point of each voxel
+// did: along a ray at grazing incidence, the first scan line to reach a floor voxel gets
+// there with a long range (below the floor), so source and target were each biased, by
+// different amounts; the ICP came out 1.2-1.6 mm low and pitched by 0.018-0.020 degree on
+// every noise draw of this pair. Over four draws the mean error's z and pitch are held to a
+// third of that or less (docs/registration.md, "Thinning to centroids", has the figures).
+TEST(FineIcp, RangeNoiseDoesNotBiasIt) {
+  const auto scene = test::room();
+  test::Scanner sc;
+  sc.el_step_deg = 0.4;
+  const Eigen::Isometry3d T_w_a = pose(0, 0, 1, 0, 0, 0);
+  const Eigen::Isometry3d truth = pose(0.3, 0.1, 0, 0, 0, 3);
+  Eigen::Vector3d t_sum = Eigen::Vector3d::Zero(), r_sum = Eigen::Vector3d::Zero();
+  const int draws = 4;
+  for (int k = 0; k < draws; ++k) {
+    const auto [a, b] =
+        sweep_pair(scene, T_w_a, T_w_a * truth, sc, static_cast<unsigned>(11 + 100 * k));
+    const ws::RegistrationResult r =
+        ws::register_pair(b, a, std::nullopt, ws::RegistrationOptions{});
+    ASSERT_TRUE(r.converged) << r.message;
+    const Eigen::Isometry3d E = truth.inverse() * r.T_target_source;
+    const Eigen::AngleAxisd aa(E.linear());
+    const Eigen::Vector3d w = aa.axis() * aa.angle() * 180.0 / std::numbers::pi;
+    std::printf("draw %d: error %.2f %.2f %.2f mm, %.1f %.1f %.1f mdeg\n", k,
+                1e3 * E.translation().x(), 1e3 * E.translation().y(), 1e3 * E.translation().z(),
+                1e3 * w.x(), 1e3 * w.y(), 1e3 * w.z());
+    t_sum += E.translation();
+    r_sum += w;
+  }
+  const Eigen::Vector3d t_mean = t_sum / draws, r_mean = r_sum / draws;
+  EXPECT_LT(std::abs(t_mean.z()), 0.0004) << "mean z error, m";
+  EXPECT_LT(std::abs(r_mean.y()), 0.005) << "mean pitch error, deg";
+  EXPECT_LT(t_mean.norm(), 0.0012) << "mean translation error, m";
+}
+
 TEST(Corridor, PlanesFlagTheFreeDirection) {
   const auto scene = test::corridor();
   test::Scanner sc;
   sc.max_range_m = 8.0;
   const Eigen::Isometry3d T_w_a = pose(0, 0, 1.2, 0, 0, 0);
   const Eigen::Isometry3d T_w_b = pose(0.8, 0.1, 1.2, 0, 0, 4);
-  sc.seed = 3;
-  const ws::Cloud a = test::sweep(scene, T_w_a, sc);
-  sc.seed = 4;
-  const ws::Cloud b = test::sweep(scene, T_w_b, sc);
+  const auto [a, b] = sweep_pair(scene, T_w_a, T_w_b, sc, 3);
   const Eigen::Isometry3d truth = T_w_a.inverse() * T_w_b;
   ws::RegistrationOptions opt;
   opt.method = ws::RegistrationMethod::kPlanes;

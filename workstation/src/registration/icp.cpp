@@ -45,20 +45,87 @@ struct IcpTarget::Impl {
   }
 };
 
+namespace {
+
+// Thins points to one per voxel of size v: the centroid of the voxel's usable points (and
+// the normalised mean of their normals, when normals is given), voxels in order of first
+// appearance. Not the first point of each voxel: which point comes first in a voxel
+// depends on its noise (along a ray at grazing incidence, the first scan line to reach a
+// voxel of the floor gets there with a long range, below the floor), and that bias, a
+// different one in source and target, tilted the fine ICP by 0.02 degree and lowered it by
+// 1.5 mm on the benchmark's 0.3 m pair (docs/registration.md, "Thinning to centroids").
+template <typename Usable>
+void thin_to_centroids(const std::vector<Eigen::Vector3f>& xyz,
+                       const std::vector<Eigen::Vector3f>* normals, float v, const Usable& usable,
+                       std::vector<Eigen::Vector3f>& out,
+                       std::vector<Eigen::Vector3f>& out_normals) {
+  detail::VoxelIds ids(xyz.size());
+  // Sums in float: a voxel holds tens of points, each within metres of the sensor, so the
+  // rounding is micrometres.
+  std::vector<Eigen::Vector3f> sum, nsum;
+  std::vector<std::uint32_t> count;
+  sum.reserve(xyz.size() / 4);
+  count.reserve(xyz.size() / 4);
+  if (normals != nullptr) nsum.reserve(xyz.size() / 4);
+  for (std::size_t i = 0; i < xyz.size(); ++i) {
+    if (!usable(i)) continue;
+    const std::uint32_t id = ids.id(detail::pack_key(detail::voxel_key(xyz[i], v)));
+    if (id == sum.size()) {
+      sum.push_back(xyz[i]);
+      count.push_back(1);
+      if (normals != nullptr) nsum.push_back((*normals)[i]);
+      continue;
+    }
+    sum[id] += xyz[i];
+    ++count[id];
+    if (normals != nullptr) nsum[id] += (*normals)[i];
+  }
+  out.resize(sum.size());
+  for (std::size_t k = 0; k < sum.size(); ++k) out[k] = sum[k] / static_cast<float>(count[k]);
+  if (normals == nullptr) return;
+  out_normals.resize(nsum.size());
+  for (std::size_t k = 0; k < nsum.size(); ++k) {
+    const float len = nsum[k].norm();
+    // Normals that disagree (a voxel across a thin edge or a corner): no normal.
+    out_normals[k] = len > 0.5f * static_cast<float>(count[k]) ? Eigen::Vector3f(nsum[k] / len)
+                                                               : Eigen::Vector3f::Zero();
+  }
+}
+
+}  // namespace
+
 IcpTarget::IcpTarget(const Cloud& cloud, const std::vector<Eigen::Vector3f>& normals, double cell_m,
                      double spacing_m)
     : impl_(new Impl) {
   impl_->cell = static_cast<float>(cell_m);
   const double spacing = spacing_m < 0.0 ? cell_m / 4.0 : spacing_m;
-  std::vector<std::uint32_t> keep;
-  keep.reserve(cloud.size());
-  detail::VoxelSet seen(spacing > 0.0 ? cloud.size() : 0);
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    if (!normals.empty() && (i >= normals.size() || normals[i].squaredNorm() < 0.5)) continue;
-    if (spacing > 0.0 &&
-        !seen.insert(detail::pack_key(detail::voxel_key(cloud.xyz[i], static_cast<float>(spacing)))))
-      continue;
-    keep.push_back(static_cast<std::uint32_t>(i));
+  const bool with_normals = !normals.empty();
+  const auto usable = [&](std::size_t i) {
+    return cloud.xyz[i].allFinite() &&
+           (!with_normals || (i < normals.size() && normals[i].squaredNorm() >= 0.5));
+  };
+  std::vector<Eigen::Vector3f> xyz, nrm;
+  if (spacing > 0.0) {
+    // The centroid of each spacing voxel's points, with their mean normal (normals within
+    // a voxel point the same way: the grid's are oriented to the viewpoint).
+    thin_to_centroids(cloud.xyz, with_normals ? &normals : nullptr, static_cast<float>(spacing),
+                      usable, xyz, nrm);
+    if (with_normals) {
+      std::size_t w = 0;
+      for (std::size_t k = 0; k < xyz.size(); ++k)
+        if (nrm[k].squaredNorm() > 0.0f) {
+          xyz[w] = xyz[k];
+          nrm[w++] = nrm[k];
+        }
+      xyz.resize(w);
+      nrm.resize(w);
+    }
+  } else {
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+      if (!usable(i)) continue;
+      xyz.push_back(cloud.xyz[i]);
+      if (with_normals) nrm.push_back(normals[i]);
+    }
   }
   // Bucket the kept points by cell without sorting: count them per cell in the slot table
   // (which doubles at half load), turn the counts into runs, then place every point in its
@@ -67,7 +134,7 @@ IcpTarget::IcpTarget(const Cloud& cloud, const std::vector<Eigen::Vector3f>& nor
   m.slots.assign(64, Impl::Slot{Impl::kEmpty, 0, 0});
   m.mask = 63;
   std::size_t cells = 0;
-  std::vector<std::uint64_t> cell_of(keep.size());
+  std::vector<std::uint64_t> cell_of(xyz.size());
   auto probe = [&m](std::uint64_t key) {
     std::size_t s = m.slot(key);
     while (m.slots[s].key != Impl::kEmpty && m.slots[s].key != key) s = (s + 1) & m.mask;
@@ -75,8 +142,8 @@ IcpTarget::IcpTarget(const Cloud& cloud, const std::vector<Eigen::Vector3f>& nor
   };
   std::uint64_t last = Impl::kEmpty;
   std::size_t last_slot = 0;
-  for (std::size_t k = 0; k < keep.size(); ++k) {
-    const std::uint64_t key = Impl::pack(detail::voxel_key(cloud.xyz[keep[k]], m.cell));
+  for (std::size_t k = 0; k < xyz.size(); ++k) {
+    const std::uint64_t key = Impl::pack(detail::voxel_key(xyz[k], m.cell));
     cell_of[k] = key;
     if (key != last) {
       std::size_t s = probe(key);
@@ -103,17 +170,17 @@ IcpTarget::IcpTarget(const Cloud& cloud, const std::vector<Eigen::Vector3f>& nor
     end += sl.count;
     sl.first = end;
   }
-  m.pts.resize(keep.size());
-  m.nrm.resize(keep.size());
+  m.pts.resize(xyz.size());
+  m.nrm.resize(xyz.size());
   last = Impl::kEmpty;
-  for (std::size_t k = 0; k < keep.size(); ++k) {
+  for (std::size_t k = 0; k < xyz.size(); ++k) {
     if (cell_of[k] != last) {
       last = cell_of[k];
       last_slot = probe(last);
     }
     const std::uint32_t at = --m.slots[last_slot].first;
-    m.pts[at] = cloud.xyz[keep[k]];
-    m.nrm[at] = normals.empty() ? Eigen::Vector3f::Zero() : normals[keep[k]];
+    m.pts[at] = xyz[k];
+    m.nrm[at] = with_normals ? nrm[k] : Eigen::Vector3f::Zero();
   }
 }
 
@@ -183,15 +250,16 @@ int IcpTarget::nearest(const Eigen::Vector3f& q, float max_m, float* dist2) cons
 
 namespace {
 
-// One point per voxel (the first), then an even stride down to max_points.
+// One point per voxel (the centroid of its points), then an even stride down to max_points.
 std::vector<Eigen::Vector3f> downsample(const Cloud& c, double voxel_m, std::size_t max_points) {
   std::vector<Eigen::Vector3f> out;
-  detail::VoxelSet seen(c.size());
-  for (const auto& p : c.xyz) {
-    if (!p.allFinite()) continue;
-    if (voxel_m > 0.0 && !seen.insert(detail::pack_key(detail::voxel_key(p, static_cast<float>(voxel_m)))))
-      continue;
-    out.push_back(p);
+  const auto finite = [&c](std::size_t i) { return c.xyz[i].allFinite(); };
+  if (voxel_m > 0.0) {
+    std::vector<Eigen::Vector3f> unused;
+    thin_to_centroids(c.xyz, nullptr, static_cast<float>(voxel_m), finite, out, unused);
+  } else {
+    for (std::size_t i = 0; i < c.size(); ++i)
+      if (finite(i)) out.push_back(c.xyz[i]);
   }
   if (max_points > 0 && out.size() > max_points) {
     std::vector<Eigen::Vector3f> thin;

@@ -100,4 +100,57 @@ class VoxelSet {
   std::uint64_t last_ = kEmpty;
 };
 
+// Dense ids of occupied voxels in order of first appearance (open addressing, linear
+// probing, doubling at half load): for accumulating per-voxel sums in plain vectors.
+class VoxelIds {
+ public:
+  explicit VoxelIds(std::size_t expected) {
+    std::size_t cap = 64;
+    while (cap < 2 * std::min<std::size_t>(expected, std::size_t{1} << 14)) cap <<= 1;
+    slots_.assign(cap, Slot{kEmpty, 0});
+    mask_ = cap - 1;
+  }
+  // The voxel's id: an existing one, or size() before the call for a new voxel.
+  std::uint32_t id(std::uint64_t key) {
+    if (key == last_key_) return last_id_;
+    std::size_t s = table_slot(key, mask_);
+    while (slots_[s].key != kEmpty && slots_[s].key != key) s = (s + 1) & mask_;
+    if (slots_[s].key == kEmpty) {
+      if (2 * (size_ + 1) > slots_.size()) [[unlikely]] {
+        grow();
+        s = table_slot(key, mask_);
+        while (slots_[s].key != kEmpty) s = (s + 1) & mask_;
+      }
+      slots_[s] = Slot{key, static_cast<std::uint32_t>(size_++)};
+    }
+    last_key_ = key;
+    last_id_ = slots_[s].id;
+    return last_id_;
+  }
+  [[nodiscard]] std::size_t size() const { return size_; }
+
+ private:
+  struct Slot {
+    std::uint64_t key;
+    std::uint32_t id;
+  };
+  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
+  [[gnu::noinline]] void grow() {
+    std::vector<Slot> old(2 * slots_.size(), Slot{kEmpty, 0});
+    old.swap(slots_);
+    mask_ = slots_.size() - 1;
+    for (const Slot& o : old)
+      if (o.key != kEmpty) {
+        std::size_t s = table_slot(o.key, mask_);
+        while (slots_[s].key != kEmpty) s = (s + 1) & mask_;
+        slots_[s] = o;
+      }
+  }
+  std::vector<Slot> slots_;
+  std::size_t mask_ = 0;
+  std::size_t size_ = 0;
+  std::uint64_t last_key_ = kEmpty;
+  std::uint32_t last_id_ = 0;
+};
+
 }  // namespace lasercam::ws::detail

@@ -65,7 +65,7 @@ struct PlaneMatchOptions {
 struct IcpOptions {
   double cell_m = 0.3;                 // target hash cell = largest correspondence distance
   double target_spacing_m = -1.0;      // target downsampling; < 0: cell / 4; 0: every point
-  double source_voxel_m = 0.1;         // source downsampling (one point per voxel)
+  double source_voxel_m = 0.1;         // source downsampling (each voxel's centroid)
   double min_correspondence_m = 0.05;  // floor of the shrinking correspondence gate
   int max_iterations = 30;
   double converge_rotation_rad = 2e-5;
@@ -174,8 +174,10 @@ struct PlaneMotion {
 // per sweep, reused when the sweep becomes the next pair's target.
 class IcpTarget {
  public:
-  // Points with a normal (every point when normals is empty: for distances only), thinned to one per spacing_m voxel (< 0: cell_m / 4; 0: all),
-  // hashed in cells of cell_m: a nearest-neighbour query is exact up to cell_m.
+  // Finite points with a normal (every finite point when normals is empty: for distances
+  // only), thinned to the centroid of each spacing_m voxel (< 0: cell_m / 4; 0: all points)
+  // with the mean of its points' normals, hashed in cells of cell_m: a nearest-neighbour
+  // query is exact up to cell_m.
   IcpTarget(const Cloud& cloud, const std::vector<Eigen::Vector3f>& normals, double cell_m,
             double spacing_m = -1.0);
   ~IcpTarget();
