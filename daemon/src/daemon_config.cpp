@@ -98,6 +98,9 @@ DaemonConfig parse(Table& root) {
     const double it = t->number("image_timeout_s", c.sweep.image_timeout_us / 1e6);
     t->check(it >= dwell && it <= 60, "image_timeout_s", "must be in [dwell_s, 60]");
     c.sweep.image_timeout_us = to_us(it);
+    const double guard = t->number("image_guard_s", c.sweep.image_guard_us / 1e6);
+    t->check(guard >= 0 && guard < it, "image_guard_s", "must be in [0, image_timeout_s)");
+    c.sweep.image_guard_us = to_us(guard);
     const std::string start = t->string("start_at", "min");
     t->check(start == "min" || start == "max", "start_at", "must be \"min\" or \"max\"");
     c.sweep.start_at_min = start == "min";

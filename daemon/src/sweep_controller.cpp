@@ -337,7 +337,8 @@ std::int64_t SweepController::next_due_us() const {
 
 std::optional<FrameUse> SweepController::offer_frame(std::int64_t exposure_start_mono_us,
                                                      std::int32_t exposure_us) {
-  if (phase_ != Phase::kDwelling || image_taken_ || exposure_start_mono_us < at_limit_us_) {
+  if (phase_ != Phase::kDwelling || image_taken_ ||
+      exposure_start_mono_us < at_limit_us_ + cfg_.image_guard_us) {
     return std::nullopt;
   }
   FrameUse use;

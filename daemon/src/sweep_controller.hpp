@@ -33,6 +33,12 @@ struct SweepConfig {
   bool start_at_min = true;             // the first sweep goes from min to max
   std::int64_t dwell_us = 250'000;      // at least this long at each limit
   std::int64_t image_timeout_us = 1'000'000;  // give up waiting for a frame
+  // A frame is the next sweep's image only when its exposure starts at least this long after
+  // the reading that showed the arm at the limit: a camera's stamps may lag its exposure by
+  // tens of milliseconds, and the arm follows the module's profile (whose end clears the
+  // motion bit) late, so an earlier frame may have been exposed before the arm, or the
+  // robot, had stopped.
+  std::int64_t image_guard_us = 50'000;
   bool camera_enabled = true;
   float arrive_tolerance_rad = 0.0052359877f;  // |position - target| for "arrived" (motion bit clear)
   std::int64_t scan_hold_us = 250'000;  // longest a scan waits for the reading after its middle

@@ -40,6 +40,7 @@ constexpr double kModuleReplyDelayS = 0.002;   // the PowerCube acts and answers
 constexpr double kDaemonTickS = 0.020;         // the daemon plans sweeps on its 20 ms tick
 constexpr double kFrameDeliveryS = 0.040;      // a frame reaches the daemon this long after its exposure
 constexpr double kArriveToleranceRad = 0.3 * 3.14159265358979323846 / 180.0;
+constexpr double kImageGuardS = 0.050;  // an image's stamp is at least this long after the arrival
 constexpr double kScanHoldS = 0.25;            // longest a scan waits for the tilt reading after its middle
 constexpr double kSweepCloseS = 0.30;          // longest a SWEEP waits for late scans
 constexpr double kFirstCommandS = 0.10;        // the positioning move after the start
@@ -209,9 +210,10 @@ Result<RecordSummary> record_offline(const Scene& scene, const RecordOptions& o)
       p.id = next;
       double ready = at_limit + o.dwell_s;
       if (o.images) {
-        // The first frame whose exposure starts after the arrival (frames every 1/fps from 0)
-        // by its stamp, which is camera_latency_s late: te is the true start.
-        const double te = std::ceil((at_limit - rig_error.camera_latency_s) * fps - 1e-9) / fps;
+        // The first frame whose exposure starts image_guard_s after the arrival (frames every
+        // 1/fps from 0) by its stamp, which is camera_latency_s late: te is the true start.
+        const double te =
+            std::ceil((at_limit + kImageGuardS - rig_error.camera_latency_s) * fps - 1e-9) / fps;
         p.exposure = te;
         ready = std::max(ready, te + exposure_s + kFrameDeliveryS);
       }

@@ -2,8 +2,10 @@
 // by a tick or by its deadlines; the FRAMP trapezoid it models moves with.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <map>
 #include <vector>
 
@@ -47,6 +49,8 @@ struct Bench {
   bool moving = false;
   std::int64_t next_scan = 0, next_reading = 0, next_frame = 0;
   int images = 0;
+  std::int64_t arrived_us = -1;                       // the reading that began the current dwell
+  std::vector<std::int64_t> image_after_arrival_us;   // each image's exposure start after it
   std::vector<std::pair<std::int64_t, float>> truth;  // scan first beam, tilt mid
   std::vector<float> pos_ms;                           // the arm, every millisecond
   // As the daemon drives it: tick after every event and at next_due_us() only (else every
@@ -61,7 +65,8 @@ struct Bench {
     c.tilt_max_rad = 0.2f;
     return c;
   }
-  Bench() : cfg(config()), ctl(cfg, lasercam::DaemonClock(0), sink, tilt) {
+  explicit Bench(SweepConfig c = config())
+      : cfg(c), ctl(cfg, lasercam::DaemonClock(0), sink, tilt) {
     scan.count = 361;
     scan.units_mm = true;
   }
@@ -91,7 +96,9 @@ struct Bench {
         r.mono_us = t;
         r.position_rad = pos;
         r.state = moving ? pc::state::kMotion : 0;
+        const bool was_dwelling = ctl.phase() == SweepController::Phase::kDwelling;
         ctl.on_tilt(r, t);
+        if (!was_dwelling && ctl.phase() == SweepController::Phase::kDwelling) arrived_us = t;
         event = true;
         next_reading = t + 20'000;
       }
@@ -110,6 +117,7 @@ struct Bench {
         event = true;
         if (auto use = ctl.offer_frame(t - 10'000, 8'000)) {
           ++images;
+          image_after_arrival_us.push_back(t - 10'000 - arrived_us);
           EXPECT_EQ(use->sweep_id, images - 1);  // the image of the next sweep, in order
           ctl.frame_used(t);
         }
@@ -190,6 +198,35 @@ TEST(SweepController, DeadlinesDriveItAsATickDid) {
     EXPECT_NEAR(due.sink.scans[i].tilt_mid_rad, due.truth[i].second, 2.1e-3);
   }
   EXPECT_EQ(due.sink.tilts.size(), ticked.sink.tilts.size());
+}
+
+// A frame exposed within image_guard_us of the arm's arrival is not the next sweep's image
+// (its stamp may lag the exposure, the arm may still be settling): the first one exposed
+// after the guard is. Frames come every 100 ms, so without the guard some image would be
+// exposed within 50 ms of the arrival.
+TEST(SweepController, TheImageIsExposedAfterTheGuard) {
+  for (const std::int64_t guard : {std::int64_t{0}, std::int64_t{50'000}, std::int64_t{120'000}}) {
+    SweepConfig c = Bench::config();
+    c.image_guard_us = guard;
+    Bench b(c);
+    b.run(12'000'000);
+    ASSERT_GE(b.image_after_arrival_us.size(), 5u) << "guard " << guard;
+    std::int64_t earliest = INT64_MAX;
+    for (const std::int64_t d : b.image_after_arrival_us) {
+      EXPECT_GE(d, guard) << "guard " << guard;
+      EXPECT_LT(d, guard + 100'000)
+          << "guard " << guard << ": the first frame after it, not a later one";
+      earliest = std::min(earliest, d);
+    }
+    std::printf("guard %lld us: %zu images, the earliest exposed %lld us after the arrival\n",
+                static_cast<long long>(guard), b.image_after_arrival_us.size(),
+                static_cast<long long>(earliest));
+    if (guard == 0) {
+      EXPECT_LT(earliest, 50'000) << "the bench puts some frame within 50 ms of an arrival";
+    }
+    EXPECT_EQ(b.images,
+              static_cast<int>(b.sink.sweeps.size()) + (b.ctl.current_sweep() >= 0 ? 1 : 0));
+  }
 }
 
 TEST(SweepController, TiltFaultClosesTheSweep) {
