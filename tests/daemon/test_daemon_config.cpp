@@ -42,6 +42,17 @@ TEST(DaemonConfig, ErrorsNameLineAndKey) {
   EXPECT_EQ(c.error().key, "camera.device");
   c = parse_config("[powercube]\n", "x.toml");
   ASSERT_FALSE(c);  // [sick] is required
+  // The image guard must leave time for a frame before the image timeout.
+  c = parse_config("[sick]\n[powercube]\n[sweep]\nimage_timeout_s = 1.0\nimage_guard_s = 1.0\n",
+                   "x.toml");
+  ASSERT_FALSE(c);
+  EXPECT_EQ(c.error().key, "sweep.image_guard_s");
+  c = parse_config("[sick]\n[powercube]\n[sweep]\nimage_guard_s = -0.01\n", "x.toml");
+  ASSERT_FALSE(c);
+  EXPECT_EQ(c.error().line, 4);
+  c = parse_config("[sick]\n[powercube]\n[sweep]\nimage_guard_s = 0.1\n", "x.toml");
+  ASSERT_TRUE(c) << c.error().message;
+  EXPECT_EQ(c->sweep.image_guard_us, 100'000);
 }
 
 // Found by fuzz_daemon_config: a timeout of inf or nan was cast to an integer before its

@@ -48,7 +48,8 @@ struct IcpTarget::Impl {
 namespace {
 
 // Thins points to one per voxel of size v: the centroid of the voxel's usable points (and
-// the normalised mean of their normals, when normals is given), voxels in order of first
+// the normalised mean of their normals, when normals is given; a voxel whose normals
+// disagree, across a thin edge or a corner, is left out), voxels in order of first
 // appearance. Not the first point of each voxel: which point comes first in a voxel
 // depends on its noise (along a ray at grazing incidence, the first scan line to reach a
 // voxel of the floor gets there with a long range, below the floor), and that bias, a
@@ -80,15 +81,17 @@ void thin_to_centroids(const std::vector<Eigen::Vector3f>& xyz,
     ++count[id];
     if (normals != nullptr) nsum[id] += (*normals)[i];
   }
-  out.resize(sum.size());
-  for (std::size_t k = 0; k < sum.size(); ++k) out[k] = sum[k] / static_cast<float>(count[k]);
-  if (normals == nullptr) return;
-  out_normals.resize(nsum.size());
-  for (std::size_t k = 0; k < nsum.size(); ++k) {
-    const float len = nsum[k].norm();
-    // Normals that disagree (a voxel across a thin edge or a corner): no normal.
-    out_normals[k] = len > 0.5f * static_cast<float>(count[k]) ? Eigen::Vector3f(nsum[k] / len)
-                                                               : Eigen::Vector3f::Zero();
+  out.clear();
+  out.reserve(sum.size());
+  out_normals.clear();
+  for (std::size_t k = 0; k < sum.size(); ++k) {
+    const float n = static_cast<float>(count[k]);
+    if (normals != nullptr) {
+      const float len = nsum[k].norm();
+      if (len <= 0.5f * n) continue;
+      out_normals.push_back(nsum[k] / len);
+    }
+    out.push_back(sum[k] / n);
   }
 }
 
@@ -110,16 +113,6 @@ IcpTarget::IcpTarget(const Cloud& cloud, const std::vector<Eigen::Vector3f>& nor
     // a voxel point the same way: the grid's are oriented to the viewpoint).
     thin_to_centroids(cloud.xyz, with_normals ? &normals : nullptr, static_cast<float>(spacing),
                       usable, xyz, nrm);
-    if (with_normals) {
-      std::size_t w = 0;
-      for (std::size_t k = 0; k < xyz.size(); ++k)
-        if (nrm[k].squaredNorm() > 0.0f) {
-          xyz[w] = xyz[k];
-          nrm[w++] = nrm[k];
-        }
-      xyz.resize(w);
-      nrm.resize(w);
-    }
   } else {
     for (std::size_t i = 0; i < cloud.size(); ++i) {
       if (!usable(i)) continue;

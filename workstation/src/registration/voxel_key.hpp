@@ -49,61 +49,12 @@ struct VoxelKeyHash {
   return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> (64 - std::popcount(mask)));
 }
 
-// A set of occupied voxels (open addressing, linear probing): one point per voxel thinning.
-// The table starts small and doubles at half load, so that it stays in cache when the
-// points share voxels; the last key inserted or found is remembered, because consecutive
-// points of a scan often fall in the same voxel.
-class VoxelSet {
- public:
-  // expected: how many distinct voxels at most are likely (a hint; the table grows).
-  explicit VoxelSet(std::size_t expected) {
-    std::size_t cap = 64;
-    while (cap < 2 * std::min<std::size_t>(expected, std::size_t{1} << 14)) cap <<= 1;
-    keys_.assign(cap, kEmpty);
-    mask_ = cap - 1;
-  }
-  // True when the voxel was not in the set (and is now).
-  bool insert(std::uint64_t key) {
-    if (key == last_) return false;
-    last_ = key;
-    if (2 * (size_ + 1) > keys_.size()) grow();
-    if (!place(key)) return false;
-    ++size_;
-    return true;
-  }
-
- private:
-  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
-  std::size_t slot(std::uint64_t key) const {
-    return table_slot(key, mask_);
-  }
-  // False when key was there already.
-  bool place(std::uint64_t key) {
-    std::size_t s = slot(key);
-    while (keys_[s] != kEmpty) {
-      if (keys_[s] == key) return false;
-      s = (s + 1) & mask_;
-    }
-    keys_[s] = key;
-    return true;
-  }
-  void grow() {
-    std::vector<std::uint64_t> old(2 * keys_.size(), kEmpty);
-    old.swap(keys_);
-    mask_ = keys_.size() - 1;
-    for (std::uint64_t k : old)
-      if (k != kEmpty) place(k);
-  }
-  std::vector<std::uint64_t> keys_;
-  std::size_t mask_ = 0;
-  std::size_t size_ = 0;
-  std::uint64_t last_ = kEmpty;
-};
-
 // Dense ids of occupied voxels in order of first appearance (open addressing, linear
 // probing, doubling at half load): for accumulating per-voxel sums in plain vectors.
 class VoxelIds {
  public:
+  // expected: how many distinct voxels at most are likely (a hint; the table starts small,
+  // so that it stays in cache when the points share voxels, and grows).
   explicit VoxelIds(std::size_t expected) {
     std::size_t cap = 64;
     while (cap < 2 * std::min<std::size_t>(expected, std::size_t{1} << 14)) cap <<= 1;
@@ -151,6 +102,22 @@ class VoxelIds {
   std::size_t size_ = 0;
   std::uint64_t last_key_ = kEmpty;
   std::uint32_t last_id_ = 0;
+};
+
+// A set of occupied voxels: one point per voxel thinning. The last key inserted or found is
+// remembered (by VoxelIds), because consecutive points of a scan often fall in the same voxel.
+class VoxelSet {
+ public:
+  // expected: how many distinct voxels at most are likely (a hint; the table grows).
+  explicit VoxelSet(std::size_t expected) : ids_(expected) {}
+  // True when the voxel was not in the set (and is now).
+  bool insert(std::uint64_t key) {
+    const std::size_t before = ids_.size();
+    return ids_.id(key) == before;
+  }
+
+ private:
+  VoxelIds ids_;
 };
 
 }  // namespace lasercam::ws::detail
